@@ -1,0 +1,1 @@
+"""coop_follower: the follower agent node."""

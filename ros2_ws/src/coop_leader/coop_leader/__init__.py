@@ -1,0 +1,1 @@
+"""coop_leader: the leader agent node and keyboard teleoperation."""

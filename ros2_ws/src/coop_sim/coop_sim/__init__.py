@@ -1,0 +1,1 @@
+"""coop_sim: MuJoCo world, scenarios, simulator node, metrics, MCAP record and replay."""
