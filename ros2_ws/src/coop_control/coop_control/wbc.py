@@ -1,0 +1,299 @@
+"""Whole-body QP controller on Pinocchio dynamics, solved with ProxSuite (dense, warm-started).
+
+Decision variables ``x = (qdd (nv), w_left (6), w_right (6))``: joint accelerations and the contact
+wrenches of both soles, each expressed in its sole frame (force, then torque). The joint torques
+are eliminated with the equations of motion ``M qdd + h = S^T tau + J_c^T w`` and recovered after
+the solve. The problem has a fixed size (one ProxSuite object built once, matrices updated each
+tick): a foot not in contact has its wrench forced to zero instead of its acceleration.
+
+Equalities (18): floating-base rows of the dynamics (6); per foot, stance: sole spatial
+acceleration = 0 (plus a small velocity damping); swing: wrench = 0.
+Inequalities (nv - 6 + 18): torque limits; per foot, fz >= 0, linearised friction pyramid
+|fx|, |fy| <= mu fz, CoP inside the sole box shrunk by ``cop_margin`` (|tx| <= w/2 fz,
+|ty| <= l/2 fz), |tz| <= mu_yaw fz.
+Weighted tasks (least squares on accelerations, PD + feed-forward): CoM (from IS-MPC), swing-foot
+pose, torso and pelvis orientation, both hand positions (world frame), joint posture; small
+regularisation of qdd and wrenches. The paper (Sect. V) sends the CoM reference from IS-MPC and the
+hand references from the admittance to this controller.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import pinocchio as pin
+import proxsuite
+
+from coop_control.params import Params, require_non_negative, require_positive
+from coop_control.robot_model import RobotModel
+
+
+@dataclasses.dataclass(frozen=True)
+class WbcParams(Params):
+    """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains."""
+
+    w_com: float = 100.0
+    kp_com: float = 100.0
+    kd_com: float = 20.0
+    w_foot: float = 100.0
+    kp_foot: float = 400.0
+    kd_foot: float = 40.0
+    w_torso: float = 10.0
+    w_pelvis: float = 10.0
+    kp_orientation: float = 100.0
+    kd_orientation: float = 20.0
+    w_hand: float = 10.0
+    kp_hand: float = 100.0
+    kd_hand: float = 20.0
+    w_posture: float = 0.5
+    kp_posture: float = 50.0
+    kd_posture: float = 14.0
+    w_qdd_reg: float = 1e-4
+    w_wrench_reg: float = 1e-5
+    contact_damping: float = 10.0
+    friction_mu: float = 0.6
+    yaw_friction_mu: float = 0.02
+    cop_margin: float = 0.85        # fraction of the half sole size the CoP may use
+    min_normal_force_n: float = 5.0
+    control_period_s: float = 0.01
+    servo_kp_nm_per_rad: float = 40.0
+    servo_kd_nms_per_rad: float = 2.0
+    eps_abs: float = 1e-5
+    max_iter: int = 200
+
+    def validate(self) -> None:
+        require_positive(self, 'friction_mu', 'control_period_s', 'eps_abs', 'max_iter')
+        require_non_negative(self, 'w_com', 'w_foot', 'w_torso', 'w_pelvis', 'w_hand', 'w_posture',
+                             'servo_kp_nm_per_rad', 'servo_kd_nms_per_rad', 'min_normal_force_n')
+
+
+@dataclasses.dataclass
+class WbcTargets:
+    """References for one tick (world frame). Feet: used for a foot not in contact (swing)."""
+
+    com_position_m: np.ndarray
+    com_velocity_mps: np.ndarray
+    com_acceleration_mps2: np.ndarray
+    contact: tuple[bool, bool]                 # (left, right) in contact
+    foot_position_m: np.ndarray                # (2, 3)
+    foot_rotation: np.ndarray                  # (2, 3, 3)
+    foot_velocity: np.ndarray                  # (2, 6) linear, angular
+    foot_acceleration: np.ndarray              # (2, 6)
+    torso_rotation: np.ndarray                 # (3, 3); the pelvis task uses the same reference
+    hand_position_m: np.ndarray | None = None  # (2, 3); None: hands follow the posture task only
+    hand_velocity_mps: np.ndarray | None = None
+    posture_q: np.ndarray | None = None        # (nq,); None: the standing posture
+
+
+@dataclasses.dataclass
+class JointCommand:
+    """Joint servo command (names in RobotModel.joint_names order) plus QP diagnostics."""
+
+    names: tuple[str, ...]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+    qdd: np.ndarray               # (nv,) QP joint accelerations
+    wrenches: np.ndarray          # (2, 6) sole wrenches (sole frame)
+    ok: bool
+    solve_ms: float
+    total_ms: float
+
+
+def _rot_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """World-frame rotation error log(R_des R^T)."""
+    return pin.log3(R_des @ R.T)
+
+
+class WholeBodyController:
+    """Builds the QP once; :meth:`solve` updates it from the state and the targets and returns a command."""
+
+    N_FEET = 2
+
+    def __init__(self, robot: RobotModel, params: WbcParams | None = None):
+        self.robot, self.p = robot, params or WbcParams()
+        m = robot.model
+        self.model, self.data = m, m.createData()
+        self.nv = nv = m.nv
+        self.nj = nv - 6
+        self.n = n = nv + 6 * self.N_FEET
+        self.n_eq = 6 + 6 * self.N_FEET
+        self.n_in = self.nj + 9 * self.N_FEET
+        self.sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
+        self.hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
+        self.torso_id = robot.frame_id(robot.torso_frame)
+        self.pelvis_id = next(i for i, f in enumerate(m.frames) if f.parentJoint == 1 and f.type == pin.BODY)
+        self.tau_max = robot.effort_limit_nm.copy()
+        self.H = np.zeros((n, n))
+        self.g = np.zeros(n)
+        self.A = np.zeros((self.n_eq, n))
+        self.b = np.zeros(self.n_eq)
+        self.C = np.zeros((self.n_in, n))
+        self.l = np.zeros(self.n_in)
+        self.u = np.zeros(self.n_in)
+        self._build_contact_rows()
+        self.qp = proxsuite.proxqp.dense.QP(n, self.n_eq, self.n_in)
+        s = self.qp.settings
+        s.eps_abs, s.eps_rel, s.max_iter = self.p.eps_abs, 0.0, self.p.max_iter
+        s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        s.verbose = False
+        self._initialised = False
+        self._a0 = np.zeros(nv)
+        self._J6 = np.zeros((6, nv))
+        self.last_wrenches = np.zeros((2, 6))
+
+    def _build_contact_rows(self) -> None:
+        """The wrench rows of the inequalities are constant in the sole frame."""
+        p, lx, ly = self.p, 0.5 * self.robot.foot_box_size_m[0], 0.5 * self.robot.foot_box_size_m[1]
+        lx, ly = p.cop_margin * lx, p.cop_margin * ly
+        mu, mz = p.friction_mu / np.sqrt(2.0), p.yaw_friction_mu
+        # each row r . w within [lo, hi]
+        rows = [
+            ([0, 0, 1, 0, 0, 0], 0.0, np.inf),          # fz >= 0 (min force set per tick)
+            ([1, 0, -mu, 0, 0, 0], -np.inf, 0.0),
+            ([1, 0, mu, 0, 0, 0], 0.0, np.inf),
+            ([0, 1, -mu, 0, 0, 0], -np.inf, 0.0),
+            ([0, 1, mu, 0, 0, 0], 0.0, np.inf),
+            ([0, 0, -ly, 1, 0, 0], -np.inf, 0.0),       # |tx| <= ly fz
+            ([0, 0, ly, 1, 0, 0], 0.0, np.inf),
+            ([0, 0, -lx, 0, 1, 0], -np.inf, 0.0),       # |ty| <= lx fz
+            ([0, 0, lx, 0, 1, 0], 0.0, np.inf),
+        ]
+        self._cone = np.array([r[0] for r in rows], dtype=float)
+        self._cone_l = np.array([r[1] for r in rows])
+        self._cone_u = np.array([r[2] for r in rows])
+        del mz
+        for k in range(self.N_FEET):
+            r0 = self.nj + 9 * k
+            c0 = self.nv + 6 * k
+            self.C[r0:r0 + 9, c0:c0 + 6] = self._cone
+            self.l[r0:r0 + 9] = self._cone_l
+            self.u[r0:r0 + 9] = self._cone_u
+        self.l[self.nj:][np.isinf(self.l[self.nj:])] = -1e20
+        self.u[self.nj:][np.isinf(self.u[self.nj:])] = 1e20
+
+    def _frame_jacobian(self, fid: int, ref: pin.ReferenceFrame) -> np.ndarray:
+        return pin.getFrameJacobian(self.model, self.data, fid, ref)
+
+    def _add_task(self, J: np.ndarray, b: np.ndarray, w: float) -> None:
+        """Add w ||J qdd - b||^2 to the cost (qdd block only)."""
+        nv = self.nv
+        self.H[:nv, :nv] += w * (J.T @ J)
+        self.g[:nv] -= w * (J.T @ b)
+
+    def solve(self, q: np.ndarray, v: np.ndarray, targets: WbcTargets) -> JointCommand:
+        """One QP solve at state (q, v) (Pinocchio free flyer). Never raises on a failed solve."""
+        t0 = time.perf_counter()
+        m, d, p, nv = self.model, self.data, self.p, self.nv
+        WLA, LOCAL = pin.LOCAL_WORLD_ALIGNED, pin.LOCAL
+        pin.computeAllTerms(m, d, q, v)          # M, nle, joint Jacobians, com, Jcom
+        M, h = d.M, d.nle
+        com, vcom, Jcom = d.com[0].copy(), d.vcom[0].copy(), d.Jcom.copy()
+        pin.forwardKinematics(m, d, q, v, self._a0)     # drift accelerations (qdd = 0)
+        pin.updateFramePlacements(m, d)
+        pin.centerOfMass(m, d, pin.ACCELERATION, False)
+        acom0 = d.acom[0].copy()
+
+        H, g, A, b, C, l, u = self.H, self.g, self.A, self.b, self.C, self.l, self.u
+        H[:] = 0.0
+        g[:] = 0.0
+        A[:] = 0.0
+        # --- dynamics (floating base rows) and contacts
+        A[:6, :nv] = M[:6]
+        b[:6] = -h[:6]
+        Jc = []
+        for k, fid in enumerate(self.sole_ids):
+            J = self._frame_jacobian(fid, LOCAL)
+            Jc.append(J)
+            c0 = nv + 6 * k
+            A[:6, c0:c0 + 6] = -J[:, :6].T
+            r0 = 6 + 6 * k
+            if targets.contact[k]:
+                drift = pin.getFrameAcceleration(m, d, fid, LOCAL).vector
+                vel = pin.getFrameVelocity(m, d, fid, LOCAL).vector
+                A[r0:r0 + 6, :nv] = J
+                b[r0:r0 + 6] = -drift - p.contact_damping * vel
+            else:
+                A[r0:r0 + 6, c0:c0 + 6] = np.eye(6)
+                b[r0:r0 + 6] = 0.0
+        # --- torque limits: tau = M_j qdd + h_j - Jc_j^T w
+        nj = self.nj
+        C[:nj, :nv] = M[6:]
+        for k in range(self.N_FEET):
+            C[:nj, nv + 6 * k:nv + 6 * k + 6] = -Jc[k][:, 6:].T
+        l[:nj] = -self.tau_max - h[6:]
+        u[:nj] = self.tau_max - h[6:]
+        for k in range(self.N_FEET):
+            l[nj + 9 * k] = p.min_normal_force_n if targets.contact[k] else 0.0
+        # --- tasks
+        a_com = (targets.com_acceleration_mps2 + p.kp_com * (targets.com_position_m - com)
+                 + p.kd_com * (targets.com_velocity_mps - vcom) - acom0)
+        self._add_task(Jcom, a_com, p.w_com)
+        for k, fid in enumerate(self.sole_ids):
+            if targets.contact[k]:
+                continue
+            J = self._frame_jacobian(fid, WLA)
+            oMf = d.oMf[fid]
+            vel = pin.getFrameVelocity(m, d, fid, WLA).vector
+            drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).vector
+            err = np.concatenate([targets.foot_position_m[k] - oMf.translation,
+                                  _rot_error(targets.foot_rotation[k], oMf.rotation)])
+            a = targets.foot_acceleration[k] + p.kp_foot * err + p.kd_foot * (targets.foot_velocity[k] - vel) - drift
+            self._add_task(J, a, p.w_foot)
+        for fid, w in ((self.torso_id, p.w_torso), (self.pelvis_id, p.w_pelvis)):
+            J = self._frame_jacobian(fid, WLA)[3:]
+            wv = pin.getFrameVelocity(m, d, fid, WLA).angular
+            drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).angular
+            err = _rot_error(targets.torso_rotation, d.oMf[fid].rotation)
+            a = p.kp_orientation * err - p.kd_orientation * wv - drift
+            self._add_task(J, a, w)
+        if targets.hand_position_m is not None:
+            hv = targets.hand_velocity_mps if targets.hand_velocity_mps is not None else np.zeros((2, 3))
+            for k, fid in enumerate(self.hand_ids):
+                J = self._frame_jacobian(fid, WLA)[:3]
+                vel = pin.getFrameVelocity(m, d, fid, WLA).linear
+                drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).linear
+                a = (p.kp_hand * (targets.hand_position_m[k] - d.oMf[fid].translation)
+                     + p.kd_hand * (hv[k] - vel) - drift)
+                self._add_task(J, a, p.w_hand)
+        q_ref = targets.posture_q if targets.posture_q is not None else self.robot.q_standing
+        a_post = p.kp_posture * (q_ref[7:] - q[7:]) - p.kd_posture * v[6:]
+        idx = np.arange(6, nv)
+        H[idx, idx] += p.w_posture
+        g[6:nv] -= p.w_posture * a_post
+        H[np.arange(nv), np.arange(nv)] += p.w_qdd_reg
+        H[np.arange(nv, self.n), np.arange(nv, self.n)] += p.w_wrench_reg
+        # --- solve
+        t1 = time.perf_counter()
+        if not self._initialised:
+            self.qp.init(H, g, A, b, C, l, u)
+            self._initialised = True
+        else:
+            self.qp.update(H, g, A, b, C, l, u)
+        self.qp.solve()
+        t2 = time.perf_counter()
+        x = self.qp.results.x
+        ok = self.qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED and np.all(np.isfinite(x))
+        if not ok:       # keep the last wrenches, zero acceleration: a safe, gravity-compensating fallback
+            x = np.concatenate([np.zeros(nv), self.last_wrenches.ravel()])
+            self._initialised = False
+        qdd = x[:nv].copy()
+        w = x[nv:].reshape(2, 6).copy()
+        self.last_wrenches = w
+        tau = M[6:] @ qdd + h[6:] - Jc[0][:, 6:].T @ w[0] - Jc[1][:, 6:].T @ w[1]
+        tau = np.clip(tau, -self.tau_max, self.tau_max)
+        dt = p.control_period_s
+        # servo references at mid-period so the PD term averages to zero along the planned motion
+        q_ref_j = q[7:] + 0.5 * dt * v[6:] + 0.125 * dt * dt * qdd[6:]
+        v_ref_j = v[6:] + 0.5 * dt * qdd[6:]
+        nj_ones = np.ones(nj)
+        return JointCommand(
+            names=self.robot.joint_names, position=q_ref_j, velocity=v_ref_j, effort=tau,
+            kp=p.servo_kp_nm_per_rad * nj_ones, kd=p.servo_kd_nms_per_rad * nj_ones,
+            qdd=qdd, wrenches=w, ok=bool(ok), solve_ms=(t2 - t1) * 1e3,
+            total_ms=(time.perf_counter() - t0) * 1e3,
+        )

@@ -1,0 +1,302 @@
+"""MuJoCo world without ROS: N humanoids (name prefixes, placement poses), obstacles, joint servos, sensors.
+
+Built with ``mujoco.MjSpec``: each robot's URDF (the same text Pinocchio loads, see
+``coop_control.robot_model``) is parsed into its own spec, reduced to box feet (the only robot
+geoms that collide), given a free joint, one servo actuator per joint, a site and a 6-axis
+force/torque sensor at each wrist, then attached to the world under the prefix ``<name>/``.
+
+Joint servo (applied by MuJoCo at every physics step): ``tau = effort + kp (q* - q) + kd (qd* - qd)``,
+clipped to the joint's effort limit. It is a ``general`` actuator with gain 1 and affine bias
+``-kp q - kd qd``; a command sets ``ctrl = effort + kp q* + kd qd*`` and the bias gains.
+
+Frames and conventions: world z up. Base pose is the floating-base body (pelvis) origin;
+``base_quat_xyzw`` is Pinocchio's/ROS order. ``base_linear_velocity_mps`` is in the world frame,
+``base_angular_velocity_rps`` in the base frame (as MuJoCo's and Pinocchio's free flyers).
+Wrist wrenches are MuJoCo force/torque sensors at the wrist site, in the site frame (the hand frame):
+the force the hand exerts on the wrist is ``-force``... MuJoCo reports the interaction wrench
+between the hand body and its parent, acting on the hand, expressed in the site frame.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from coop_control.robot_model import RobotModel
+
+FLOOR_FRICTION = (1.0, 0.005, 0.0001)
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotPlacement:
+    """A robot to put in the world: unique name (prefix), model and initial base pose on the floor."""
+
+    name: str
+    robot: RobotModel
+    x_m: float = 0.0
+    y_m: float = 0.0
+    yaw_rad: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Obstacle:
+    """A static obstacle: ``cylinder`` (size = (radius, half height)) or ``box`` (size = half extents)."""
+
+    kind: str
+    x_m: float
+    y_m: float
+    size_m: tuple[float, ...]
+    yaw_rad: float = 0.0
+
+
+@dataclasses.dataclass
+class JointCommand:
+    """Per-joint servo command (SI): names in command order, references, feed-forward effort and gains."""
+
+    names: tuple[str, ...]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+
+
+@dataclasses.dataclass
+class RobotState:
+    """Sensor readout of one robot (see the module docstring for frames)."""
+
+    t_s: float
+    joint_names: tuple[str, ...]
+    joint_positions: np.ndarray
+    joint_velocities: np.ndarray
+    base_position_m: np.ndarray
+    base_quat_xyzw: np.ndarray
+    base_linear_velocity_mps: np.ndarray     # world frame
+    base_angular_velocity_rps: np.ndarray    # base frame
+    wrist_force_n: np.ndarray                # (2, 3) left, right, sensor frame
+    wrist_torque_nm: np.ndarray              # (2, 3)
+    foot_contact: np.ndarray                 # (2,) bool, left, right
+    foot_normal_force_n: np.ndarray          # (2,)
+
+    def q_pinocchio(self) -> np.ndarray:
+        """Pinocchio free-flyer configuration (base xyz, quat xyzw, joints)."""
+        return np.concatenate([self.base_position_m, self.base_quat_xyzw, self.joint_positions])
+
+    def v_pinocchio(self) -> np.ndarray:
+        """Pinocchio free-flyer velocity (base linear and angular in the base frame, joints)."""
+        x, y, z, w = self.base_quat_xyzw
+        R = _quat_to_matrix(w, x, y, z)
+        return np.concatenate([R.T @ self.base_linear_velocity_mps, self.base_angular_velocity_rps,
+                               self.joint_velocities])
+
+
+def _quat_to_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def robot_spec(robot: RobotModel) -> mujoco.MjSpec:
+    """The robot alone as an MjSpec: box feet, free joint, servo actuators, wrist sites and F/T sensors."""
+    spec = mujoco.MjSpec.from_string(robot.mujoco_urdf)
+    ankles = set(robot.spec.ankle_frames)
+    for g in list(spec.geoms):
+        if g.contype or g.conaffinity:       # URDF collision geoms: only the feet keep (new) boxes
+            spec.delete(g)
+    box = np.array(robot.foot_box_size_m)
+    for side, ankle in zip(('left', 'right'), robot.spec.ankle_frames, strict=True):
+        body = spec.body(ankle)
+        body.add_geom(name=f'{side}_foot', type=mujoco.mjtGeom.mjGEOM_BOX, size=0.5 * box,
+                      pos=robot.spec.foot_box_centre_m, contype=1, conaffinity=1, condim=3,
+                      friction=FLOOR_FRICTION, rgba=[0.8, 0.3, 0.2, 1.0])
+    assert ankles.issubset({b.name for b in spec.bodies})
+    root = spec.worldbody.first_body()
+    root.add_freejoint(name='root')
+    limits = dict(zip(robot.joint_names, robot.effort_limit_nm, strict=True))
+    for j in spec.joints:
+        if j.name in limits:
+            j.armature = robot.spec.armature_kgm2
+    for name in robot.joint_names:
+        lim = float(limits[name])
+        spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, gainprm=[1.0] + [0.0] * 9,
+                          biastype=mujoco.mjtBias.mjBIAS_AFFINE, biasprm=[0.0] * 10,
+                          forcelimited=1, forcerange=[-lim, lim], ctrllimited=0)
+    for side, hand in zip(('left', 'right'), robot.hand_frames, strict=True):
+        site = spec.body(hand).add_site(name=f'{side}_wrist', size=[0.01, 0.01, 0.01])
+        spec.add_sensor(name=f'{side}_wrist_force', type=mujoco.mjtSensor.mjSENS_FORCE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+        spec.add_sensor(name=f'{side}_wrist_torque', type=mujoco.mjtSensor.mjSENS_TORQUE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+    return spec
+
+
+class SimRobot:
+    """Index bookkeeping of one robot inside the compiled world."""
+
+    def __init__(self, world: World, placement: RobotPlacement):
+        m, p = world.model, f'{placement.name}/'
+        self.name = placement.name
+        self.robot = placement.robot
+        self.joint_names = placement.robot.joint_names
+        jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, p + n) for n in self.joint_names]
+        self.qpos_adr = np.array([m.jnt_qposadr[j] for j in jids])
+        self.qvel_adr = np.array([m.jnt_dofadr[j] for j in jids])
+        root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, p + 'root')
+        self.root_qpos, self.root_qvel = m.jnt_qposadr[root], m.jnt_dofadr[root]
+        self.actuators = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, p + n)
+                                   for n in self.joint_names])
+        self.effort_limit = self.robot.effort_limit_nm.copy()
+        sens = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f'{p}{s}_wrist_{k}')
+                for s in ('left', 'right') for k in ('force', 'torque')]
+        self.sensor_adr = [m.sensor_adr[s] for s in sens]
+        self.foot_geoms = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f'{p}{s}_foot')
+                                    for s in ('left', 'right')])
+        self.hand_bodies = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, p + h)
+                                     for h in self.robot.hand_frames])
+        if min(jids) < 0 or min(self.actuators) < 0 or min(sens) < 0 or min(self.foot_geoms) < 0:
+            raise RuntimeError(f'{self.name}: world is missing joints, actuators, sensors or feet')
+
+
+class World:
+    """A MuJoCo world hosting N robots; control period = ``substeps`` physics steps."""
+
+    def __init__(self, robots: Sequence[RobotPlacement], obstacles: Sequence[Obstacle] = (),
+                 timestep_s: float = 0.002, substeps: int = 5):
+        if len({r.name for r in robots}) != len(robots):
+            raise ValueError('robot names must be unique')
+        self.placements = tuple(robots)
+        self.substeps = substeps
+        self.spec = self._build_spec(robots, obstacles, timestep_s)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.robots = {r.name: SimRobot(self, r) for r in robots}
+        self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, 'floor')
+        self._wrench = np.zeros(6)
+        self.reset()
+
+    @property
+    def timestep_s(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def control_period_s(self) -> float:
+        return self.timestep_s * self.substeps
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    @staticmethod
+    def _build_spec(robots: Sequence[RobotPlacement], obstacles: Sequence[Obstacle],
+                    timestep_s: float) -> mujoco.MjSpec:
+        spec = mujoco.MjSpec()
+        spec.modelname = 'coop_world'
+        spec.option.timestep = timestep_s
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        spec.worldbody.add_geom(name='floor', type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1],
+                                contype=1, conaffinity=1, friction=FLOOR_FRICTION, rgba=[0.9, 0.9, 0.9, 1])
+        spec.worldbody.add_light(pos=[0, 0, 5], dir=[0, 0, -1])
+        for k, ob in enumerate(obstacles):
+            quat = [math.cos(ob.yaw_rad / 2), 0, 0, math.sin(ob.yaw_rad / 2)]
+            if ob.kind == 'cylinder':
+                r, hh = ob.size_m
+                spec.worldbody.add_geom(name=f'obstacle{k}', type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                        size=[r, hh, 0], pos=[ob.x_m, ob.y_m, hh], quat=quat)
+            elif ob.kind == 'box':
+                spec.worldbody.add_geom(name=f'obstacle{k}', type=mujoco.mjtGeom.mjGEOM_BOX,
+                                        size=list(ob.size_m), pos=[ob.x_m, ob.y_m, ob.size_m[2]], quat=quat)
+            else:
+                raise ValueError(f'obstacle {k}: unknown kind {ob.kind!r}')
+        for r in robots:
+            frame = spec.worldbody.add_frame(pos=[r.x_m, r.y_m, 0.0],
+                                             quat=[math.cos(r.yaw_rad / 2), 0, 0, math.sin(r.yaw_rad / 2)])
+            spec.attach(robot_spec(r.robot), prefix=f'{r.name}/', frame=frame)
+        return spec
+
+    def reset(self) -> None:
+        """Every robot in its standing posture at its placement, at rest, zero commands."""
+        mujoco.mj_resetData(self.model, self.data)
+        for pl in self.placements:
+            self.set_configuration(pl.name, self.initial_q(pl.name))
+        mujoco.mj_forward(self.model, self.data)
+
+    def initial_q(self, name: str) -> np.ndarray:
+        """Pinocchio configuration of a robot's standing posture at its placement (world frame)."""
+        pl = next(p for p in self.placements if p.name == name)
+        q = pl.robot.q_standing.copy()
+        c, s = math.cos(pl.yaw_rad), math.sin(pl.yaw_rad)
+        q[0:2] = [pl.x_m + c * q[0] - s * q[1], pl.y_m + s * q[0] + c * q[1]]
+        x, y, z, w = q[3:7]     # rotate the base quaternion by yaw
+        qz = (math.sin(pl.yaw_rad / 2), math.cos(pl.yaw_rad / 2))
+        q[3:7] = [qz[1] * x - qz[0] * y, qz[1] * y + qz[0] * x, qz[1] * z + qz[0] * w, qz[1] * w - qz[0] * z]
+        return q
+
+    def set_configuration(self, name: str, q: np.ndarray, v: np.ndarray | None = None) -> None:
+        """Set a robot's state from Pinocchio (q, v)."""
+        r, d = self.robots[name], self.data
+        d.qpos[r.root_qpos:r.root_qpos + 3] = q[0:3]
+        d.qpos[r.root_qpos + 3:r.root_qpos + 7] = [q[6], q[3], q[4], q[5]]
+        d.qpos[r.qpos_adr] = q[7:]
+        d.qvel[r.root_qvel:r.root_qvel + 6] = 0.0
+        d.qvel[r.qvel_adr] = 0.0
+        if v is not None:
+            R = _quat_to_matrix(q[6], q[3], q[4], q[5])
+            d.qvel[r.root_qvel:r.root_qvel + 3] = R @ v[0:3]
+            d.qvel[r.root_qvel + 3:r.root_qvel + 6] = v[3:6]
+            d.qvel[r.qvel_adr] = v[6:]
+
+    def apply_command(self, name: str, cmd: JointCommand) -> None:
+        """Load a joint command into the robot's servos (held until the next command)."""
+        r, m = self.robots[name], self.model
+        if cmd.names != r.joint_names:
+            order = {n: i for i, n in enumerate(cmd.names)}
+            idx = np.array([order[n] for n in r.joint_names])
+            cmd = JointCommand(r.joint_names, cmd.position[idx], cmd.velocity[idx], cmd.effort[idx],
+                               cmd.kp[idx], cmd.kd[idx])
+        m.actuator_biasprm[r.actuators, 1] = -cmd.kp
+        m.actuator_biasprm[r.actuators, 2] = -cmd.kd
+        self.data.ctrl[r.actuators] = cmd.effort + cmd.kp * cmd.position + cmd.kd * cmd.velocity
+
+    def set_wrist_wrench(self, name: str, side: int, force_world_n: np.ndarray,
+                         torque_world_nm: np.ndarray | None = None) -> None:
+        """A constant external wrench (world frame) on a hand body, e.g. to emulate holding a load."""
+        b = self.robots[name].hand_bodies[side]
+        self.data.xfrc_applied[b, :3] = force_world_n
+        self.data.xfrc_applied[b, 3:] = 0.0 if torque_world_nm is None else torque_world_nm
+
+    def step(self) -> None:
+        """One control period: ``substeps`` physics steps with the servos applied at each."""
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+
+    def state(self, name: str) -> RobotState:
+        r, d = self.robots[name], self.data
+        qw = d.qpos[r.root_qpos + 3:r.root_qpos + 7]
+        sd = d.sensordata
+        contact, normal = np.zeros(2, dtype=bool), np.zeros(2)
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for k in range(2):
+                if r.foot_geoms[k] in (c.geom1, c.geom2):
+                    mujoco.mj_contactForce(self.model, d, i, f6)
+                    normal[k] += f6[0]
+        contact[:] = normal > 1.0
+        return RobotState(
+            t_s=float(d.time), joint_names=r.joint_names,
+            joint_positions=d.qpos[r.qpos_adr].copy(), joint_velocities=d.qvel[r.qvel_adr].copy(),
+            base_position_m=d.qpos[r.root_qpos:r.root_qpos + 3].copy(),
+            base_quat_xyzw=np.array([qw[1], qw[2], qw[3], qw[0]]),
+            base_linear_velocity_mps=d.qvel[r.root_qvel:r.root_qvel + 3].copy(),
+            base_angular_velocity_rps=d.qvel[r.root_qvel + 3:r.root_qvel + 6].copy(),
+            wrist_force_n=np.array([sd[r.sensor_adr[0]:r.sensor_adr[0] + 3], sd[r.sensor_adr[2]:r.sensor_adr[2] + 3]]),
+            wrist_torque_nm=np.array([sd[r.sensor_adr[1]:r.sensor_adr[1] + 3],
+                                      sd[r.sensor_adr[3]:r.sensor_adr[3] + 3]]),
+            foot_contact=contact, foot_normal_force_n=normal,
+        )
