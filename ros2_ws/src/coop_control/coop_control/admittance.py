@@ -1,0 +1,125 @@
+"""Hand admittance controller (paper Sect. IV).
+
+Per hand ``i``, in the local frame F:  ``M r'' + C r' + K (r - r_bar) = R_F^T (f - f_bar)``  with
+diagonal M, C, K, ``f`` the force the object applies on the hand (world frame), and the rest force
+``f_bar = (0, 0, f_bar_z / 2)``, where ``f_bar_z`` is the nominal vertical force on both hands of
+this robot (half the object's weight, negative: the object hangs on the hands), i.e. a quarter of
+the object's weight per hand.
+
+Each axis is a mass-spring-damper discretised **exactly** for a force held over the period
+(zero-order hold, matrix exponential): stable for any positive M, C, K and any timestep. A safety
+bound clamps the displacement ``r - r_bar`` to ``+-max_displacement_m`` per axis and zeroes the
+velocity component pushing further out.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.linalg
+
+from coop_control.local_frame import LocalFrame
+from coop_control.params import Params, require_non_negative, require_positive
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class AdmittanceParams(Params):
+    """Diagonal M (kg), C (N s/m), K (N/m) per axis of F, and the displacement bound (m per axis).
+
+    Defaults: the paper's follower (K = 20, 20, 100; C = 50, 50, 150; M = 5, 5, 5).
+    """
+
+    mass_kg: Vec3 = (5.0, 5.0, 5.0)
+    damping_nspm: Vec3 = (50.0, 50.0, 150.0)
+    stiffness_npm: Vec3 = (20.0, 20.0, 100.0)
+    max_displacement_m: Vec3 = (0.15, 0.15, 0.15)
+
+    def validate(self) -> None:
+        require_positive(self, 'mass_kg', 'max_displacement_m')
+        require_non_negative(self, 'damping_nspm', 'stiffness_npm')
+
+
+FOLLOWER_ADMITTANCE = AdmittanceParams()
+LEADER_ADMITTANCE = AdmittanceParams(damping_nspm=(200.0, 200.0, 200.0), stiffness_npm=(500.0, 500.0, 500.0))
+
+
+def nominal_vertical_force(object_mass_kg: float, gravity_mps2: float = 9.81) -> float:
+    """``f_bar_z`` of one robot: half the object's weight, pointing down (N, negative)."""
+    return -0.5 * object_mass_kg * gravity_mps2
+
+
+def zoh_matrices(mass_kg: float, damping_nspm: float, stiffness_npm: float,
+                 timestep_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of ``m e'' + c e' + k e = u``, state (e, e'): returns (A_d 2x2, B_d 2)."""
+    a = np.array([[0.0, 1.0], [-stiffness_npm / mass_kg, -damping_nspm / mass_kg]])
+    b = np.array([0.0, 1.0 / mass_kg])
+    aug = np.zeros((3, 3))
+    aug[:2, :2] = a
+    aug[:2, 2] = b
+    phi = scipy.linalg.expm(aug * timestep_s)
+    return phi[:2, :2].copy(), phi[:2, 2].copy()
+
+
+class HandAdmittance:
+    """One hand's admittance, state ``r`` and ``r_dot`` in F (see module doc).
+
+    ``nominal_vertical_force_n`` is ``f_bar_z`` (both hands of this robot, negative when carrying);
+    the per-hand rest force is ``(0, 0, f_bar_z / 2)`` unless :meth:`step` is given one.
+    """
+
+    def __init__(self, params: AdmittanceParams, timestep_s: float, r_ref_local3: np.ndarray,
+                 nominal_vertical_force_n: float = 0.0):
+        params.validate()
+        if not timestep_s > 0:
+            raise ValueError(f'timestep_s must be positive, got {timestep_s!r}')
+        self.params = params
+        self.timestep_s = float(timestep_s)
+        self.f_ref_world3 = np.array([0.0, 0.0, 0.5 * nominal_vertical_force_n])
+        self._m = np.array(params.mass_kg)
+        self._c = np.array(params.damping_nspm)
+        self._k = np.array(params.stiffness_npm)
+        self._bound = np.array(params.max_displacement_m)
+        mats = [zoh_matrices(m, c, k, self.timestep_s) for m, c, k in zip(self._m, self._c, self._k, strict=True)]
+        self.a_d = np.stack([m[0] for m in mats])      # (3, 2, 2) per axis
+        self.b_d = np.stack([m[1] for m in mats])      # (3, 2)
+        self.r_ref = np.asarray(r_ref_local3, dtype=float).reshape(3).copy()
+        self.clamped = np.zeros(3, dtype=bool)
+        self.reset()
+
+    def reset(self, r_local3: np.ndarray | None = None) -> None:
+        """Back to rest at ``r_ref`` (or at ``r_local3``), zero velocity."""
+        self.r = self.r_ref.copy() if r_local3 is None else np.asarray(r_local3, dtype=float).reshape(3).copy()
+        self.r_dot = np.zeros(3)
+        self.r_ddot = np.zeros(3)
+        self.clamped[:] = False
+
+    def set_reference(self, r_ref_local3: np.ndarray) -> None:
+        """Move the rest position (e.g. a lift profile); the hand state is kept and converges to it."""
+        self.r_ref = np.asarray(r_ref_local3, dtype=float).reshape(3).copy()
+
+    def step(self, force_world3: np.ndarray, frame: LocalFrame,
+             f_ref_world3: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Advance one period with the measured (filtered) hand force; returns copies of (r, r_dot) in F."""
+        f_ref = self.f_ref_world3 if f_ref_world3 is None else np.asarray(f_ref_world3, dtype=float)
+        u = frame.vector_to_local(np.asarray(force_world3, dtype=float) - f_ref)    # R_F^T (f - f_bar)
+        e = self.r - self.r_ref
+        e_new = self.a_d[:, 0, 0] * e + self.a_d[:, 0, 1] * self.r_dot + self.b_d[:, 0] * u
+        v_new = self.a_d[:, 1, 0] * e + self.a_d[:, 1, 1] * self.r_dot + self.b_d[:, 1] * u
+        over = np.abs(e_new) > self._bound
+        e_new = np.clip(e_new, -self._bound, self._bound)
+        v_new = np.where(over & (v_new * e_new > 0.0), 0.0, v_new)
+        self.clamped = over
+        self.r = self.r_ref + e_new
+        self.r_dot = v_new
+        self.r_ddot = (u - self._c * v_new - self._k * e_new) / self._m
+        self.r_ddot = np.where(over & (self.r_ddot * e_new > 0.0), 0.0, self.r_ddot)
+        return self.r.copy(), self.r_dot.copy()
+
+    def steady_state_displacement(self, force_world3: np.ndarray, frame: LocalFrame,
+                                  f_ref_world3: np.ndarray | None = None) -> np.ndarray:
+        """``K^-1 R_F^T (f - f_bar)`` (unbounded), the rest displacement under a constant force."""
+        f_ref = self.f_ref_world3 if f_ref_world3 is None else np.asarray(f_ref_world3, dtype=float)
+        return frame.vector_to_local(np.asarray(force_world3, dtype=float) - f_ref) / self._k

@@ -1,0 +1,72 @@
+"""The robot's local frame F (paper Sect. IV).
+
+Origin at the midpoint of the ground projections of the two feet (the projection exists while a foot
+swings), orientation that of the current support foot (yaw only). Hand positions ``r_i`` and their
+references ``r_bar_i`` are expressed in F; its origin lies on the ground (z = 0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class LocalFrame:
+    """Frame F: ``origin_xy`` (m, world, on the ground) and ``yaw`` (rad)."""
+
+    origin_xy: np.ndarray
+    yaw: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'origin_xy', np.asarray(self.origin_xy, dtype=float).reshape(2).copy())
+        object.__setattr__(self, 'yaw', float(self.yaw))
+
+    @property
+    def origin3(self) -> np.ndarray:
+        return np.array([self.origin_xy[0], self.origin_xy[1], 0.0])
+
+    def rotation2(self) -> np.ndarray:
+        """R_F restricted to the ground plane (2x2)."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s], [s, c]])
+
+    def rotation3(self) -> np.ndarray:
+        """R_F (3x3, rotation about z by ``yaw``)."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def to_local(self, p_world3: np.ndarray) -> np.ndarray:
+        """Point, world -> F: ``R_F^T (p - o)``. Accepts (3,) or (n, 3)."""
+        p = np.asarray(p_world3, dtype=float)
+        return (p - self.origin3) @ self.rotation3()
+
+    def to_world(self, r_local3: np.ndarray) -> np.ndarray:
+        """Point, F -> world: ``o + R_F r``. Accepts (3,) or (n, 3)."""
+        r = np.asarray(r_local3, dtype=float)
+        return r @ self.rotation3().T + self.origin3
+
+    def vector_to_local(self, v3: np.ndarray) -> np.ndarray:
+        """Free vector (force, velocity), world -> F: ``R_F^T v``."""
+        return np.asarray(v3, dtype=float) @ self.rotation3()
+
+    def vector_to_world(self, v3: np.ndarray) -> np.ndarray:
+        """Free vector, F -> world: ``R_F v``."""
+        return np.asarray(v3, dtype=float) @ self.rotation3().T
+
+    def point_xy_to_local(self, p_world_xy: np.ndarray) -> np.ndarray:
+        """Ground point, world -> F (2D)."""
+        return (np.asarray(p_world_xy, dtype=float) - self.origin_xy) @ self.rotation2()
+
+    def point_xy_to_world(self, r_local_xy: np.ndarray) -> np.ndarray:
+        """Ground point, F -> world (2D)."""
+        return np.asarray(r_local_xy, dtype=float) @ self.rotation2().T + self.origin_xy
+
+
+def local_frame(left_xy: np.ndarray, right_xy: np.ndarray, support_yaw: float) -> LocalFrame:
+    """F from the feet's ground projections (sole centres, world) and the support foot's yaw."""
+    left = np.asarray(left_xy, dtype=float)[:2]
+    right = np.asarray(right_xy, dtype=float)[:2]
+    return LocalFrame(0.5 * (left + right), support_yaw)
