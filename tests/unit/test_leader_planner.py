@@ -1,0 +1,118 @@
+"""Leader footstep planner: v T_step per step, integrated yaw, kinematic limits, timeline and freeze."""
+
+import math
+
+import numpy as np
+import pytest
+
+from coop_control.footstep import Foot, Footstep, GaitParams, rotation_2d, wrap_angle
+from coop_control.leader_planner import (
+    LeaderFootstepPlanner,
+    LeaderPlannerParams,
+    initial_plan,
+    rigid_point_velocity,
+    swing_progress,
+)
+from coop_control.params import ParameterError
+
+GAIT = GaitParams()
+
+
+def _standing(yaw: float = 0.0, centre=(0.0, 0.0)):
+    c = np.asarray(centre, dtype=float)
+    off = rotation_2d(yaw) @ np.array([0.0, 0.5 * GAIT.step_width_m])
+    left = Footstep(*(c + off), yaw, Foot.LEFT, 0.0, GAIT.step_duration_s)
+    right = Footstep(*(c - off), yaw, Foot.RIGHT, 0.0, GAIT.step_duration_s)
+    return initial_plan(left, right, 0.0, GAIT)
+
+
+def _executed_supports(planner, velocity, seconds, yaw=0.0):
+    """Replan every 10 ms along the timeline; return every support step that became steps[0]."""
+    plan = _standing(yaw)
+    supports = [plan.steps[0]]
+    for k in range(int(seconds / 0.01)):
+        plan = planner.plan(k * 0.01, plan, velocity)
+        assert len(plan.steps) == GAIT.planned_steps + 1
+        for a, b in zip(plan.steps, plan.steps[1:], strict=False):
+            assert b.t_start_s == pytest.approx(a.t_end_s)
+            assert b.foot is a.foot.other
+        if plan.steps[0] != supports[-1]:
+            assert plan.previous == supports[-1]          # timeline: previous = old steps[0]
+            supports.append(plan.steps[0])
+    return supports
+
+
+def _check_limits(steps, params):
+    for a, b in zip(steps, steps[1:], strict=False):
+        local = rotation_2d(a.theta).T @ (b.position - a.position)
+        nominal = np.array([0.0, b.foot.lateral_sign * GAIT.step_width_m])
+        assert np.all(np.abs(local - nominal) <= 0.5 * np.array(params.step_region_m) + 1e-9)
+        assert abs(wrap_angle(b.theta - a.theta)) <= params.max_step_rotation_rad + 1e-9
+
+
+@pytest.mark.parametrize('yaw, velocity', [(0.0, (0.1, 0.0)), (math.pi, (0.1, 0.0)), (0.4, (0.05, 0.04))])
+def test_constant_velocity_gives_v_t_step_per_step(yaw, velocity):
+    planner = LeaderFootstepPlanner(LeaderPlannerParams(), GAIT)
+    v = np.array([*velocity, 0.0])
+    supports = _executed_supports(planner, v, 8.0, yaw)
+    assert len(supports) >= 12
+    pos = np.array([s.position for s in supports[2:]])
+    pos = pos[len(pos) % 2 == 0:]           # odd count: first and last are the same foot
+    mean_step = (pos[-1] - pos[0]) / (len(pos) - 1)
+    np.testing.assert_allclose(mean_step, v[:2] * GAIT.step_duration_s, atol=2e-3)
+    # one plan: the future steps advance by v T_step as well
+    plan = planner.plan(0.0, _standing(yaw), v)
+    fut = np.array([s.position for s in plan.steps[2:]])
+    np.testing.assert_allclose(np.diff(fut[::2], axis=0) / 2, np.tile(v[:2] * GAIT.step_duration_s, (4, 1)),
+                               atol=1e-9)
+
+
+def test_orientations_integrate_yaw_rate():
+    planner = LeaderFootstepPlanner(LeaderPlannerParams(), GAIT)
+    plan = planner.plan(0.0, _standing(), np.array([0.1, 0.0, 0.2]))
+    thetas = np.array([s.theta for s in plan.steps])
+    np.testing.assert_allclose(np.diff(thetas), 0.2 * GAIT.step_duration_s, atol=1e-12)
+    # the path curves: the velocity rotates with the yaw over the horizon
+    assert plan.steps[-1].y > 0.05
+
+
+def test_excessive_commands_respect_kinematic_limits():
+    params = LeaderPlannerParams()
+    planner = LeaderFootstepPlanner(params, GAIT)
+    for v in ([2.0, 1.0, 3.0], [-2.0, -1.0, -3.0], [0.0, 0.5, 0.0]):
+        supports = _executed_supports(planner, np.array(v), 3.0)
+        plan = planner.plan(3.0, _standing(), np.array(v))
+        _check_limits(plan.steps, params)
+        _check_limits(supports, params)
+
+
+def test_zero_velocity_steps_in_place():
+    planner = LeaderFootstepPlanner(LeaderPlannerParams(), GAIT)
+    plan = planner.plan(0.0, _standing(), np.zeros(3))
+    for s in plan.steps:
+        assert s.x == pytest.approx(0.0) and s.y == pytest.approx(s.foot.lateral_sign * 0.1)
+
+
+def test_swinging_step_is_frozen_past_the_fraction():
+    params = LeaderPlannerParams(freeze_swing_fraction=0.3)
+    planner = LeaderFootstepPlanner(params, GAIT)
+    plan = planner.plan(0.0, _standing(), np.array([0.1, 0.0, 0.0]))
+    early = planner.plan(0.25, plan, np.array([0.3, 0.0, 0.0]))       # swing 12 % through: may move
+    assert early.steps[1] != plan.steps[1]
+    assert swing_progress(plan, 0.4, GAIT.double_support_s) == pytest.approx(0.5)
+    late = planner.plan(0.4, plan, np.array([0.3, 0.0, 0.0]))         # 50 % through: frozen
+    assert late.steps[1] == plan.steps[1]
+    assert late.steps[2] != plan.steps[2]
+
+
+def test_rigid_point_velocity():
+    # object at (1, 0) yawed 90 deg, moving along its x (world +y) and turning at 0.5 rad/s
+    v = rigid_point_velocity(np.array([1.0, 0.0]), math.pi / 2, np.array([0.1, 0.0, 0.5]), np.array([0.0, 0.0]))
+    np.testing.assert_allclose(v, [0.0, 0.1 - 0.5, 0.5], atol=1e-12)
+
+
+def test_params():
+    with pytest.raises(ParameterError, match='^freeze_swing_fraction'):
+        LeaderPlannerParams.from_dict({'freeze_swing_fraction': 1.5})
+    with pytest.raises(ParameterError, match='^step_region_m'):
+        LeaderPlannerParams.from_dict({'step_region_m': [0.4, -0.1]})
