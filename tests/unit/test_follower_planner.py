@@ -139,7 +139,7 @@ def test_integral_keeps_a_steady_gait_after_the_error_vanishes():
     steps = _local_steps(plan)
     assert all(s[0] == pytest.approx(planner.delta_p[0]) for s in steps)
     # anti-windup: the integral term stays within its bound
-    for _ in range(10000):
+    for _ in range(3000):                               # 30 s at 0.15 m: far past the bound
         planner.update(0.0, _standing(), REF_L + 3 * pulled, REF_R + 3 * pulled, REF_L, REF_R, FRAME, 0.01)
     assert planner.pid.ki[0] * planner.pid.integral[0] == pytest.approx(0.2)
 

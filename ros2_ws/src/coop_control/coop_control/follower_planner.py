@@ -136,7 +136,7 @@ class HandErrorPid:
 class _FootstepNlp:
     """The obstacle-aware footstep problem, built once (F steps, N obstacle slots)."""
 
-    def __init__(self, steps: int, slots: int, max_iter: int, tol: float):
+    def __init__(self, steps: int, slots: int, max_iter: int, tol: float, warm_multipliers: bool = True):
         self.steps, self.slots = steps, slots
         x = ca.SX.sym('p', 2 * steps)
         p0 = ca.SX.sym('p0', 2)
@@ -159,6 +159,10 @@ class _FootstepNlp:
             prev = pj
         opts = {'ipopt.print_level': 0, 'print_time': False, 'ipopt.sb': 'yes', 'ipopt.max_iter': max_iter,
                 'ipopt.tol': tol, 'ipopt.acceptable_tol': 1e-4, 'ipopt.mu_strategy': 'adaptive'}
+        if warm_multipliers:
+            opts.update({'ipopt.warm_start_init_point': 'yes', 'ipopt.warm_start_bound_push': 1e-6,
+                         'ipopt.warm_start_mult_bound_push': 1e-6, 'ipopt.warm_start_slack_bound_push': 1e-6,
+                         'ipopt.mu_init': 1e-4})
         self.solver = ca.nlpsol('footsteps', 'ipopt',
                                 {'x': x, 'p': ca.vertcat(p0, rot, targets, obs), 'f': cost,
                                  'g': ca.vertcat(*kin, *circles)}, opts)
@@ -180,6 +184,8 @@ class FollowerFootstepPlanner:
         self.last_status = 'init'
         self.last_used_nlp = False
         self.failures = 0
+        self.last_iterations = 0
+        self._warm: tuple[float, tuple[int, ...], np.ndarray, np.ndarray] | None = None
         t0 = time.perf_counter()
         self._nlp = _FootstepNlp(gait.planned_steps, params.obstacle_slots, params.ipopt_max_iter, params.ipopt_tol)
         self.build_ms = 1e3 * (time.perf_counter() - t0)
@@ -311,8 +317,24 @@ class FollowerFootstepPlanner:
         if keep == 2:
             lbx[:2] = ubx[:2] = shifted.steps[1].position
             guess[0] = shifted.steps[1].position
-        sol = self._nlp.solver(x0=guess.ravel(), p=p, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
+        key = tuple(int(i) for i in order)
+        lam_g, lam_x = np.zeros(lbg.size), np.zeros(lbx.size)
+        if self._warm is not None and self._warm[1] == key:
+            shift = int(round((s0.t_start_s - self._warm[0]) / self.gait.step_duration_s))
+            if 0 <= shift < n:
+                kin_prev, circ_prev = self._warm[2][:2 * n].reshape(n, 2), self._warm[2][2 * n:].reshape(n, slots)
+                kin, circ = np.zeros((n, 2)), np.zeros((n, slots))
+                kin[:n - shift], circ[:n - shift] = kin_prev[shift:], circ_prev[shift:]
+                lam_g = np.concatenate([kin.ravel(), circ.ravel()])
+                lam_x[:2 * (n - shift)] = self._warm[3][2 * shift:]
+        sol = self._nlp.solver(x0=guess.ravel(), p=p, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx, lam_g0=lam_g, lam_x0=lam_x)
         stats = self._nlp.solver.stats()
+        self.last_iterations = int(stats.get('iter_count', -1))
+        if stats.get('success', False):
+            self._warm = (s0.t_start_s, key, np.asarray(sol['lam_g'], dtype=float).ravel(),
+                          np.asarray(sol['lam_x'], dtype=float).ravel())
+        else:
+            self._warm = None
         status = str(stats.get('return_status', 'unknown'))
         x = np.asarray(sol['x'], dtype=float).reshape(n, 2)
         g = np.asarray(sol['g'], dtype=float).ravel()
