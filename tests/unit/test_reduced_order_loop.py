@@ -62,7 +62,8 @@ def _object_speed(t_s: float) -> float:
     return [v for t0, v in PROFILE if t_s >= t0][-1]
 
 
-def run(seconds: float = 30.0) -> dict:
+def run(seconds: float = 30.0, twist_of_t=None) -> dict:
+    """Simulate; ``twist_of_t(t) -> (vx, vy, yaw_rate)`` object twist (default: the scenario-1 profile)."""
     leader, follower = Walker((1.0 + 2 * 0.25, 0.0), math.pi), Walker((0.0, 0.0), 0.0)
     leader_planner = LeaderFootstepPlanner(LeaderPlannerParams(), GAIT)
     follower_planner = FollowerFootstepPlanner(FollowerPlannerParams(), GAIT)
@@ -70,7 +71,8 @@ def run(seconds: float = 30.0) -> dict:
     hands_l = [HandAdmittance(LEADER_ADMITTANCE, DT, r, f_bar_z) for r in (R_REF_L, R_REF_R)]
     hands_f = [HandAdmittance(FOLLOWER_ADMITTANCE, DT, r, f_bar_z) for r in (R_REF_L, R_REF_R)]
     weight = np.array([0.0, 0.0, 0.5 * f_bar_z])
-    log = {'t': [], 'follower_x': [], 'leader_x': [], 'displacement': [], 'clamped': 0}
+    log = {'t': [], 'follower_x': [], 'leader_x': [], 'displacement': [], 'clamped': 0, 'object_yaw': [],
+           'follower_yaw': []}
     for k in range(int(seconds / DT)):
         t = k * DT
         frame_l, frame_f = leader.frame(t), follower.frame(t)
@@ -90,7 +92,7 @@ def run(seconds: float = 30.0) -> dict:
             h.step(f, frame_f)
             log['clamped'] += int(np.any(h.clamped))
         # planners
-        twist = np.array([_object_speed(t), 0.0, 0.0])
+        twist = np.array([_object_speed(t), 0.0, 0.0]) if twist_of_t is None else np.asarray(twist_of_t(t))
         v_leader = rigid_point_velocity(centre, yaw, twist, frame_l.origin_xy)
         leader.plan = leader_planner.plan(t, leader.plan, v_leader)
         follower.plan = follower_planner.update(t, follower.plan, hands_f[0].r, hands_f[1].r, R_REF_L, R_REF_R,
@@ -100,6 +102,8 @@ def run(seconds: float = 30.0) -> dict:
         log['t'].append(t + DT)
         log['follower_x'].append(follower.frame(t + DT).origin_xy[0])
         log['leader_x'].append(leader.frame(t + DT).origin_xy[0])
+        log['object_yaw'].append(yaw)
+        log['follower_yaw'].append(follower.plan.steps[0].theta)
         log['displacement'].append(max(float(np.max(np.abs(h.r - h.r_ref))) for h in hands_f))
     log['failures'] = follower_planner.failures
     return {key: np.asarray(v) if isinstance(v, list) else v for key, v in log.items()}
@@ -123,3 +127,12 @@ def test_follower_tracks_the_leader_speed_changes():
     assert np.max(log['displacement']) < 0.15
     gap = log['leader_x'] - log['follower_x']
     assert np.all(np.abs(gap - 1.5) < 0.15)
+
+
+def test_follower_turns_with_the_object():
+    """A curve (0.08 m/s, 0.06 rad/s after 3 s): the transportation axis makes the follower's feet turn along."""
+    log = run(15.0, lambda t: (0.08, 0.0, 0.06 if t > 3.0 else 0.0))
+    assert log['failures'] == 0 and log['clamped'] == 0
+    assert log['object_yaw'][-1] > 0.6
+    lag = log['object_yaw'][-300:] - log['follower_yaw'][-300:]
+    assert np.all(np.abs(lag) < 0.1), lag
