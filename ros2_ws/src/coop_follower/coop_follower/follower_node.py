@@ -1,23 +1,83 @@
-"""follower_node: Follower agent: wrist forces -> admittance -> reactive footsteps -> IS-MPC -> WBC.
+"""follower_node: the follower agent (Sect. V): wrist forces -> admittance -> reactive footsteps -> IS-MPC -> WBC.
 
-Not implemented yet (issue #5): this entry point only parses its arguments.
+It reads nothing but ``/follower/*`` sensors and ``/clock``: no task, no scenario, no object pose.
+Its own parameters (admittance gains, the obstacles of its own map) come from a YAML file of
+its own (``--params``), never from the leader's scenario.
+
+YAML (all keys optional)::
+
+    admittance: {stiffness_npm: [20, 20, 100], damping_nspm: [50, 50, 150], mass_kg: [5, 5, 5]}
+    planner: {kp: [1.0, 1.2], ...}            # FollowerPlannerParams
+    obstacles: [{x: 2.0, y: -0.6, radius_m: 0.15}]
 """
 
+from __future__ import annotations
+
 import argparse
+import pathlib
 import sys
+
+import yaml
 
 
 def build_parser() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(
+    p = argparse.ArgumentParser(
         prog='follower_node',
         description='Follower agent: wrist forces -> admittance -> reactive footsteps -> IS-MPC -> WBC.',
     )
+    p.add_argument('--params', type=pathlib.Path, default=None, help="the follower's own YAML parameters")
+    p.add_argument('--robot', default='g1', help='robot model (default g1)')
+    p.add_argument('--namespace', default='follower', help='ROS namespace (default follower)')
+    return p
+
+
+def load_follower_params(path: pathlib.Path | None):
+    """(AdmittanceParams, FollowerPlannerParams, obstacles) from the follower's own YAML."""
+    from coop_control.admittance import AdmittanceParams
+    from coop_control.follower_planner import FollowerPlannerParams, Obstacle
+    from coop_control.params import ParameterError
+
+    data = {}
+    if path is not None:
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except FileNotFoundError:
+            raise ParameterError('', f'{path}: no such file') from None
+    unknown = set(data) - {'admittance', 'planner', 'obstacles'}
+    if unknown:
+        raise ParameterError(sorted(unknown)[0], 'unknown key (known keys: admittance, planner, obstacles)')
+    admittance = AdmittanceParams.from_dict(data.get('admittance'), prefix='admittance')
+    planner = FollowerPlannerParams.from_dict(data.get('planner'), prefix='planner')
+    obstacles = []
+    for i, o in enumerate(data.get('obstacles') or []):
+        try:
+            obstacles.append(Obstacle(float(o['x']), float(o['y']), float(o['radius_m'])))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ParameterError(f'obstacles[{i}]', f'expected {{x, y, radius_m}}, got {o!r} ({exc})') from None
+    return admittance, planner, obstacles
 
 
 def main(argv=None) -> int:
-    build_parser().parse_args(argv)
-    print('follower_node: not implemented yet (issue #5)', file=sys.stderr)
-    return 1
+    args = build_parser().parse_args(argv)
+    from coop_control.params import ParameterError
+
+    try:
+        admittance, planner, obstacles = load_follower_params(args.params)
+    except ParameterError as exc:
+        print(f'follower_node: {exc}', file=sys.stderr)
+        return 2
+    import rclpy
+
+    from coop_control.robot_model import load_robot
+    from coop_control.roles import FollowerRole
+    from coop_ros.agent_node import AgentNode, spin_agent
+
+    rclpy.init()
+    robot = load_robot(args.robot)
+    role = FollowerRole(robot, admittance=admittance, planner=planner, obstacles=obstacles)
+    node = AgentNode('follower', args.namespace, role, robot.joint_names)
+    node.get_logger().info(f'follower ready ({robot.name}, {len(obstacles)} obstacles in its own map)')
+    return spin_agent(node)
 
 
 if __name__ == '__main__':

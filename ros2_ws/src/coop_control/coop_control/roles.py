@@ -1,0 +1,244 @@
+"""The two roles of the paper (Fig. 2) on top of :class:`coop_control.agent.Agent`. No ROS.
+
+Both roles run the same tick: gate the sensors, turn the wrist readings into the force the object
+applies on each hand (world frame), low-pass filter it (3.18 Hz), run the hand admittance in the
+local frame F (Sect. IV), plan footsteps, and hand the admittance positions to the agent's IS-MPC
++ whole-body QP. They differ only in what drives the footstep planner:
+
+* :class:`LeaderRole`: the task, a desired object twist (object frame), turned into the velocity of
+  the leader's stance centre carried rigidly with the object; stiff admittance.
+* :class:`FollowerRole`: nothing but its own hands: the reactive planner of Sect. V on the
+  admittance displacement; compliant admittance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from coop_control.admittance import FOLLOWER_ADMITTANCE, LEADER_ADMITTANCE, AdmittanceParams, HandAdmittance
+from coop_control.agent import Agent, AgentParams, SensorData, TickOutput
+from coop_control.filters import LowPassFilter
+from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
+from coop_control.footstep import Foot, FootstepPlan, GaitParams
+from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams, rigid_point_velocity
+from coop_control.local_frame import LocalFrame, local_frame
+from coop_control.params import Params, require_positive
+from coop_control.robot_model import RobotModel
+from coop_control.sensors import InputGate, InputGateParams
+
+GRAVITY_MPS2 = 9.81
+
+
+@dataclasses.dataclass(frozen=True)
+class RoleParams(Params):
+    """Settings shared by both roles."""
+
+    control_period_s: float = 0.01
+    force_cutoff_hz: float = 3.18
+    settle_s: float = 1.0            # stand still this long, measuring the nominal hand force, then walk
+    walk: bool = True
+
+    def validate(self) -> None:
+        require_positive(self, 'control_period_s', 'force_cutoff_hz')
+        if self.settle_s < 0:
+            from coop_control.params import ParameterError
+
+            raise ParameterError('settle_s', 'must not be negative')
+
+
+@dataclasses.dataclass
+class RoleOutput:
+    """One tick of a role: the agent's output plus what the gait-state message reports."""
+
+    tick: TickOutput
+    delta_p_xy: np.ndarray
+    delta_theta: float
+    hand_error_xy: np.ndarray
+    hand_forces_world: np.ndarray        # (2, 3) filtered, the object's force on each hand
+    hand_positions_local: np.ndarray     # (2, 3) admittance r_i in F
+    footstep_ms: float
+    rejected_inputs: int
+    stepping: bool
+    support_foot: int                    # Foot value, or 2 in double support
+
+
+class CarrierRole:
+    """Shared machinery: sensor gate, wrist force, filter, admittance in F, agent tick."""
+
+    def __init__(self, robot: RobotModel, admittance: AdmittanceParams, params: RoleParams | None = None,
+                 gait: GaitParams | None = None, gate: InputGateParams | None = None):
+        self.robot = robot
+        self.params = params or RoleParams()
+        self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
+        self.gate = InputGate(gate)
+        dt = self.params.control_period_s
+        self.agent = Agent(robot, self.gait, planner=None, params=AgentParams(control_period_s=dt))
+        self._data = robot.model.createData()
+        self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
+        self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
+        self._hand_mass_kg = [self._subtree_mass(robot.model, robot.model.frames[h].parentJoint)
+                              for h in self._hand_ids]
+        self.force_filter = LowPassFilter(self.params.force_cutoff_hz, dt, (2, 3))
+        r_ref = self._standing_hands_local()
+        self.hands = [HandAdmittance(admittance, dt, r_ref[k]) for k in range(2)]
+        self.r_ref_local = r_ref
+        self.nominal_force_samples: list[np.ndarray] = []
+        self.nominal_hand_force_world = np.zeros((2, 3))
+        self._walking = False
+        self.frame: LocalFrame | None = None
+
+    @staticmethod
+    def _subtree_mass(model: pin.Model, joint_id: int) -> float:
+        mass = 0.0
+        for j in range(joint_id, model.njoints):
+            k = j
+            while k > joint_id:
+                k = model.parents[k]
+            if k == joint_id:
+                mass += model.inertias[j].mass
+        return mass
+
+    def _standing_hands_local(self) -> np.ndarray:
+        m, d, q = self.robot.model, self._data, self.robot.q_standing
+        pin.framesForwardKinematics(m, d, q)
+        soles = [d.oMf[s].translation for s in self._sole_ids]
+        frame = local_frame(soles[0][:2], soles[1][:2], 0.5 * (self._yaw(d.oMf[self._sole_ids[0]].rotation)
+                                                                  + self._yaw(d.oMf[self._sole_ids[1]].rotation)))
+        ground = 0.5 * (soles[0][2] + soles[1][2])
+        return np.array([frame.to_local(d.oMf[h].translation - [0, 0, ground]) for h in self._hand_ids])
+
+    @staticmethod
+    def _yaw(R: np.ndarray) -> float:
+        return math.atan2(R[1, 0], R[0, 0])
+
+    # ------------------------------------------------------------------------------------------
+
+    def hand_forces_world(self, sensors: SensorData) -> np.ndarray:
+        """Force of the object on each hand, world frame, from the wrist sensors (site = hand frame).
+
+        The sensor reports the force its parent (the wrist) exerts on the hand; at the hand
+        f_object = -R f_sensor - m_hand g (the hand's own weight is compensated).
+        """
+        q = np.concatenate([sensors.base_position_m, sensors.base_quat_xyzw, sensors.joint_positions])
+        m, d = self.robot.model, self._data
+        pin.framesForwardKinematics(m, d, q)
+        out = np.empty((2, 3))
+        for k, h in enumerate(self._hand_ids):
+            out[k] = -d.oMf[h].rotation @ sensors.wrist_force_n[k] + np.array([0.0, 0.0, self._hand_mass_kg[k]
+                                                                                 * GRAVITY_MPS2])
+        return out
+
+    def _frame_from_agent(self, t_s: float) -> LocalFrame:
+        left, right = self.agent.footsteps_now(t_s)
+        plan = self.agent.plan
+        support_yaw = plan.steps[0].theta if plan is not None else 0.5 * (left.theta + right.theta)
+        return local_frame(left.position, right.position, support_yaw)
+
+    def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
+        raise NotImplementedError
+
+    def report(self) -> tuple[np.ndarray, float, np.ndarray]:
+        return np.zeros(2), 0.0, np.zeros(2)
+
+    def tick(self, raw: SensorData) -> RoleOutput | None:
+        """One control period; None until the first valid state arrived (nothing to command yet)."""
+        sensors = self.gate.filter(raw)
+        if sensors is None:
+            return None
+        t = float(sensors.t_s)
+        forces = self.force_filter.update(self.hand_forces_world(sensors))
+        stale = self.gate.stale(t)
+        if self.frame is None:
+            self.agent.tick(sensors)            # measure the feet once (standing command, discarded)
+        frame = self._frame_from_agent(t)
+        self.frame = frame
+        settle = self.params.settle_s
+        if t < settle:
+            self.nominal_force_samples.append(forces.copy())
+        elif not self._walking and self.params.walk and not stale:
+            if self.nominal_force_samples:
+                samples = self.nominal_force_samples
+                self.nominal_hand_force_world = np.mean(samples[len(samples) // 2:], axis=0)
+            for k in range(2):
+                self.hands[k].f_ref_world3 = np.array([0.0, 0.0, self.nominal_hand_force_world[k, 2]])
+            self.agent.start_walking(t, Foot.RIGHT)
+            self._walking = True
+        if t >= settle:
+            for k in range(2):
+                self.hands[k].step(forces[k], frame)
+        footstep_ms = 0.0
+        if self._walking and not stale:
+            plan, footstep_ms = self.plan_footsteps(t, frame)
+            if plan is not None:
+                self.agent.plan = plan
+        hand_pos = np.array([h.r for h in self.hands])
+        hand_vel = np.array([h.r_dot for h in self.hands])
+        ground = self.agent._ground_z
+        targets = np.array([frame.to_world(r) + [0, 0, ground] for r in hand_pos])
+        velocities = np.array([frame.vector_to_world(v) for v in hand_vel])
+        out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities)
+        delta_p, delta_theta, err = self.report()
+        support = 2
+        if out.contact == (True, False):
+            support = int(Foot.LEFT)
+        elif out.contact == (False, True):
+            support = int(Foot.RIGHT)
+        return RoleOutput(out, delta_p, delta_theta, err, forces, hand_pos, footstep_ms, self.gate.rejected,
+                          self._walking and not stale, support)
+
+
+class LeaderRole(CarrierRole):
+    """Knows the task: ``task(t_s) -> (vx, vy, yaw_rate)`` of the object in its own frame."""
+
+    def __init__(self, robot: RobotModel, task: Callable[[float], Sequence[float]],
+                 stance_in_object_xy: np.ndarray, admittance: AdmittanceParams = LEADER_ADMITTANCE,
+                 planner: LeaderPlannerParams | None = None, **kwargs):
+        super().__init__(robot, admittance, **kwargs)
+        self.task = task
+        self.planner = LeaderFootstepPlanner(planner or LeaderPlannerParams(), self.gait)
+        self.stance_in_object_xy = np.asarray(stance_in_object_xy, dtype=float)
+        self._object_pose = np.zeros(3)       # integrated from the task: the leader's own belief
+        self._last_t: float | None = None
+
+    def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
+        import time
+
+        t0 = time.perf_counter()
+        twist = np.asarray(self.task(t_s), dtype=float)
+        if self._last_t is not None:
+            dt = t_s - self._last_t
+            x, y, yaw = self._object_pose
+            c, s = math.cos(yaw), math.sin(yaw)
+            self._object_pose = np.array([x + (c * twist[0] - s * twist[1]) * dt,
+                                          y + (s * twist[0] + c * twist[1]) * dt, yaw + twist[2] * dt])
+        self._last_t = t_s
+        x, y, yaw = self._object_pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        point = np.array([x, y]) + np.array([[c, -s], [s, c]]) @ self.stance_in_object_xy
+        velocity = rigid_point_velocity(self._object_pose[:2], yaw, twist, point)
+        plan = self.planner.plan(t_s, self.agent.plan, velocity)
+        return plan, 1e3 * (time.perf_counter() - t0)
+
+
+class FollowerRole(CarrierRole):
+    """Knows nothing but its hands: reactive footsteps from the admittance displacement (Sect. V)."""
+
+    def __init__(self, robot: RobotModel, admittance: AdmittanceParams = FOLLOWER_ADMITTANCE,
+                 planner: FollowerPlannerParams | None = None, obstacles: Sequence[Obstacle] = (), **kwargs):
+        super().__init__(robot, admittance, **kwargs)
+        self.planner = FollowerFootstepPlanner(planner or FollowerPlannerParams(), self.gait, obstacles)
+
+    def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
+        p = self.planner
+        plan = p.update(t_s, self.agent.plan, self.hands[0].r, self.hands[1].r, self.r_ref_local[0],
+                        self.r_ref_local[1], frame, self.params.control_period_s)
+        return plan, p.last_solve_ms
+
+    def report(self) -> tuple[np.ndarray, float, np.ndarray]:
+        p = self.planner
+        return p.delta_p.copy(), float(p.delta_theta), p.hand_error.copy()

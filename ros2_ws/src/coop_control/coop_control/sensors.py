@@ -1,0 +1,115 @@
+"""The gate that keeps bad measurements out of the controllers.
+
+The input of one control tick is :class:`coop_control.agent.SensorData` (joint encoders,
+floating-base odometry, the two wrist force/torque sensors). :class:`InputGate` sits before every
+controller:
+non-finite or implausible values are rejected and counted, the last good value is held, and a
+stream that has not delivered anything new for ``stale_after_s`` is reported stale so that the
+agent stops stepping and holds balance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from coop_control.params import Params, require_positive
+
+if TYPE_CHECKING:
+    from coop_control.agent import SensorData
+
+
+def base_rotation(quat_xyzw: np.ndarray) -> np.ndarray:
+    x, y, z, w = quat_xyzw
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+@dataclasses.dataclass(frozen=True)
+class InputGateParams(Params):
+    """Plausibility limits of the measurements (beyond them a value is rejected as a sensor fault)."""
+
+    max_wrist_force_n: float = 400.0
+    max_wrist_torque_nm: float = 60.0
+    max_joint_velocity_rps: float = 40.0
+    max_base_speed_mps: float = 5.0
+    stale_after_s: float = 0.1
+
+    def validate(self) -> None:
+        require_positive(self, 'max_wrist_force_n', 'max_wrist_torque_nm', 'max_joint_velocity_rps',
+                         'max_base_speed_mps', 'stale_after_s')
+
+
+class InputGate:
+    """Rejects non-finite or implausible measurements, holds the last good ones, detects stale streams.
+
+    Channels: ``wrench_left``, ``wrench_right`` (6-vectors) and ``state`` (joints + base). Each
+    :meth:`filter` call returns the frame to use, with rejected channels replaced by their last good
+    value; ``rejected`` counts every rejected channel value since start.
+    """
+
+    CHANNELS = ('state', 'wrench_left', 'wrench_right')
+    STATE_FIELDS = ('joint_positions', 'joint_velocities', 'base_position_m', 'base_quat_xyzw',
+                    'base_linear_velocity_mps', 'base_angular_velocity_rps')
+
+    def __init__(self, params: InputGateParams | None = None):
+        self.params = params or InputGateParams()
+        self.rejected = 0
+        self.rejected_by_channel = dict.fromkeys(self.CHANNELS, 0)
+        self._last_good_state: dict[str, np.ndarray] | None = None
+        self._last_good_wrench = np.zeros((2, 6))
+        self._last_good_t = dict.fromkeys(self.CHANNELS, -np.inf)
+
+    def _wrench_ok(self, w: np.ndarray) -> bool:
+        p = self.params
+        return (bool(np.all(np.isfinite(w)))
+                and float(np.linalg.norm(w[:3])) <= p.max_wrist_force_n
+                and float(np.linalg.norm(w[3:])) <= p.max_wrist_torque_nm)
+
+    def _state_ok(self, f: SensorData) -> bool:
+        p = self.params
+        arrays = [np.asarray(getattr(f, k), dtype=float) for k in self.STATE_FIELDS]
+        if not all(a.size and np.all(np.isfinite(a)) for a in arrays):
+            return False
+        return (float(np.max(np.abs(f.joint_velocities), initial=0.0)) <= p.max_joint_velocity_rps
+                and float(np.linalg.norm(f.base_linear_velocity_mps)) <= p.max_base_speed_mps
+                and 0.9 < float(np.linalg.norm(f.base_quat_xyzw)) < 1.1)
+
+    def _reject(self, channel: str) -> None:
+        self.rejected += 1
+        self.rejected_by_channel[channel] += 1
+
+    def filter(self, frame: SensorData) -> SensorData | None:
+        """The frame with bad channels replaced by the last good value; None while no good state exists yet."""
+        out = dataclasses.replace(frame)
+        if self._state_ok(frame):
+            self._last_good_state = {k: np.asarray(getattr(frame, k), dtype=float) for k in self.STATE_FIELDS}
+            self._last_good_t['state'] = frame.t_s
+        else:
+            self._reject('state')
+            if self._last_good_state is None:
+                return None
+            for k, v in self._last_good_state.items():
+                setattr(out, k, v)
+        force = np.array(frame.wrist_force_n, dtype=float).reshape(2, 3)
+        torque = np.array(frame.wrist_torque_nm, dtype=float).reshape(2, 3)
+        for k, channel in enumerate(('wrench_left', 'wrench_right')):
+            w = np.concatenate([force[k], torque[k]])
+            if self._wrench_ok(w):
+                self._last_good_wrench[k] = w
+                self._last_good_t[channel] = frame.t_s
+            else:
+                self._reject(channel)
+                force[k], torque[k] = self._last_good_wrench[k, :3], self._last_good_wrench[k, 3:]
+        out.wrist_force_n, out.wrist_torque_nm = force, torque
+        return out
+
+    def stale(self, t_s: float) -> bool:
+        """True when some channel has had no good value for longer than ``stale_after_s``."""
+        limit = self.params.stale_after_s
+        return any(t_s - self._last_good_t[c] > limit for c in self.CHANNELS)

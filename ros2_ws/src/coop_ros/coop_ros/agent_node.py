@@ -1,0 +1,163 @@
+"""The agent node skeleton shared by the leader and the follower.
+
+Subscribes (relative names, so the node's namespace ``/leader`` or ``/follower`` scopes them) to
+``joint_states``, ``odom``, ``wrench/left`` and ``wrench/right``, and, through ``use_sim_time``, to
+``/clock``. Nothing else: a follower built on this skeleton cannot read what the leader knows.
+
+Lockstep: when all four sensor messages stamped t_k have arrived, the role object ticks once and
+``joint_command`` stamped t_k is published, with ``footstep_plan`` and ``gait_state``. A repeated
+stamp (the sim resends on discovery races) republishes the same command. Real-time mode (the sim's
+``--realtime``) is the same code: the sim stamps sensors on the wall clock and holds commands.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Protocol
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from coop_control.agent import SensorData
+from coop_control.roles import RoleOutput
+from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
+from coop_msgs.msg import GaitState, JointCommand
+from coop_ros.conversions import (
+    JointOrder,
+    footstep_plan_msg,
+    joint_command_msg,
+    ns_to_s,
+    odometry_arrays,
+    time_to_ns,
+    wrench_array,
+)
+from coop_ros.qos import CONTROL_QOS, TELEMETRY_QOS
+
+SENSOR_TOPICS = ('joint_states', 'odom', 'wrench/left', 'wrench/right')
+
+
+class Role(Protocol):
+    """What the node needs from a coop_control role object."""
+
+    robot: object
+
+    def tick(self, raw: SensorData) -> RoleOutput | None: ...
+
+
+class AgentNode(Node):
+    """Thin node: messages -> :class:`SensorData` -> ``role.tick`` -> messages."""
+
+    def __init__(self, node_name: str, namespace: str, role: Role, joint_names: tuple[str, ...], **kwargs):
+        super().__init__(node_name, namespace=namespace,
+                         parameter_overrides=[Parameter('use_sim_time', Parameter.Type.BOOL, True)], **kwargs)
+        self.role = role
+        self.order = JointOrder(joint_names)
+        self.joint_names = tuple(joint_names)
+        self._pending: dict[int, dict[str, object]] = {}
+        self._answered: dict[int, JointCommand] = {}
+        self.ticks = 0
+        self.malformed = 0
+        self.command_pub = self.create_publisher(JointCommand, 'joint_command', CONTROL_QOS)
+        self.plan_pub = self.create_publisher(FootstepPlanMsg, 'footstep_plan', TELEMETRY_QOS)
+        self.gait_pub = self.create_publisher(GaitState, 'gait_state', TELEMETRY_QOS)
+        self.create_subscription(JointState, 'joint_states', lambda m: self._on('joint_states', m), CONTROL_QOS)
+        self.create_subscription(Odometry, 'odom', lambda m: self._on('odom', m), CONTROL_QOS)
+        self.create_subscription(WrenchStamped, 'wrench/left', lambda m: self._on('wrench/left', m), CONTROL_QOS)
+        self.create_subscription(WrenchStamped, 'wrench/right', lambda m: self._on('wrench/right', m), CONTROL_QOS)
+        self._last_plan_key: tuple | None = None
+
+    def _on(self, topic: str, msg) -> None:
+        stamp = time_to_ns(msg.header.stamp)
+        if stamp in self._answered:
+            if topic == 'joint_states':
+                self.command_pub.publish(self._answered[stamp])
+            return
+        bucket = self._pending.setdefault(stamp, {})
+        bucket[topic] = msg
+        if len(bucket) == len(SENSOR_TOPICS):
+            del self._pending[stamp]
+            for old in [s for s in self._pending if s < stamp]:   # a tick that never completed is dropped
+                del self._pending[old]
+            self._tick(stamp, bucket)
+
+    def _sensor_data(self, stamp_ns: int, msgs: dict[str, object]) -> SensorData:
+        nan3 = np.full(3, np.nan)
+        n = len(self.joint_names)
+        joints = self.order.joint_state_arrays(msgs['joint_states'])
+        q, qd = joints if joints is not None else (np.full(n, np.nan), np.full(n, np.nan))
+        odom = odometry_arrays(msgs['odom'])
+        if odom is None:
+            pos, quat_wxyz, lin_base, ang = nan3, np.array([np.nan, 0, 0, 0]), nan3, nan3
+        else:
+            pos, quat_wxyz, lin_base, ang = odom
+        quat_xyzw = np.array([quat_wxyz[1], quat_wxyz[2], quat_wxyz[3], quat_wxyz[0]])
+        from coop_control.sensors import base_rotation
+
+        lin_world = base_rotation(quat_xyzw) @ lin_base if odom is not None else nan3
+        left, right = wrench_array(msgs['wrench/left']), wrench_array(msgs['wrench/right'])
+        return SensorData(ns_to_s(stamp_ns), q, qd, pos, quat_xyzw, lin_world, ang,
+                          np.array([left[:3], right[:3]]), np.array([left[3:], right[3:]]))
+
+    def _tick(self, stamp_ns: int, msgs: dict[str, object]) -> None:
+        t0 = time.perf_counter()
+        out = self.role.tick(self._sensor_data(stamp_ns, msgs))
+        if out is None:     # no valid state yet: nothing safe to command
+            self.malformed += 1
+            return
+        c = out.tick.command
+        cmd = joint_command_msg(stamp_ns, c.names, c.position, c.velocity, c.effort, c.kp, c.kd)
+        self.command_pub.publish(cmd)
+        self._answered = {stamp_ns: cmd}
+        self.ticks += 1
+        plan = out.tick.plan
+        if plan is not None:
+            key = tuple((s.x, s.y, s.theta) for s in plan.steps)
+            if key != self._last_plan_key:
+                self.plan_pub.publish(footstep_plan_msg(stamp_ns, plan))
+                self._last_plan_key = key
+        self.gait_pub.publish(self._gait_msg(stamp_ns, out, (time.perf_counter() - t0) * 1e3))
+
+    @staticmethod
+    def _gait_msg(stamp_ns: int, out: RoleOutput, node_tick_ms: float) -> GaitState:
+        from coop_ros.conversions import ns_to_time
+
+        g = GaitState()
+        g.header.stamp = ns_to_time(stamp_ns)
+        g.header.frame_id = 'world'
+        t = out.tick
+        g.com.x, g.com.y, g.com.z = (float(v) for v in t.com_m)
+        g.zmp.x, g.zmp.y = (float(v) for v in t.zmp_ref_xy)
+        g.delta_p.x, g.delta_p.y = (float(v) for v in out.delta_p_xy)
+        g.delta_theta = float(out.delta_theta)
+        g.average_hand_error.x, g.average_hand_error.y = (float(v) for v in out.hand_error_xy)
+        g.support_foot = int(out.support_foot)
+        g.status = GaitState.STATUS_OK if t.mpc_ok else GaitState.STATUS_FALLBACK
+        if not out.stepping:
+            g.status = GaitState.STATUS_HOLD
+        g.mpc_solve_ms = float(t.mpc_ms)
+        g.footstep_solve_ms = float(out.footstep_ms)
+        g.wbc_solve_ms = float(t.wbc_ms)
+        g.tick_ms = float(node_tick_ms)
+        g.rejected_inputs = int(out.rejected_inputs)
+        return g
+
+
+def spin_agent(node: AgentNode) -> int:
+    """Spin on a SingleThreadedExecutor until shutdown (Ctrl-C, SIGTERM)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,158 @@
+"""Run a scenario headless: sim, leader and follower as separate processes, then metrics and plots.
+
+Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime]
+
+SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
+and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
+Writes DIR/metrics.json, DIR/run.mcap (through record_node, when available) and DIR/velocity.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+INSTALL = ROOT / 'ros2_ws' / 'install'
+
+
+def executable(package: str, name: str) -> str:
+    return str(INSTALL / package / 'lib' / package / name)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='run_scenario.sh', description=__doc__.split('\n\n')[0])
+    p.add_argument('scenario', help='bundled scenario name (s1, ...) or YAML path')
+    p.add_argument('--out', type=pathlib.Path, required=True, help='output directory')
+    p.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
+    p.add_argument('--realtime', action='store_true', help='sim advances on the wall clock')
+    p.add_argument('--no-record', action='store_true', help='do not record run.mcap')
+    p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID (default: from the process id)')
+    p.add_argument('--follower-params', type=pathlib.Path, default=None, help="the follower's own YAML")
+    p.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit of the whole run (s)')
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    sys.path.insert(0, str(ROOT / 'ros2_ws' / 'src' / 'coop_sim'))
+    from coop_sim.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f'run_scenario: {exc}', file=sys.stderr)
+        return 2
+    if args.duration is not None and not args.duration > 0:
+        print('run_scenario: --duration must be positive', file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(args.domain_id if args.domain_id is not None else 101 + os.getpid() % 100)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('OMP_NUM_THREADS', '1')
+    env.setdefault('OPENBLAS_NUM_THREADS', '1')
+    follower_params = args.follower_params
+    if follower_params is None:
+        follower_params = args.out / 'follower_params.yaml'
+        write_follower_params(scenario, follower_params)
+    procs: list[tuple[str, subprocess.Popen]] = []
+    logs = {}
+
+    def start(name: str, cmd: list[str]) -> None:
+        logs[name] = open(args.out / f'{name}.log', 'w')   # noqa: SIM115 - closed in the finally below
+        procs.append((name, subprocess.Popen(cmd, env=env, stdout=logs[name], stderr=subprocess.STDOUT,
+                                             start_new_session=True)))
+
+    def stop_all() -> None:
+        for _, p in procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        deadline = time.monotonic() + 10
+        for _, p in procs:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    sim_cmd = [executable('coop_sim', 'sim_node'), '--scenario', str(scenario.source), '--out', str(args.out)]
+    if args.duration is not None:
+        sim_cmd += ['--duration', str(args.duration)]
+    if args.realtime:
+        sim_cmd.append('--realtime')
+    rc = 1
+    wall0 = time.monotonic()
+    try:
+        if not args.no_record and record_available():
+            start('record', [executable('coop_sim', 'record_node'), '--out', str(args.out / 'run.mcap')])
+        if scenario.leader.kind == 'robot':
+            start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)])
+        start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
+        sim = subprocess.Popen(sim_cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               start_new_session=True)
+        procs.append(('sim', sim))
+        for line in sim.stdout:
+            sys.stderr.write(line)
+            sys.stderr.flush()
+            if time.monotonic() - wall0 > args.timeout:
+                print('run_scenario: wall-clock limit reached', file=sys.stderr)
+                break
+            for name, p in procs:
+                if name != 'sim' and p.poll() is not None and p.returncode not in (0, -2):
+                    print(f'run_scenario: {name} exited with {p.returncode} (see {args.out}/{name}.log)',
+                          file=sys.stderr)
+        rc = sim.wait()
+    except KeyboardInterrupt:
+        print('run_scenario: interrupted, stopping every process', file=sys.stderr)
+        rc = 130
+    finally:
+        stop_all()
+        for f in logs.values():
+            f.close()
+    metrics_path = args.out / 'metrics.json'
+    if not metrics_path.exists():
+        print(f'run_scenario: the sim wrote no metrics (exit {rc}); logs in {args.out}', file=sys.stderr)
+        return rc or 1
+    try:
+        from plots import velocity_figure
+
+        velocity_figure(args.out / 'timeseries.npz', args.out / 'velocity.png', title=scenario.name)
+    except Exception as exc:  # a figure must not hide the metrics
+        print(f'run_scenario: velocity.png not written: {exc}', file=sys.stderr)
+    metrics = json.loads(metrics_path.read_text())
+    keys = ('completed', 'end_reason', 'fallen', 'grasp_kept', 'realtime_factor', 'object_path_rmse_m',
+            'follower_velocity_rmse_mps')
+    print(json.dumps({k: metrics.get(k) for k in keys}, indent=1))
+    return rc
+
+
+def record_available() -> bool:
+    text = pathlib.Path(executable('coop_sim', 'record_node'))
+    src = ROOT / 'ros2_ws' / 'src' / 'coop_sim' / 'coop_sim' / 'record_node.py'
+    return text.exists() and 'not implemented yet' not in src.read_text()
+
+
+def write_follower_params(scenario, path: pathlib.Path) -> None:
+    """The follower's own parameter file: its admittance overrides and the obstacles on its side only."""
+    import yaml
+
+    data = {}
+    if scenario.follower_admittance:
+        data['admittance'] = {k: list(v) if isinstance(v, list | tuple) else v
+                              for k, v in scenario.follower_admittance.items()}
+    obstacles = [{'x': o.x, 'y': o.y, 'radius_m': o.footprint_radius_m} for o in scenario.obstacles_for('follower')]
+    if obstacles:
+        data['obstacles'] = obstacles
+    path.write_text(yaml.safe_dump(data))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
