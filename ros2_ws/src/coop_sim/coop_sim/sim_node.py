@@ -324,7 +324,7 @@ def run(args: argparse.Namespace) -> int:
         metrics['landed_footsteps'] = {a: len(v) for a, v in log.landed.items()}
         if args.out is not None:
             args.out.mkdir(parents=True, exist_ok=True)
-            (args.out / 'metrics.json').write_text(json.dumps(metrics, indent=2))
+            (args.out / 'metrics.json').write_text(json.dumps(_json_safe(metrics), indent=2))
             np.savez_compressed(
                 args.out / 'timeseries.npz', t=t, object=obj,
                 **{f'com_{a}': np.array(v) for a, v in log.com.items()},
@@ -339,6 +339,17 @@ def run(args: argparse.Namespace) -> int:
         sim.node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _json_safe(value):
+    """NaN and infinities become null (strict JSON readers reject them)."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def main(argv=None) -> int:
