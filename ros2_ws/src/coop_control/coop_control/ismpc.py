@@ -1,0 +1,393 @@
+"""Intrinsically stable MPC for gait generation (paper Sect. VI; Scianca et al., T-RO 2020; Smaldone et al. 2019).
+
+Prediction model: the extended perturbed LIP of :mod:`coop_control.lip` (state com, com velocity, zmp; input
+zmp velocity). At each tick ``t_k`` the QP over the control horizon of C samples is
+
+    min  sum_{i=k}^{k+C-1} |zdot^i|^2 + alpha |z^{i+1} - mb^{i+1}|^2
+    s.t. -d_z/2 <= R_mb^{i+1}^T (z^{i+1} - mb^{i+1}) <= d_z/2                       (ZMP in the moving box)
+         eta int_{t_k}^{t_k+C delta} e^{eta(t_k - tau)} z(tau) dtau = x_u^k - c^k + c_w^k  (stability, per axis)
+
+with the anticipative tail ``c^k = eta int_{t_k+C delta}^inf e^{eta(t_k-tau)} mb(tau) dtau`` (the moving-box
+centres beyond the horizon, from the footstep plan, held on the last footstep after the plan ends) and, for a
+constant disturbance estimate, ``c_w^k = w_hat / eta^2``.
+
+Implementation (same optimum as the textbook formulation in the ZMP velocities): the QP is written in the ZMP
+samples ``z^{k+1..k+C}``, an invertible linear image of the ZMP velocities (``zdot^i = (z^{i+1} - z^i)/delta``).
+Then the Hessian is tridiagonal and constant (built once), the moving box is a pair of two-sided bounds per
+sample and the stability constraint is one dense row per axis with the exact integral of the piecewise-linear
+ZMP. When the box yaw is constant over the horizon the problem is rotated into the box frame and split into
+two independent C-variable QPs (x and y); otherwise one coupled 2C-variable QP with rotated box rows is solved.
+Both use the ProxSuite sparse backend, warm-started from the shifted previous solution (primal and duals).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import proxsuite
+import scipy.sparse as sp
+
+from coop_control.footstep import FootstepPlan, GaitParams, wrap_angle
+from coop_control.lip import ExtendedLip
+from coop_control.params import ParameterError, Params, require_positive
+
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
+
+@dataclasses.dataclass(frozen=True)
+class MpcParams(Params):
+    """IS-MPC parameters (paper defaults: delta = 0.01 s, C = 166, d_z = 0.07 x 0.07 m, alpha = 1e3)."""
+
+    timestep_s: float = 0.01            # delta
+    horizon_samples: int = 166          # C
+    zmp_box_x_m: float = 0.07           # d_z,x
+    zmp_box_y_m: float = 0.07           # d_z,y
+    zmp_centre_weight: float = 1000.0   # alpha
+    tail_time_constants: float = 12.0   # tail integrated over this many 1/eta beyond the horizon, then held
+    yaw_tolerance_rad: float = 1e-9     # box yaws within this over the horizon -> x/y split in the box frame
+    eps_abs: float = 1e-8               # ProxSuite absolute tolerance (1e-6 left ~1% cost gaps)
+    max_iter: int = 100                 # ProxSuite iterations per solve (warm solves take a few)
+
+    def validate(self) -> None:
+        require_positive(self, 'timestep_s', 'horizon_samples', 'zmp_box_x_m', 'zmp_box_y_m',
+                         'tail_time_constants', 'eps_abs', 'max_iter')
+        if self.zmp_centre_weight < 0:
+            raise ParameterError('zmp_centre_weight', f'must not be negative, got {self.zmp_centre_weight!r}')
+        if self.yaw_tolerance_rad < 0:
+            raise ParameterError('yaw_tolerance_rad', f'must not be negative, got {self.yaw_tolerance_rad!r}')
+
+
+@dataclasses.dataclass
+class MpcState:
+    """Current (measured or reference) planar CoM position (m), CoM velocity (m/s) and ZMP (m), world frame."""
+
+    com_xy: np.ndarray
+    com_velocity_xy: np.ndarray
+    zmp_xy: np.ndarray
+
+
+@dataclasses.dataclass
+class MpcResult:
+    """First input and the LIP integrated one step with it and w_hat (the references for the whole-body QP).
+
+    ``zmp_trajectory`` (C, 2) is the planned ZMP at t_k + delta .. t_k + C delta; ``box_centres`` / ``box_yaws``
+    the moving box on the same samples.
+    """
+
+    zmp_velocity: np.ndarray        # (2,) m/s, first input
+    com: np.ndarray                 # (2,) m at t_k + delta
+    com_velocity: np.ndarray        # (2,) m/s
+    com_acceleration: np.ndarray    # (2,) m/s^2, eta^2 (com - zmp) + w_hat at t_k + delta
+    zmp: np.ndarray                 # (2,) m at t_k + delta
+    ok: bool                        # the QP was solved
+    fallback: bool                  # the shifted previous solution (or a held ZMP) was used
+    status: str
+    solve_ms: float
+    build_ms: float
+    zmp_trajectory: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 2)))
+    box_centres: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 2)))
+    box_yaws: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    coupled: bool = False           # the coupled (varying yaw) formulation was used
+
+
+class _PlanArrays:
+    """The footstep plan as arrays (step starts, positions, yaws, and the supports each step leaves)."""
+
+    def __init__(self, plan: FootstepPlan):
+        steps = plan.steps
+        self.plan = plan
+        self.starts = np.array([s.t_start_s for s in steps])
+        self.pos = np.array([[s.x, s.y] for s in steps])
+        self.yaw = np.array([s.theta for s in steps])
+        self.prev_pos = np.vstack([plan.previous.position[None, :], self.pos[:-1]])
+        prev_yaw = np.concatenate([[plan.previous.theta], self.yaw[:-1]])
+        self.prev_yaw = prev_yaw
+        self.dyaw = np.array([wrap_angle(a - b) for a, b in zip(self.yaw, prev_yaw, strict=True)])
+
+
+def _moving_box(arrays: _PlanArrays, times_s: np.ndarray, double_support_s: float) -> tuple[np.ndarray, np.ndarray]:
+    j = np.searchsorted(arrays.starts, times_s, side='right') - 1
+    np.clip(j, 0, len(arrays.starts) - 1, out=j)
+    phase = np.clip((times_s - arrays.starts[j]) / double_support_s, 0.0, 1.0)
+    prev = arrays.prev_pos[j]
+    centres = prev + phase[:, None] * (arrays.pos[j] - prev)
+    yaws = arrays.prev_yaw[j] + phase * arrays.dyaw[j]
+    return centres, yaws
+
+
+def moving_box(plan: FootstepPlan, t_s: float, samples: int, timestep_s: float,
+               double_support_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Moving-box centres (n, 2) and yaws (n,) at ``t_s + i timestep_s``, i = 0..samples-1 [16].
+
+    During the double support of step j the box slides linearly (centre and yaw) from the support it leaves
+    (``plan.support_before(j)``) to ``s_j``; in single support it sits on ``s_j``; past the plan's end it stays
+    on the last footstep.
+    """
+    times = t_s + timestep_s * np.arange(samples)
+    return _moving_box(_PlanArrays(plan), times, double_support_s)
+
+
+def _stability_weights(eta: float, timestep_s: float, samples: int) -> np.ndarray:
+    """q with eta int_0^{n delta} e^{-eta s} z(s) ds = sum_i q_i z_i for z piecewise linear on the samples."""
+    e = math.exp(-eta * timestep_s)
+    a0 = (1.0 - e) / eta
+    a1 = (1.0 - e * (1.0 + eta * timestep_s)) / (eta**2 * timestep_s)
+    decay = eta * e ** np.arange(samples)
+    q = np.zeros(samples + 1)
+    q[:-1] += decay * (a0 - a1)
+    q[1:] += decay * a1
+    return q
+
+
+class IsMpc:
+    """IS-MPC gait generator; :meth:`step` never raises (failures give ``fallback=True``)."""
+
+    def __init__(self, params: MpcParams, gait: GaitParams, eta: float):
+        params.validate()
+        gait.validate()
+        if not (eta > 0 and math.isfinite(eta)):
+            raise ParameterError('eta', f'must be positive and finite, got {eta!r}')
+        delta = params.timestep_s
+        plan_samples = int(math.floor(gait.planned_steps * gait.step_duration_s / delta + 1e-9))
+        if params.horizon_samples > plan_samples:
+            raise ParameterError('horizon_samples', f'C = {params.horizon_samples} exceeds P = F T_step / delta = '
+                                 f'{plan_samples}: the footstep plan must cover the control horizon')
+        self.params = params
+        self.gait = gait
+        self.eta = float(eta)
+        self.lip = ExtendedLip(eta, delta)
+        n = params.horizon_samples
+        self._n = n
+        self._half_box = np.array([params.zmp_box_x_m, params.zmp_box_y_m]) / 2.0
+        self._tail_n = max(1, math.ceil(params.tail_time_constants / (eta * delta)))
+        # stability row: sum_{i=0..C} q_i z_i; tail: c = sum_j tail_w_j mb_{C+j}, j = 0..tail_n
+        q_h = _stability_weights(eta, delta, n)
+        self._q0 = float(q_h[0])
+        self._q = q_h[1:].copy()
+        tail = _stability_weights(eta, delta, n + self._tail_n)[n:]
+        tail[0] -= q_h[n]
+        tail[-1] += math.exp(-eta * delta * (n + self._tail_n))   # mb held after the grid
+        self._tail_w = tail
+        # cost (scaled by delta^2): sum (z_{i+1} - z_i)^2 + alpha delta^2 (z_i - mb_i)^2, z_0 given
+        self._w_c = params.zmp_centre_weight * delta**2
+        main = np.full(n, 2.0)
+        main[-1] = 1.0
+        h1 = sp.diags([2.0 * (main + self._w_c), -2.0 * np.ones(n - 1), -2.0 * np.ones(n - 1)], [0, 1, -1],
+                      format='csc')
+        self._h1 = h1
+        self._a1 = sp.csc_matrix(self._q.reshape(1, -1))
+        self._c1 = sp.identity(n, format='csc')
+        self._h2 = sp.block_diag([h1, h1], format='csc')
+        self._a2 = sp.block_diag([self._a1, self._a1], format='csc')
+        cols = np.arange(n)
+        self._c2_indices = np.concatenate([np.stack([cols, cols + n], 1).ravel()] * 2)
+        self._c2_indptr = np.arange(0, 4 * n + 1, 2)
+        self._grid = delta * np.arange(n + self._tail_n + 1)
+        self._split_qp: list = [None, None]
+        self._coupled_qp = None
+        self._plan_arrays: _PlanArrays | None = None
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Forget the previous solution (warm start and fallback)."""
+        self._prev_z: np.ndarray | None = None          # (C, 2) world frame, at t_{k-1} + delta .. + C delta
+        self._prev_mode: tuple | None = None             # ('split', yaw) or ('coupled',)
+        self._prev_duals: list | None = None
+        self._last_state: np.ndarray | None = None       # (3, 2) reference state of the last tick
+
+    @property
+    def horizon_samples(self) -> int:
+        return self._n
+
+    # ------------------------------------------------------------------ QP pieces
+    def _new_qp(self, n_var: int, n_eq: int, n_in: int):
+        qp = proxsuite.proxqp.sparse.QP(n_var, n_eq, n_in)
+        qp.settings.eps_abs = self.params.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = self.params.max_iter
+        qp.settings.verbose = False
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
+        return qp
+
+    def _solve_axis(self, axis: int, g: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                    warm: tuple | None):
+        qp = self._split_qp[axis]
+        if qp is None:
+            qp = self._new_qp(self._n, 1, self._n)
+            qp.init(self._h1, g, self._a1, b, self._c1, lo, hi)
+            self._split_qp[axis] = qp
+        else:
+            qp.update(g=g, b=b, l=lo, u=hi)
+        if warm is None:
+            qp.solve(None, None, None)
+        else:
+            qp.solve(*warm)
+        return qp.results
+
+    def _solve_coupled(self, g: np.ndarray, b: np.ndarray, rows: sp.csc_matrix, lo: np.ndarray, hi: np.ndarray,
+                       warm: tuple | None):
+        n = self._n
+        qp = self._coupled_qp
+        if qp is None:
+            qp = self._new_qp(2 * n, 2, 2 * n)
+            qp.init(self._h2, g, self._a2, b, rows, lo, hi)
+            self._coupled_qp = qp
+        else:
+            qp.update(g=g, b=b, C=rows, l=lo, u=hi)
+        if warm is None:
+            qp.solve(None, None, None)
+        else:
+            qp.solve(*warm)
+        return qp.results
+
+    # ------------------------------------------------------------------ tick
+    def step(self, t_s: float, state: MpcState, plan: FootstepPlan,
+             disturbance_xy: np.ndarray | None = None) -> MpcResult:
+        """One IS-MPC tick at ``t_s``; ``disturbance_xy`` is the observer's w_hat (m/s^2), zero when None."""
+        t0 = time.perf_counter()
+        try:
+            return self._step(t0, t_s, state, plan, disturbance_xy)
+        except Exception as exc:  # noqa: BLE001 - a tick must never raise
+            return self._fallback(t0, 0.0, state, disturbance_xy, f'error: {type(exc).__name__}: {exc}')
+
+    def _step(self, t0: float, t_s: float, state: MpcState, plan: FootstepPlan,
+              disturbance_xy: np.ndarray | None) -> MpcResult:
+        n, eta = self._n, self.eta
+        com = np.asarray(state.com_xy, dtype=float)
+        vel = np.asarray(state.com_velocity_xy, dtype=float)
+        z0 = np.asarray(state.zmp_xy, dtype=float)
+        w = np.zeros(2) if disturbance_xy is None else np.asarray(disturbance_xy, dtype=float)
+        if not (np.all(np.isfinite(com)) and np.all(np.isfinite(vel)) and np.all(np.isfinite(z0))
+                and np.all(np.isfinite(w)) and math.isfinite(t_s)):
+            return self._fallback(t0, 0.0, state, disturbance_xy, 'non-finite input')
+        if self._plan_arrays is None or self._plan_arrays.plan is not plan:
+            self._plan_arrays = _PlanArrays(plan)
+        centres, yaws = _moving_box(self._plan_arrays, t_s + self._grid, self.gait.double_support_s)
+        mb = centres[1:n + 1]
+        yaw_h = yaws[1:n + 1]
+        tail_c = self._tail_w @ centres[n:]
+        # stability: sum_{i>=1} q_i z_i = x_u - c + c_w - q_0 z_0
+        rhs = com + vel / eta - tail_c + w / eta**2 - self._q0 * z0
+        split = float(np.ptp(yaw_h)) <= self.params.yaw_tolerance_rad
+        shifted = None
+        if self._prev_z is not None:
+            shifted = np.vstack([self._prev_z[1:], self._prev_z[-1:]])
+        half = self._half_box
+        if split:
+            yaw = float(yaw_h[0])
+            c, s = math.cos(yaw), math.sin(yaw)
+            rot = np.array([[c, -s], [s, c]])
+            mb_b = mb @ rot                 # rows R^T mb_i
+            z0_b = rot.T @ z0
+            rhs_b = rot.T @ rhs
+            mode = ('split', yaw)
+            same = self._prev_mode == mode and self._prev_duals is not None
+            sol = np.empty((n, 2))
+            results = []
+            build_ms = (time.perf_counter() - t0) * 1e3
+            t1 = time.perf_counter()
+            status = 'solved'
+            for a in range(2):
+                g = -2.0 * self._w_c * mb_b[:, a]
+                g[0] -= 2.0 * z0_b[a]
+                warm = None
+                if shifted is not None:
+                    x_w = shifted @ rot[:, a]
+                    if same:
+                        y_w, z_w = self._prev_duals[a]
+                        warm = (x_w, y_w, np.concatenate([z_w[1:], z_w[-1:]]))
+                    else:
+                        warm = (x_w, None, None)
+                res = self._solve_axis(a, g, rhs_b[a:a + 1], mb_b[:, a] - half[a], mb_b[:, a] + half[a], warm)
+                if res.info.status != _SOLVED:
+                    status = f'axis {a}: {res.info.status.name}'
+                    break
+                sol[:, a] = res.x
+                results.append(res)
+            solve_ms = (time.perf_counter() - t1) * 1e3
+            if status != 'solved':
+                return self._fallback(t0, solve_ms, state, disturbance_xy, status, build_ms)
+            self._prev_duals = [(r.y.copy(), r.z.copy()) for r in results]
+            z_world = sol @ rot.T
+        else:
+            cos, sin = np.cos(yaw_h), np.sin(yaw_h)
+            data = np.concatenate([np.stack([cos, -sin], 1).ravel(), np.stack([sin, cos], 1).ravel()])
+            rows = sp.csc_matrix((data, self._c2_indices, self._c2_indptr), shape=(2 * n, 2 * n))
+            mb_bx = cos * mb[:, 0] + sin * mb[:, 1]
+            mb_by = -sin * mb[:, 0] + cos * mb[:, 1]
+            lo = np.concatenate([mb_bx - half[0], mb_by - half[1]])
+            hi = np.concatenate([mb_bx + half[0], mb_by + half[1]])
+            g = -2.0 * self._w_c * np.concatenate([mb[:, 0], mb[:, 1]])
+            g[0] -= 2.0 * z0[0]
+            g[n] -= 2.0 * z0[1]
+            mode = ('coupled',)
+            warm = None
+            if shifted is not None:
+                x_w = np.concatenate([shifted[:, 0], shifted[:, 1]])
+                if self._prev_mode == mode and self._prev_duals is not None:
+                    y_w, z_w = self._prev_duals[0]
+                    z_s = np.concatenate([z_w[1:n], z_w[n - 1:n], z_w[n + 1:], z_w[-1:]])
+                    warm = (x_w, y_w, z_s)
+                else:
+                    warm = (x_w, None, None)
+            build_ms = (time.perf_counter() - t0) * 1e3
+            t1 = time.perf_counter()
+            res = self._solve_coupled(g, rhs, rows, lo, hi, warm)
+            solve_ms = (time.perf_counter() - t1) * 1e3
+            if res.info.status != _SOLVED:
+                return self._fallback(t0, solve_ms, state, disturbance_xy, f'coupled: {res.info.status.name}',
+                                      build_ms)
+            self._prev_duals = [(res.y.copy(), res.z.copy())]
+            z_world = np.stack([res.x[:n], res.x[n:]], 1)
+        if not np.all(np.isfinite(z_world)):
+            return self._fallback(t0, solve_ms, state, disturbance_xy, 'non-finite solution', build_ms)
+        self._prev_mode = mode
+        self._prev_z = z_world
+        result = self._result(np.stack([com, vel, z0]), z_world, w, True, False, 'solved', solve_ms, build_ms, t0)
+        result.box_centres = mb
+        result.box_yaws = yaw_h
+        result.coupled = not split
+        return result
+
+    def _result(self, state3: np.ndarray, z_world: np.ndarray, w: np.ndarray, ok: bool, fallback: bool, status: str,
+                solve_ms: float, build_ms: float, t0: float) -> MpcResult:
+        delta = self.params.timestep_s
+        u = (z_world[0] - state3[2]) / delta
+        nxt = self.lip.step(state3, u, w)
+        self._last_state = nxt
+        acc = self.eta**2 * (nxt[0] - nxt[2]) + w
+        if not ok:
+            build_ms = (time.perf_counter() - t0) * 1e3 - solve_ms
+        return MpcResult(zmp_velocity=u, com=nxt[0].copy(), com_velocity=nxt[1].copy(), com_acceleration=acc,
+                         zmp=nxt[2].copy(), ok=ok, fallback=fallback, status=status, solve_ms=solve_ms,
+                         build_ms=build_ms, zmp_trajectory=z_world)
+
+    def _fallback(self, t0: float, solve_ms: float, state: MpcState, disturbance_xy: np.ndarray | None,
+                  status: str, build_ms: float = 0.0) -> MpcResult:
+        """Use the shifted previous solution (or hold the ZMP) from the given state, or from the last reference
+        state when the given one is not finite; the result is always finite."""
+        try:
+            state3 = np.stack([np.asarray(state.com_xy, dtype=float), np.asarray(state.com_velocity_xy, dtype=float),
+                               np.asarray(state.zmp_xy, dtype=float)]).reshape(3, 2)
+        except Exception:  # noqa: BLE001
+            state3 = np.full((3, 2), np.nan)
+        if not np.all(np.isfinite(state3)):
+            state3 = self._last_state.copy() if self._last_state is not None else np.zeros((3, 2))
+        try:
+            w = np.zeros(2) if disturbance_xy is None else np.asarray(disturbance_xy, dtype=float).reshape(2)
+        except Exception:  # noqa: BLE001
+            w = np.zeros(2)
+        if not np.all(np.isfinite(w)):
+            w = np.zeros(2)
+        if self._prev_z is not None:
+            z_world = np.vstack([self._prev_z[1:], self._prev_z[-1:]])
+        else:
+            z_world = np.repeat(state3[2][None, :], self._n, axis=0)
+        self._prev_z = z_world
+        self._prev_mode = None
+        self._prev_duals = None
+        return self._result(state3, z_world, w, False, True, status, solve_ms, build_ms, t0)

@@ -1,0 +1,85 @@
+"""Disturbance observer (Smaldone et al. 2019) on the extended LIP with a constant disturbance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from coop_control.lip import ExtendedLip, pendulum_frequency
+from coop_control.observer import DisturbanceObserver, ObserverParams, disturbance_offset
+from coop_control.params import ParameterError
+
+ETA = pendulum_frequency(38.0, 0.75, -49.05)
+DELTA = 0.01
+
+
+def _drive(observer: DisturbanceObserver, w_true: np.ndarray, ticks: int, noise_m: float = 0.0,
+           seed: int = 0) -> list[np.ndarray]:
+    """Exact LIP driven by a bounded ZMP-velocity profile (a swaying ZMP) with a constant disturbance."""
+    rng = np.random.default_rng(seed)
+    plant = ExtendedLip(ETA, DELTA)
+    s = np.array([[0.01, -0.02], [0.05, 0.0], [0.0, 0.0]])
+    history = []
+    for k in range(ticks):
+        # ZMP velocity keeping the DCM near the ZMP (a crude stabiliser) plus a sway
+        dcm = s[0] + s[1] / ETA
+        u = 8.0 * (dcm + w_true / ETA**2 - s[2]) + 0.2 * np.array([math.cos(3 * k * DELTA), math.sin(2 * k * DELTA)])
+        com_meas = s[0] + noise_m * rng.standard_normal(2)
+        history.append(observer.update(com_meas, s[1], s[2]))
+        s = plant.step(s, u, w_true)
+    return history
+
+
+@pytest.mark.parametrize('use_velocity', [False, True])
+def test_estimate_converges_to_constant_disturbance(use_velocity):
+    w_true = np.array([0.4, -0.25])
+    observer = DisturbanceObserver(ObserverParams(use_com_velocity=use_velocity), ETA, DELTA)
+    history = _drive(observer, w_true, 200)
+    np.testing.assert_allclose(history[100], w_true, rtol=0.1)       # after 1 s
+    np.testing.assert_allclose(history[-1], w_true, rtol=1e-4)
+    np.testing.assert_allclose(observer.estimate, w_true, rtol=1e-4)
+    assert np.all(np.isfinite(observer.state))
+
+
+def test_error_dynamics_have_the_configured_eigenvalues():
+    rates = (6.0, 9.0, 13.0)
+    observer = DisturbanceObserver(ObserverParams(pole_rates_radps=rates), ETA, DELTA)
+    f, h, gain = observer._f, observer._h, observer.gain
+    eig = np.sort(np.real(np.linalg.eigvals((np.eye(3) - gain @ h) @ f)))
+    np.testing.assert_allclose(eig, np.sort(np.exp(-np.array(rates) * DELTA)), atol=1e-9)
+    slow = DisturbanceObserver(ObserverParams(pole_rates_radps=(1.0, 1.5, 2.0)), ETA, DELTA)
+    # slower poles: still far from the true disturbance after 1 s
+    history = _drive(slow, np.array([0.4, -0.25]), 101)
+    assert abs(history[100][0] - 0.4) > 0.04
+
+
+def test_noise_is_filtered_and_reset_forgets():
+    w_true = np.array([0.3, 0.1])
+    observer = DisturbanceObserver(ObserverParams(), ETA, DELTA)
+    history = np.array(_drive(observer, w_true, 400, noise_m=1e-4))
+    assert np.all(np.abs(history[200:] - w_true).max(axis=0) < 0.1)
+    before = observer.estimate.copy()
+    out = observer.update(np.array([np.nan, 0.0]), None, np.zeros(2))
+    np.testing.assert_array_equal(out, before)                     # a NaN measurement is ignored
+    np.testing.assert_array_equal(observer.estimate, before)
+    observer.reset()
+    np.testing.assert_array_equal(observer.estimate, np.zeros(2))
+    assert observer.state is None
+
+
+def test_disturbance_offset_is_w_over_eta_squared():
+    np.testing.assert_allclose(disturbance_offset(np.array([0.3, -0.2]), ETA), np.array([0.3, -0.2]) / ETA**2)
+
+
+def test_parameter_validation():
+    with pytest.raises(ParameterError) as exc:
+        ObserverParams.from_dict({'pole_rates_radps': [10.0, -1.0, 12.0]})
+    assert exc.value.key == 'pole_rates_radps'
+    with pytest.raises(ParameterError) as exc:
+        ObserverParams.from_dict({'gain': 3.0})
+    assert exc.value.key == 'gain'
+    with pytest.raises(ParameterError) as exc:
+        ObserverParams.from_dict({'pole_rates_radps': [10.0, 12.0]})
+    assert exc.value.key == 'pole_rates_radps'
