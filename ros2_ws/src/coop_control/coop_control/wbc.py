@@ -12,9 +12,10 @@ Inequalities (nv - 6 + 18): torque limits; per foot, fz >= 0, linearised frictio
 |fx|, |fy| <= mu fz, CoP inside the sole box shrunk by ``cop_margin`` (|tx| <= w/2 fz,
 |ty| <= l/2 fz), |tz| <= mu_yaw fz.
 Weighted tasks (least squares on accelerations, PD + feed-forward): CoM (from IS-MPC), swing-foot
-pose, torso and pelvis orientation, both hand positions (world frame), joint posture; small
-regularisation of qdd and wrenches. The paper (Sect. V) sends the CoM reference from IS-MPC and the
-hand references from the admittance to this controller.
+pose, centroidal angular momentum damping, torso and pelvis orientation, both hand positions (world
+frame, position error saturated so an unreachable target cannot pull the CoM), joint posture; small
+regularisation of qdd and wrenches. The paper (Sect. V) sends the CoM reference from IS-MPC and the hand
+references from the admittance to this controller.
 """
 
 from __future__ import annotations
@@ -47,6 +48,9 @@ class WbcParams(Params):
     w_hand: float = 10.0
     kp_hand: float = 100.0
     kd_hand: float = 20.0
+    hand_error_clip_m: float = 0.05
+    w_angular_momentum: float = 10.0
+    kd_angular_momentum: float = 10.0
     w_posture: float = 0.5
     kp_posture: float = 50.0
     kd_posture: float = 14.0
@@ -61,6 +65,7 @@ class WbcParams(Params):
     servo_kp_nm_per_rad: float = 40.0
     servo_kd_nms_per_rad: float = 2.0
     eps_abs: float = 1e-5
+    eps_primal_inf: float = 1e-2
     max_iter: int = 200
 
     def validate(self) -> None:
@@ -141,10 +146,13 @@ class WholeBodyController:
         s.eps_abs, s.eps_rel, s.max_iter = self.p.eps_abs, 0.0, self.p.max_iter
         s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         s.verbose = False
+        s.eps_primal_inf = self.p.eps_primal_inf
         self._initialised = False
         self._a0 = np.zeros(nv)
         self._J6 = np.zeros((6, nv))
         self.last_wrenches = np.zeros((2, 6))
+        self.retries = 0
+        self.failures = 0
 
     def _build_contact_rows(self) -> None:
         """The wrench rows of the inequalities are constant in the sole frame."""
@@ -193,6 +201,9 @@ class WholeBodyController:
         pin.computeAllTerms(m, d, q, v)          # M, nle, joint Jacobians, com, Jcom
         M, h = d.M, d.nle
         com, vcom, Jcom = d.com[0].copy(), d.vcom[0].copy(), d.Jcom.copy()
+        pin.computeCentroidalMapTimeVariation(m, d, q, v)     # Ag, dAg
+        Ag_ang, dAg_v = d.Ag[3:].copy(), d.dAg[3:] @ v
+        L_ang = Ag_ang @ v
         pin.forwardKinematics(m, d, q, v, self._a0)     # drift accelerations (qdd = 0)
         pin.updateFramePlacements(m, d)
         pin.centerOfMass(m, d, pin.ACCELERATION, False)
@@ -233,6 +244,7 @@ class WholeBodyController:
         a_com = (targets.com_acceleration_mps2 + p.kp_com * (targets.com_position_m - com)
                  + p.kd_com * (targets.com_velocity_mps - vcom) - acom0)
         self._add_task(Jcom, a_com, p.w_com)
+        self._add_task(Ag_ang, -p.kd_angular_momentum * L_ang - dAg_v, p.w_angular_momentum)
         for k, fid in enumerate(self.sole_ids):
             if targets.contact[k]:
                 continue
@@ -257,7 +269,11 @@ class WholeBodyController:
                 J = self._frame_jacobian(fid, WLA)[:3]
                 vel = pin.getFrameVelocity(m, d, fid, WLA).linear
                 drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).linear
-                a = (p.kp_hand * (targets.hand_position_m[k] - d.oMf[fid].translation)
+                e = targets.hand_position_m[k] - d.oMf[fid].translation
+                n_e = float(np.linalg.norm(e))
+                if n_e > p.hand_error_clip_m:
+                    e *= p.hand_error_clip_m / n_e
+                a = (p.kp_hand * e
                      + p.kd_hand * (hv[k] - vel) - drift)
                 self._add_task(J, a, p.w_hand)
         q_ref = targets.posture_q if targets.posture_q is not None else self.robot.q_standing
@@ -275,12 +291,25 @@ class WholeBodyController:
         else:
             self.qp.update(H, g, A, b, C, l, u)
         self.qp.solve()
+        solved = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+        if self.qp.results.info.status != solved:
+            # warm starts across a contact switch can trip ProxSuite's infeasibility test: retry cold
+            self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+            self.qp.init(H, g, A, b, C, l, u)
+            self.qp.solve()
+            if self.qp.results.info.status != solved:     # still infeasible: drop the torque limits (clipped below)
+                l[:nj], u[:nj] = -1e20, 1e20
+                self.qp.init(H, g, A, b, C, l, u)
+                self.qp.solve()
+            self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self.retries += 1
         t2 = time.perf_counter()
         x = self.qp.results.x
-        ok = self.qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED and np.all(np.isfinite(x))
+        ok = self.qp.results.info.status == solved and np.all(np.isfinite(x))
         if not ok:       # keep the last wrenches, zero acceleration: a safe, gravity-compensating fallback
             x = np.concatenate([np.zeros(nv), self.last_wrenches.ravel()])
             self._initialised = False
+            self.failures += 1
         qdd = x[:nv].copy()
         w = x[nv:].reshape(2, 6).copy()
         self.last_wrenches = w

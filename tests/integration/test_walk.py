@@ -1,0 +1,72 @@
+"""One G1 in MuJoCo under IS-MPC + whole-body QP (real solvers, real physics): stand and walk."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+_spec = importlib.util.spec_from_file_location('walk_script', ROOT / 'scripts' / 'walk.py')
+walk = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(walk)
+
+
+def check_walk(m: dict, min_steps: int) -> None:
+    assert not m['fallen'], m
+    assert m['min_base_height_ratio'] > 0.7
+    assert m['footsteps_landed'] >= min_steps
+    assert m['footstep_error_max_m'] < 0.02, m['footstep_error_max_m']
+    assert m['com_tracking_rmse_m'] < 0.03, m['com_tracking_rmse_m']
+    assert m['com_generator'] == 'ismpc'
+
+
+def test_stand_10s_com_drift_below_1cm():
+    m = walk.run('stand', progress=False)
+    assert not m['fallen']
+    assert m['sim_time_s'] >= 10.0 - 1e-6
+    assert m['com_drift_max_m'] < 0.01, m['com_drift_max_m']
+
+
+def test_walk_forward_short():
+    """About 4 steps forward (default suite)."""
+    m = walk.run('forward', duration_scale=0.25, progress=False)
+    check_walk(m, min_steps=4)
+    assert m['final_base_xy_yaw'][0] > 0.15
+
+
+def test_walk_forward_holding_2p5kg_per_hand_short():
+    m = walk.run('forward', hand_mass_kg=2.5, duration_scale=0.3, progress=False)
+    assert not m['fallen'], m
+    assert m['final_base_xy_yaw'][0] > 0.15
+
+
+@pytest.mark.slow
+def test_walk_forward_1m():
+    m = walk.run('forward', progress=False)
+    check_walk(m, min_steps=15)
+    assert m['final_base_xy_yaw'][0] > 0.9
+
+
+@pytest.mark.slow
+def test_walk_lateral_0p3m():
+    m = walk.run('lateral', progress=False)
+    check_walk(m, min_steps=10)
+    assert m['final_base_xy_yaw'][1] > 0.25
+
+
+@pytest.mark.slow
+def test_walk_forward_holding_2p5kg_per_hand():
+    m = walk.run('forward', hand_mass_kg=2.5, progress=False)
+    assert not m['fallen'], m
+    assert m['final_base_xy_yaw'][0] > 0.9
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason='turning in place falls after ~3 steps (issue 4 open item)', strict=False)
+def test_walk_turn_45deg():
+    m = walk.run('turn', progress=False)
+    check_walk(m, min_steps=8)
+    assert abs(m['final_base_xy_yaw'][2] - math.radians(45)) < math.radians(10)

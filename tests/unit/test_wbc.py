@@ -1,0 +1,104 @@
+"""Whole-body QP: gravity compensation at equilibrium, friction cones, task priorities, speed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from coop_control.robot_model import load_robot
+from coop_control.wbc import WbcParams, WbcTargets, WholeBodyController
+
+
+@pytest.fixture(scope='module')
+def g1():
+    return load_robot('g1')
+
+
+def standing_targets(robot, q, hands=None):
+    m, d = robot.model, robot.model.createData()
+    pin.framesForwardKinematics(m, d, q)
+    soles = [d.oMf[robot.frame_id(f)] for f in robot.sole_frames]
+    if hands is None:
+        hands = np.array([d.oMf[robot.frame_id(f)].translation for f in robot.hand_frames])
+    return WbcTargets(pin.centerOfMass(m, d, q).copy(), np.zeros(3), np.zeros(3), (True, True),
+                      np.array([s.translation for s in soles]), np.array([s.rotation for s in soles]),
+                      np.zeros((2, 6)), np.zeros((2, 6)), np.eye(3), hands)
+
+
+def test_gravity_compensation_at_equilibrium(g1):
+    wbc = WholeBodyController(g1, WbcParams())
+    q, v = g1.q_standing, np.zeros(g1.nv)
+    cmd = wbc.solve(q, v, standing_targets(g1, q))
+    assert cmd.ok
+    assert np.abs(cmd.qdd).max() < 1e-2
+    # contact-consistent: rnea(q, 0, 0) = S^T tau + sum J_c^T w
+    m, d = g1.model, g1.model.createData()
+    g = pin.rnea(m, d, q, v, np.zeros(g1.nv))
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    jtw = sum(pin.getFrameJacobian(m, d, g1.frame_id(f), pin.LOCAL).T @ cmd.wrenches[k]
+              for k, f in enumerate(g1.sole_frames))
+    assert np.allclose(g[:6], jtw[:6], atol=0.05)
+    assert np.allclose(cmd.effort, g[6:] - jtw[6:], atol=0.05)
+    assert abs(cmd.wrenches[:, 2].sum() - g1.mass_kg * 9.81) < 0.05
+    assert np.all(np.abs(cmd.effort) <= g1.effort_limit_nm)
+
+
+def test_contact_forces_inside_friction_cone_when_pushing_com(g1):
+    p = WbcParams()
+    wbc = WholeBodyController(g1, p)
+    q, v = g1.q_standing, np.zeros(g1.nv)
+    t = standing_targets(g1, q)
+    t.com_acceleration_mps2 = np.array([3.0, 2.0, 0.0])    # asks for large tangential forces
+    cmd = wbc.solve(q, v, t)
+    assert cmd.ok
+    mu = p.friction_mu
+    lx, ly = 0.5 * np.array(g1.foot_box_size_m[:2])
+    for w in cmd.wrenches:
+        fx, fy, fz, tx, ty, _ = w
+        assert fz >= p.min_normal_force_n - 1e-4
+        assert abs(fx) <= mu * fz + 1e-3 and abs(fy) <= mu * fz + 1e-3
+        assert abs(tx) <= ly * fz + 1e-3 and abs(ty) <= lx * fz + 1e-3
+
+
+def test_unreachable_hand_target_degrades_hand_not_balance(g1):
+    wbc = WholeBodyController(g1, WbcParams())
+    q, v = g1.q_standing, np.zeros(g1.nv)
+    t = standing_targets(g1, q)
+    t.hand_position_m = t.hand_position_m + np.array([2.0, 0.0, 1.0])   # 2.2 m away: out of reach
+    cmd = wbc.solve(q, v, t)
+    assert cmd.ok
+    m, d = g1.model, g1.model.createData()
+    pin.computeAllTerms(m, d, q, v)
+    com_acc = d.Jcom @ cmd.qdd
+    assert np.linalg.norm(com_acc) < 0.5           # CoM task barely disturbed
+    assert abs(cmd.wrenches[:, 2].sum() - g1.mass_kg * 9.81) < 20.0
+    # and in simulation: 2 s with the hands pulled away, the robot keeps standing
+    from coop_sim.world import RobotPlacement, World
+
+    w = World([RobotPlacement('r', g1)])
+    for _ in range(200):
+        s = w.state('r')
+        cmd = wbc.solve(s.q_pinocchio(), s.v_pinocchio(), t)
+        w.apply_command('r', cmd)
+        w.step()
+    s = w.state('r')
+    assert s.base_position_m[2] > 0.9 * g1.q_standing[2]
+    assert np.all(s.foot_contact)
+    d2 = m.createData()
+    com = pin.centerOfMass(m, d2, s.q_pinocchio())
+    assert np.linalg.norm(com[:2] - t.com_position_m[:2]) < 0.02
+
+
+def test_solve_speed(g1):
+    wbc = WholeBodyController(g1, WbcParams())
+    q = g1.q_standing.copy()
+    v = np.zeros(g1.nv)
+    t = standing_targets(g1, q)
+    times = []
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        v[6:] = 0.05 * rng.standard_normal(g1.nv - 6)
+        times.append(wbc.solve(q, v, t).solve_ms)
+    assert np.median(times[10:]) < 1.5      # target 0.6 ms; loose bound for a loaded CI machine
