@@ -31,7 +31,7 @@ def test_stand_10s_com_drift_below_1cm():
 
 
 def test_walk_forward_short():
-    """About 4 steps forward (default suite)."""
+    """About 4 steps forward."""
     m = walk.run('forward', duration_scale=0.25, progress=False)
     check_walk(m, min_steps=4)
     assert m['final_base_xy_yaw'][0] > 0.15
@@ -43,28 +43,24 @@ def test_walk_forward_holding_2p5kg_per_hand_short():
     assert m['final_base_xy_yaw'][0] > 0.15
 
 
-@pytest.mark.slow
 def test_walk_forward_1m():
     m = walk.run('forward', progress=False)
     check_walk(m, min_steps=15)
     assert m['final_base_xy_yaw'][0] > 0.9
 
 
-@pytest.mark.slow
 def test_walk_lateral_0p3m():
     m = walk.run('lateral', progress=False)
     check_walk(m, min_steps=10)
     assert m['final_base_xy_yaw'][1] > 0.25
 
 
-@pytest.mark.slow
 def test_walk_forward_holding_2p5kg_per_hand():
     m = walk.run('forward', hand_mass_kg=2.5, progress=False)
     assert not m['fallen'], m
     assert m['final_base_xy_yaw'][0] > 0.9
 
 
-@pytest.mark.slow
 @pytest.mark.xfail(reason='turning in place falls after ~3 steps (issue 4 open item)', strict=False)
 def test_walk_turn_45deg():
     m = walk.run('turn', progress=False)
