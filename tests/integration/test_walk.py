@@ -14,13 +14,13 @@ walk = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(walk)
 
 
-def check_walk(m: dict, min_steps: int) -> None:
+def check_walk(m: dict, min_steps: int, generator: str = 'ismpc') -> None:
     assert not m['fallen'], m
     assert m['min_base_height_ratio'] > 0.7
     assert m['footsteps_landed'] >= min_steps
     assert m['footstep_error_max_m'] < 0.02, m['footstep_error_max_m']
     assert m['com_tracking_rmse_m'] < 0.03, m['com_tracking_rmse_m']
-    assert m['com_generator'] == 'ismpc'
+    assert m['com_generator'] == generator
 
 
 def test_stand_10s_com_drift_below_1cm():
@@ -61,8 +61,15 @@ def test_walk_forward_holding_2p5kg_per_hand():
     assert m['final_base_xy_yaw'][0] > 0.9
 
 
-@pytest.mark.xfail(reason='turning in place falls after ~3 steps (issue 4 open item)', strict=False)
+@pytest.mark.xfail(reason='with IS-MPC (coupled yaw formulation) turning falls after ~3 steps; open item', strict=False)
 def test_walk_turn_45deg():
     m = walk.run('turn', progress=False)
     check_walk(m, min_steps=8)
     assert abs(m['final_base_xy_yaw'][2] - math.radians(45)) < math.radians(10)
+
+
+def test_walk_turn_45deg_dcm_generator():
+    """Turning works with the DCM fallback generator (ZMP on the moving-box centre)."""
+    m = walk.run('turn', progress=False, com_generator='dcm')
+    check_walk(m, min_steps=10, generator='dcm')
+    assert m['final_base_xy_yaw'][2] > math.radians(30)

@@ -1,0 +1,165 @@
+#!/usr/bin/env python3
+"""Headless walk of one humanoid in MuJoCo under IS-MPC + whole-body QP; writes metrics and a plot.
+
+Patterns: stand (10 s), forward (1 m at 0.1 m/s), lateral (0.3 m), turn (45 deg),
+all (stand 3 s, forward 2 m at 0.1 m/s, lateral 0.5 m, turn 90 deg, stop).
+Writes OUT/walk_metrics.json and OUT/walk.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+from coop_control.agent import Agent, AgentParams
+from coop_control.footstep import GaitParams
+from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
+from coop_control.robot_model import load_robot
+from coop_sim.world import RobotPlacement, World
+
+STAND_S = 0.5           # standing before the first step in walking patterns
+# (duration s, vx m/s, vy m/s, yaw rate rad/s) segments, world frame velocities of the stance centre
+PATTERNS: dict[str, list[tuple[float, float, float, float]]] = {
+    'stand': [(10.0, 0.0, 0.0, 0.0)],
+    'forward': [(10.0, 0.1, 0.0, 0.0), (1.5, 0.0, 0.0, 0.0)],
+    'lateral': [(6.0, 0.0, 0.05, 0.0), (1.5, 0.0, 0.0, 0.0)],
+    'turn': [(6.0, 0.0, 0.0, math.radians(7.5)), (1.5, 0.0, 0.0, 0.0)],
+    'all': [(3.0, 0.0, 0.0, 0.0), (20.0, 0.1, 0.0, 0.0), (10.0, 0.0, 0.05, 0.0),
+            (12.0, 0.0, 0.0, math.radians(7.5)), (2.0, 0.0, 0.0, 0.0)],
+}
+
+
+def percentiles(xs: list[float]) -> dict[str, float]:
+    a = np.asarray(xs) if xs else np.zeros(1)
+    return {'p50': float(np.percentile(a, 50)), 'p99': float(np.percentile(a, 99))}
+
+
+def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duration_scale: float = 1.0,
+        progress: bool = True, com_generator: str = 'auto') -> dict:
+    """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting)."""
+    robot = load_robot(robot_name)
+    world = World([RobotPlacement('r0', robot)])
+    gait = GaitParams(step_width_m=robot.foot_separation_m)
+    hand_force = -9.81 * hand_mass_kg
+    agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait),
+                  AgentParams(vertical_hand_force_n=2.0 * hand_force, com_generator=com_generator))
+    for side in (0, 1):
+        world.set_wrist_wrench('r0', side, np.array([0.0, 0.0, hand_force]))
+    segments = [(d * duration_scale, vx, vy, wz) for d, vx, vy, wz in PATTERNS[pattern]]
+    walking = pattern != 'stand'
+    if walking and pattern != 'all':
+        segments = [(STAND_S, 0.0, 0.0, 0.0)] + segments
+    t_end = sum(s[0] for s in segments)
+    bounds = np.cumsum([s[0] for s in segments])
+    n_ticks = int(round(t_end / world.control_period_s))
+    z_nominal = float(robot.q_standing[2])
+    start_walk_t = segments[0][0] if walking else math.inf
+    trace = {k: [] for k in ('t', 'com', 'com_ref', 'zmp_ref', 'base_z')}
+    mpc_ms, wbc_ms, tick_ms = [], [], []
+    fallen, wall0 = False, time.perf_counter()
+    min_base_ratio = 1.0
+    for k in range(n_ticks):
+        s = world.state('r0')
+        t = s.t_s
+        seg = min(int(np.searchsorted(bounds, t, side='right')), len(segments) - 1)
+        _, vx, vy, wz = segments[seg]
+        if walking and agent.plan is None and t >= start_walk_t - 1e-9:
+            agent.start_walking(t)
+        out = agent.tick(s, planner_args=(np.array([vx, vy, wz]),))
+        world.apply_command('r0', out.command)
+        world.step()
+        if agent.plan is not None:
+            mpc_ms.append(out.mpc_ms)
+        wbc_ms.append(out.wbc_ms)
+        tick_ms.append(out.tick_ms)
+        for key, val in (('t', t), ('com', out.com_m), ('com_ref', out.com_ref_m), ('zmp_ref', out.zmp_ref_xy),
+                         ('base_z', s.base_position_m[2])):
+            trace[key].append(val)
+        min_base_ratio = min(min_base_ratio, s.base_position_m[2] / z_nominal)
+        if min_base_ratio < 0.7:
+            fallen = True
+            break
+        if progress and k % 100 == 0:
+            print(f'[walk {pattern}] t={t:5.1f}/{t_end:.1f} s  com=({out.com_m[0]:+.3f}, {out.com_m[1]:+.3f}) '
+                  f'steps={len(agent.landings)}', flush=True)
+    wall = time.perf_counter() - wall0
+    com, ref = np.array(trace['com']), np.array(trace['com_ref'])
+    errs = [float(np.linalg.norm(L.planned.position - L.measured_xy)) for L in agent.landings]
+    return {
+        'pattern': pattern, 'robot': robot_name, 'hand_mass_kg': hand_mass_kg,
+        'fallen': fallen, 'sim_time_s': float(len(trace['t']) * world.control_period_s), 'wall_time_s': wall,
+        'realtime_factor': float(len(trace['t']) * world.control_period_s / wall),
+        'footsteps_landed': len(errs), 'footstep_error_max_m': max(errs) if errs else 0.0,
+        'com_tracking_rmse_m': float(np.sqrt(np.mean(np.sum((com - ref)[:, :2] ** 2, axis=1)))),
+        'com_drift_max_m': float(np.max(np.linalg.norm((com - com[0])[:, :2], axis=1))),
+        'min_base_height_ratio': float(min_base_ratio),
+        'wbc_ms': percentiles(wbc_ms), 'mpc_ms': percentiles(mpc_ms), 'tick_ms': percentiles(tick_ms),
+        'wbc_failures': agent.wbc.failures, 'wbc_cold_retries': agent.wbc.retries,
+        'com_generator': agent.generator_used or 'stand',
+        'final_base_xy_yaw': [float(com[-1, 0]), float(com[-1, 1]),
+                              float(np.mean([L.measured_yaw for L in agent.landings[-2:]])) if errs else 0.0],
+        'trace': trace, 'landings': agent.landings,
+    }
+
+
+def plot(result: dict, path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    tr = result['trace']
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
+    com, ref, zmp = np.array(tr['com']), np.array(tr['com_ref']), np.array(tr['zmp_ref'])
+    ax1.plot(com[:, 0], com[:, 1], label='CoM')
+    ax1.plot(ref[:, 0], ref[:, 1], '--', label='CoM ref (IS-MPC)')
+    ax1.plot(zmp[:, 0], zmp[:, 1], ':', label='ZMP ref')
+    for i, L in enumerate(result['landings']):
+        ax1.plot(L.planned.x, L.planned.y, 'ks', mfc='none', label='planned' if i == 0 else None)
+        ax1.plot(L.measured_xy[0], L.measured_xy[1], 'r+', label='landed' if i == 0 else None)
+    ax1.set_aspect('equal')
+    ax1.set_xlabel('x [m]')
+    ax1.set_ylabel('y [m]')
+    ax1.legend(fontsize=8)
+    t = np.array(tr['t'])
+    ax2.plot(t, com[:, 1], label='CoM y')
+    ax2.plot(t, ref[:, 1], '--', label='CoM ref y')
+    ax2.plot(t, zmp[:, 1], ':', label='ZMP ref y')
+    ax2.plot(t, com[:, 0] - ref[:, 0], label='CoM x error')
+    ax2.set_xlabel('t [s]')
+    ax2.legend(fontsize=8)
+    err_cm, rmse_cm = result['footstep_error_max_m'] * 100, result['com_tracking_rmse_m'] * 100
+    fig.suptitle(f"{result['pattern']}: fallen={result['fallen']}  footstep err max {err_cm:.1f} cm  "
+                 f"CoM RMSE {rmse_cm:.1f} cm")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--pattern', choices=sorted(PATTERNS), default='forward')
+    ap.add_argument('--out', type=pathlib.Path, required=True, help='output directory')
+    ap.add_argument('--robot', default='g1')
+    ap.add_argument('--hand-mass', type=float, default=0.0, help='load per hand (kg), a constant downward force')
+    ap.add_argument('--duration-scale', type=float, default=1.0, help='scale every segment duration')
+    ap.add_argument('--com-generator', choices=('auto', 'ismpc', 'dcm'), default='auto',
+                    help='auto: IS-MPC, DCM fallback on a failed solve')
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    result = run(args.pattern, args.robot, args.hand_mass, args.duration_scale, com_generator=args.com_generator)
+    plot(result, args.out / 'walk.png')
+    metrics = {k: v for k, v in result.items() if k not in ('trace', 'landings')}
+    (args.out / 'walk_metrics.json').write_text(json.dumps(metrics, indent=2))
+    print(json.dumps(metrics, indent=2))
+    return 1 if result['fallen'] else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
