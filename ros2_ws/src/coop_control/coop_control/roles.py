@@ -40,8 +40,9 @@ class RoleParams(Params):
 
     control_period_s: float = 0.01
     force_cutoff_hz: float = 3.18
-    settle_s: float = 1.0            # stand still this long, measuring the nominal hand force, then walk
+    settle_s: float = 1.0            # stand still this long, then walk
     walk: bool = True
+    nominal_object_mass_kg: float = 10.0   # the paper's nominal f_z: half the object's weight on each robot
 
     def validate(self) -> None:
         require_positive(self, 'control_period_s', 'force_cutoff_hz')
@@ -67,6 +68,15 @@ class RoleOutput:
     support_foot: int                    # Foot value, or 2 in double support
 
 
+def link_mass_kg(robot: RobotModel, link: str) -> float:
+    """Mass of one URDF link (Pinocchio merges fixed links into their parent joint's inertia)."""
+    import re
+
+    text = robot.urdf_path.read_text()
+    match = re.search(rf'<link name="{re.escape(link)}">.*?<mass value="([0-9.eE+-]+)"', text, re.S)
+    return float(match.group(1)) if match else 0.0
+
+
 class CarrierRole:
     """Shared machinery: sensor gate, wrist force, filter, admittance in F, agent tick."""
 
@@ -77,31 +87,24 @@ class CarrierRole:
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
         self.gate = InputGate(gate)
         dt = self.params.control_period_s
-        self.agent = Agent(robot, self.gait, planner=None, params=AgentParams(control_period_s=dt))
+        f_z = -0.5 * self.params.nominal_object_mass_kg * GRAVITY_MPS2          # on both hands of this robot (eta)
+        self.agent = Agent(robot, self.gait, planner=None,
+                           params=AgentParams(control_period_s=dt, vertical_hand_force_n=f_z))
         self._data = robot.model.createData()
         self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
-        self._hand_mass_kg = [self._subtree_mass(robot.model, robot.model.frames[h].parentJoint)
-                              for h in self._hand_ids]
+        # the wrist sensor carries the hand link alone (its own body in the simulator and on the robot)
+        self._hand_mass_kg = [link_mass_kg(robot, f) for f in robot.hand_frames]
         self.force_filter = LowPassFilter(self.params.force_cutoff_hz, dt, (2, 3))
         r_ref = self._standing_hands_local()
         self.hands = [HandAdmittance(admittance, dt, r_ref[k]) for k in range(2)]
         self.r_ref_local = r_ref
-        self.nominal_force_samples: list[np.ndarray] = []
-        self.nominal_hand_force_world = np.zeros((2, 3))
+        f_hand = -0.25 * self.params.nominal_object_mass_kg * GRAVITY_MPS2      # a quarter of the weight per hand
+        self.nominal_hand_force_world = np.array([[0.0, 0.0, f_hand], [0.0, 0.0, f_hand]])
+        for h in self.hands:
+            h.f_ref_world3 = self.nominal_hand_force_world[0].copy()
         self._walking = False
         self.frame: LocalFrame | None = None
-
-    @staticmethod
-    def _subtree_mass(model: pin.Model, joint_id: int) -> float:
-        mass = 0.0
-        for j in range(joint_id, model.njoints):
-            k = j
-            while k > joint_id:
-                k = model.parents[k]
-            if k == joint_id:
-                mass += model.inertias[j].mass
-        return mass
 
     def _standing_hands_local(self) -> np.ndarray:
         m, d, q = self.robot.model, self._data, self.robot.q_standing
@@ -158,14 +161,7 @@ class CarrierRole:
         frame = self._frame_from_agent(t)
         self.frame = frame
         settle = self.params.settle_s
-        if t < settle:
-            self.nominal_force_samples.append(forces.copy())
-        elif not self._walking and self.params.walk and not stale:
-            if self.nominal_force_samples:
-                samples = self.nominal_force_samples
-                self.nominal_hand_force_world = np.mean(samples[len(samples) // 2:], axis=0)
-            for k in range(2):
-                self.hands[k].f_ref_world3 = np.array([0.0, 0.0, self.nominal_hand_force_world[k, 2]])
+        if t >= settle and not self._walking and self.params.walk and not stale:
             self.agent.start_walking(t, Foot.RIGHT)
             self._walking = True
         if t >= settle:
@@ -181,7 +177,10 @@ class CarrierRole:
         ground = self.agent._ground_z
         targets = np.array([frame.to_world(r) + [0, 0, ground] for r in hand_pos])
         velocities = np.array([frame.vector_to_world(v) for v in hand_vel])
-        out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities)
+        # the WBC carries the nominal load as a known force; feeding the measured force back through the
+        # stiff grasp is an algebraic loop that destabilises both robots
+        out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities,
+                              hand_forces_world=self.nominal_hand_force_world)
         delta_p, delta_theta, err = self.report()
         support = 2
         if out.contact == (True, False):

@@ -90,6 +90,7 @@ class WbcTargets:
     hand_position_m: np.ndarray | None = None  # (2, 3); None: hands follow the posture task only
     hand_velocity_mps: np.ndarray | None = None
     posture_q: np.ndarray | None = None        # (nq,); None: the standing posture
+    hand_forces_world_n: np.ndarray | None = None  # (2, 3) measured force of the object on each hand
 
 
 @dataclasses.dataclass
@@ -130,6 +131,7 @@ class WholeBodyController:
         self.n_in = self.nj + 9 * self.N_FEET
         self.sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
         self.hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
+        self._zero_nv = np.zeros(robot.nv)
         self.torso_id = robot.frame_id(robot.torso_frame)
         self.pelvis_id = next(i for i, f in enumerate(m.frames) if f.parentJoint == 1 and f.type == pin.BODY)
         self.tau_max = robot.effort_limit_nm.copy()
@@ -213,9 +215,14 @@ class WholeBodyController:
         H[:] = 0.0
         g[:] = 0.0
         A[:] = 0.0
-        # --- dynamics (floating base rows) and contacts
+        # --- dynamics (floating base rows) and contacts; measured hand forces enter as known external forces
+        if targets.hand_forces_world_n is not None:
+            tau_ext = sum(self._frame_jacobian(fid, WLA)[:3].T @ targets.hand_forces_world_n[k]
+                          for k, fid in enumerate(self.hand_ids))
+        else:
+            tau_ext = self._zero_nv
         A[:6, :nv] = M[:6]
-        b[:6] = -h[:6]
+        b[:6] = -h[:6] + tau_ext[:6]
         Jc = []
         for k, fid in enumerate(self.sole_ids):
             J = self._frame_jacobian(fid, LOCAL)
@@ -236,8 +243,8 @@ class WholeBodyController:
         C[:nj, :nv] = M[6:]
         for k in range(self.N_FEET):
             C[:nj, nv + 6 * k:nv + 6 * k + 6] = -Jc[k][:, 6:].T
-        l[:nj] = -self.tau_max - h[6:]
-        u[:nj] = self.tau_max - h[6:]
+        l[:nj] = -self.tau_max - h[6:] + tau_ext[6:]
+        u[:nj] = self.tau_max - h[6:] + tau_ext[6:]
         for k in range(self.N_FEET):
             l[nj + 9 * k] = p.min_normal_force_n if targets.contact[k] else 0.0
         # --- tasks
@@ -313,7 +320,7 @@ class WholeBodyController:
         qdd = x[:nv].copy()
         w = x[nv:].reshape(2, 6).copy()
         self.last_wrenches = w
-        tau = M[6:] @ qdd + h[6:] - Jc[0][:, 6:].T @ w[0] - Jc[1][:, 6:].T @ w[1]
+        tau = M[6:] @ qdd + h[6:] - Jc[0][:, 6:].T @ w[0] - Jc[1][:, 6:].T @ w[1] - tau_ext[6:]
         tau = np.clip(tau, -self.tau_max, self.tau_max)
         dt = p.control_period_s
         # servo references at mid-period so the PD term averages to zero along the planned motion

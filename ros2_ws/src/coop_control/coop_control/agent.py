@@ -1,0 +1,317 @@
+"""One control tick of a walking humanoid: sensors in, joint command out (no ROS).
+
+Pipeline per tick (paper Sect. V): footstep plan (a planner object, duck-typed
+``.plan(t_s, current_plan, *planner_args) -> FootstepPlan``) -> IS-MPC (CoM/ZMP reference) ->
+swing-foot trajectory -> whole-body QP. The MPC is fed its own reference state (CoM, CoM velocity,
+ZMP) as in the paper ("the resulting CoM position and velocity are used as references"); the WBC
+closes the loop on the measured state.
+
+Modes: *standing* (no plan; CoM held above where it was, both feet in contact) and *walking*
+(after :meth:`Agent.start_walking`). Every landed footstep is recorded with its plan
+(:attr:`Agent.landings`) for metrics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase, wrap_angle
+from coop_control.params import ParameterError, Params, require_positive
+from coop_control.robot_model import RobotModel
+from coop_control.wbc import JointCommand, WbcParams, WbcTargets, WholeBodyController
+
+
+@dataclasses.dataclass(frozen=True)
+class AgentParams(Params):
+    """Agent-level settings."""
+
+    control_period_s: float = 0.01
+    vertical_hand_force_n: float = 0.0     # nominal f_z of the object on the hands (negative: hanging load)
+    hands_follow_body: bool = True         # default hand targets: standing offset carried with the CoM/yaw ref
+    com_generator: str = 'auto'            # 'ismpc', 'dcm' (ZMP on the moving-box centre), 'auto' (dcm if MPC fails)
+    dcm_preview_s: float = 2.5
+
+    def validate(self) -> None:
+        require_positive(self, 'control_period_s', 'dcm_preview_s')
+        if self.com_generator not in ('ismpc', 'dcm', 'auto'):
+            raise ParameterError('com_generator', f"must be 'ismpc', 'dcm' or 'auto', got {self.com_generator!r}")
+
+
+class DcmGenerator:
+    """Fallback CoM generator (used when IS-MPC reports a failure): DCM tracking on the moving box.
+
+    The reference divergent component ``xi_ref = eta int_t^inf exp(-eta (tau - t)) z_mb(tau) d tau`` is the
+    bounded LIP solution for a ZMP on the moving-box centre ``z_mb`` (the IS-MPC stability condition with a
+    zero-size box). The ZMP ``z = z_mb + (1 + k / eta) (xi - xi_ref)``, clipped to the box, makes ``xi``
+    converge to ``xi_ref``; the LIP is integrated exactly over one period with that constant ZMP.
+    """
+
+    def __init__(self, eta: float, timestep_s: float, preview_s: float, double_support_s: float,
+                 half_box_m: tuple[float, float] = (0.035, 0.035), gain: float = 3.0):
+        self.eta, self.dt, self.ds = eta, timestep_s, double_support_s
+        self.n = int(round(preview_s / timestep_s))
+        decay = math.exp(-eta * timestep_s)
+        self.w = decay ** np.arange(self.n) * (1.0 - decay)
+        self.w_tail = decay**self.n
+        self.half_box = np.asarray(half_box_m)
+        self.gain = gain
+
+    def step(self, t_s: float, com_xy: np.ndarray, com_velocity_xy: np.ndarray,
+             plan: FootstepPlan) -> tuple[np.ndarray, ...]:
+        """(com, com velocity, com acceleration, zmp) at t + delta from the reference state at t."""
+        from coop_control.ismpc import moving_box
+
+        eta, dt = self.eta, self.dt
+        z, yaws = moving_box(plan, t_s, self.n + 1, dt, self.ds)
+        xi_ref = self.w @ (0.5 * (z[:-1] + z[1:])) + self.w_tail * z[-1]
+        xi = com_xy + com_velocity_xy / eta
+        zmp = z[0] + (1.0 + self.gain / eta) * (xi - xi_ref)
+        R = np.array([[math.cos(yaws[0]), -math.sin(yaws[0])], [math.sin(yaws[0]), math.cos(yaws[0])]])
+        zmp = z[0] + R @ np.clip(R.T @ (zmp - z[0]), -self.half_box, self.half_box)
+        a = 0.5 * (xi - zmp)
+        b = 0.5 * (com_xy - zmp - com_velocity_xy / eta)
+        e_p, e_m = math.exp(eta * dt), math.exp(-eta * dt)
+        com = zmp + a * e_p + b * e_m
+        vel = eta * (a * e_p - b * e_m)
+        return com, vel, eta**2 * (com - zmp), zmp
+
+
+@dataclasses.dataclass
+class SensorData:
+    """What a real robot (or the sim) gives each tick; ``coop_sim.world.RobotState`` has the same fields."""
+
+    t_s: float
+    joint_positions: np.ndarray             # RobotModel.joint_names order
+    joint_velocities: np.ndarray
+    base_position_m: np.ndarray
+    base_quat_xyzw: np.ndarray
+    base_linear_velocity_mps: np.ndarray    # world frame
+    base_angular_velocity_rps: np.ndarray   # base frame
+    wrist_force_n: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
+    wrist_torque_nm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
+
+
+@dataclasses.dataclass
+class Landing:
+    """A footstep as planned when it became the support, and where the sole actually is."""
+
+    planned: Footstep
+    measured_xy: np.ndarray
+    measured_yaw: float
+
+
+@dataclasses.dataclass
+class TickOutput:
+    """The command and what produced it (for logging and metrics)."""
+
+    command: JointCommand
+    plan: FootstepPlan | None
+    com_ref_m: np.ndarray
+    com_m: np.ndarray
+    zmp_ref_xy: np.ndarray
+    contact: tuple[bool, bool]
+    mpc_ms: float
+    wbc_ms: float
+    tick_ms: float
+    mpc_ok: bool
+
+
+def _rz(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _yaw_of(R: np.ndarray) -> float:
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+def _mean_yaw(a: float, b: float) -> float:
+    return wrap_angle(a + 0.5 * wrap_angle(b - a))
+
+
+def q_from_sensors(robot: RobotModel, s: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio (q, v) from sensor fields (base twist: linear world, angular base frame)."""
+    qb = np.asarray(s.base_quat_xyzw, dtype=float)
+    R = pin.Quaternion(qb[3], qb[0], qb[1], qb[2]).toRotationMatrix()
+    q = np.concatenate([s.base_position_m, qb, s.joint_positions])
+    v = np.concatenate([R.T @ np.asarray(s.base_linear_velocity_mps), s.base_angular_velocity_rps,
+                        s.joint_velocities])
+    return q, v
+
+
+class Agent:
+    """Planner + IS-MPC + swing + WBC for one robot. ``planner`` may be None (standing only)."""
+
+    def __init__(self, robot: RobotModel, gait: GaitParams | None = None, planner: Any = None,
+                 params: AgentParams | None = None, wbc_params: WbcParams | None = None,
+                 mpc_params: Any = None):
+        from coop_control.ismpc import IsMpc, MpcParams
+        from coop_control.lip import pendulum_frequency
+
+        self.robot = robot
+        self.p = params or AgentParams()
+        self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
+        self.planner = planner
+        self.wbc = WholeBodyController(robot, wbc_params or WbcParams(control_period_s=self.p.control_period_s))
+        self.eta = pendulum_frequency(robot.mass_kg, robot.com_height_m, self.p.vertical_hand_force_n)
+        self.mpc = IsMpc(mpc_params or MpcParams(timestep_s=self.p.control_period_s), self.gait, self.eta)
+        mp = self.mpc.params
+        self.dcm = DcmGenerator(self.eta, self.p.control_period_s, self.p.dcm_preview_s, self.gait.double_support_s,
+                                (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
+        self.generator_used = ''
+        self._data = robot.model.createData()
+        self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
+        self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
+        # standing geometry: hand and CoM offsets in the feet-midpoint frame
+        d = self._data
+        q0 = robot.q_standing
+        pin.framesForwardKinematics(robot.model, d, q0)
+        mid = 0.5 * (d.oMf[self._sole_ids[0]].translation + d.oMf[self._sole_ids[1]].translation)
+        self._com_offset0 = pin.centerOfMass(robot.model, d, q0) - mid
+        self._hand_offset0 = np.array([d.oMf[h].translation - mid for h in self._hand_ids])
+        self._hand_offset0 -= self._com_offset0 * np.array([1.0, 1.0, 0.0])
+        self.plan: FootstepPlan | None = None
+        self.landings: list[Landing] = []
+        self._stand_com: np.ndarray | None = None
+        self._ground_z = 0.0
+        self._mpc_state: np.ndarray | None = None     # (3, 2): com, com velocity, zmp (reference)
+        self._swing_key: float | None = None
+        self._swing_start: tuple[np.ndarray, float] | None = None
+        self._landed_key: float | None = None
+        self._feet_now: tuple[np.ndarray, np.ndarray] = (np.zeros((2, 3)), np.zeros(2))
+
+    # ----------------------------------------------------------------- helpers
+    def _measure(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        m, d = self.robot.model, self._data
+        pin.forwardKinematics(m, d, q, v)
+        pin.updateFramePlacements(m, d)
+        com = pin.centerOfMass(m, d, q, v, False).copy()
+        vcom = d.vcom[0].copy()
+        pos = np.array([d.oMf[f].translation for f in self._sole_ids])
+        yaw = np.array([_yaw_of(d.oMf[f].rotation) for f in self._sole_ids])
+        self._feet_now = (pos, yaw)
+        return com, vcom, pos, yaw
+
+    def footsteps_now(self, t_s: float) -> tuple[Footstep, Footstep]:
+        """Measured feet as footsteps (left, right)."""
+        pos, yaw = self._feet_now
+        return (Footstep(float(pos[0, 0]), float(pos[0, 1]), float(yaw[0]), Foot.LEFT, t_s, self.gait.step_duration_s),
+                Footstep(float(pos[1, 0]), float(pos[1, 1]), float(yaw[1]), Foot.RIGHT, t_s,
+                         self.gait.step_duration_s))
+
+    def start_walking(self, t_s: float, first_support: Foot = Foot.RIGHT, lead_s: float = 0.6) -> None:
+        """Switch to walking: an initial plan (steps in place) from the measured feet whose first support
+        starts ``lead_s`` later, so the CoM can start moving with the ZMP still between the feet."""
+        from coop_control.leader_planner import initial_plan
+
+        left, right = self.footsteps_now(t_s)
+        self.plan = initial_plan(left, right, t_s + lead_s, self.gait, first_support)
+        com = self._stand_com if self._stand_com is not None else np.zeros(3)
+        self._mpc_state = np.stack([com[:2], np.zeros(2), com[:2]])
+        self.mpc.reset()
+
+    # ----------------------------------------------------------------- tick
+    def tick(self, sensors: Any, planner_args: tuple = (), hand_targets_world: np.ndarray | None = None,
+             hand_velocities_world: np.ndarray | None = None,
+             hand_forces_world: np.ndarray | None = None) -> TickOutput:
+        """One control period. ``sensors`` has the :class:`SensorData` fields; ``hand_forces_world`` (2, 3),
+        the measured force of a carried object on each hand, enters the WBC dynamics as a known load."""
+        t0 = time.perf_counter()
+        t = float(sensors.t_s)
+        q, v = q_from_sensors(self.robot, sensors)
+        com, vcom, feet_pos, feet_yaw = self._measure(q, v)
+        gait = self.gait
+        if self._stand_com is None:
+            self._ground_z = float(feet_pos[:, 2].mean())
+            self._stand_com = com.copy()
+        z_com = self._ground_z + self.robot.com_height_m
+        mpc_ms, mpc_ok = 0.0, True
+        contact = (True, True)
+        foot_p = feet_pos.copy()
+        foot_R = np.array([_rz(y) for y in feet_yaw])
+        foot_v = np.zeros((2, 6))
+        foot_a = np.zeros((2, 6))
+        if self.plan is None:
+            com_ref = np.array([self._stand_com[0], self._stand_com[1], z_com])
+            com_vel, com_acc = np.zeros(3), np.zeros(3)
+            zmp = com_ref[:2].copy()
+            yaw_ref = _mean_yaw(float(feet_yaw[0]), float(feet_yaw[1]))
+        else:
+            if self.planner is not None:
+                self.plan = self.planner.plan(t, self.plan, *planner_args)
+            self.plan = _shift(self.plan, t)
+            plan = self.plan
+            from coop_control.ismpc import MpcState
+
+            st = self._mpc_state
+            tm = time.perf_counter()
+            res = None
+            if self.p.com_generator != 'dcm':
+                res = self.mpc.step(t, MpcState(st[0].copy(), st[1].copy(), st[2].copy()), plan)
+                mpc_ok = res.ok
+            if res is not None and (res.ok or self.p.com_generator == 'ismpc'):
+                c, cv, ca, zmp = res.com, res.com_velocity, res.com_acceleration, res.zmp.copy()
+                self.generator_used = 'ismpc'
+            else:
+                c, cv, ca, zmp = self.dcm.step(t, st[0], st[1], plan)
+                self.generator_used = 'dcm'
+            mpc_ms = (time.perf_counter() - tm) * 1e3
+            self._mpc_state = np.stack([c, cv, zmp])
+            com_ref = np.array([c[0], c[1], z_com])
+            com_vel = np.array([cv[0], cv[1], 0.0])
+            com_acc = np.array([ca[0], ca[1], 0.0])
+            ph = gait_phase(plan, t, gait.double_support_s)
+            sup = plan.steps[0]
+            nxt = plan.steps[1] if len(plan.steps) > 1 else sup
+            yaw_ref = _mean_yaw(sup.theta, nxt.theta)
+            if ph.double_support:
+                self._swing_key = None
+            else:
+                k_sw = int(sup.foot.other)
+                if self._landed_key != sup.t_start_s:       # the support foot has settled: record it
+                    self._landed_key = sup.t_start_s
+                    k_sup = int(sup.foot)
+                    self.landings.append(Landing(sup, feet_pos[k_sup, :2].copy(), float(feet_yaw[k_sup])))
+                if self._swing_key != sup.t_start_s:
+                    self._swing_key = sup.t_start_s
+                    self._swing_start = (feet_pos[k_sw].copy(), float(feet_yaw[k_sw]))
+                if nxt is not sup:
+                    from coop_control.swing import swing_pose
+
+                    start, start_yaw = self._swing_start
+                    end = np.array([nxt.x, nxt.y, self._ground_z])
+                    ss = sup.duration_s - gait.double_support_s
+                    p3, v3, a3, yw = swing_pose(start, start_yaw, end, nxt.theta, ph.phase, ss, gait.swing_height_m)
+                    contact = (k_sw != 0, k_sw != 1)
+                    foot_p[k_sw] = p3
+                    foot_R[k_sw] = _rz(float(yw[0]))
+                    foot_v[k_sw] = np.concatenate([v3, [0.0, 0.0, yw[1]]])
+                    foot_a[k_sw] = np.concatenate([a3, [0.0, 0.0, yw[2]]])
+        R_yaw = _rz(yaw_ref)
+        if hand_targets_world is None and self.p.hands_follow_body:
+            hand_targets_world = com_ref * np.array([1.0, 1.0, 0.0]) + self._hand_offset0 @ R_yaw.T
+            hand_velocities_world = np.tile(com_vel * np.array([1.0, 1.0, 0.0]), (2, 1))
+        targets = WbcTargets(
+            com_position_m=com_ref, com_velocity_mps=com_vel, com_acceleration_mps2=com_acc, contact=contact,
+            foot_position_m=foot_p, foot_rotation=foot_R, foot_velocity=foot_v, foot_acceleration=foot_a,
+            torso_rotation=R_yaw, hand_position_m=hand_targets_world, hand_velocity_mps=hand_velocities_world,
+            hand_forces_world_n=hand_forces_world,
+        )
+        cmd = self.wbc.solve(q, v, targets)
+        return TickOutput(command=cmd, plan=self.plan, com_ref_m=com_ref, com_m=com, zmp_ref_xy=zmp,
+                          contact=contact, mpc_ms=mpc_ms, wbc_ms=cmd.total_ms,
+                          tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok)
+
+
+def _shift(plan: FootstepPlan, t_s: float) -> FootstepPlan:
+    """Timeline convention: drop supports that ``t_s`` has left behind."""
+    steps, prev = plan.steps, plan.previous
+    while len(steps) > 1 and t_s >= steps[1].t_start_s:
+        prev, steps = steps[0], steps[1:]
+    return plan if steps is plan.steps else FootstepPlan(tuple(steps), prev)
