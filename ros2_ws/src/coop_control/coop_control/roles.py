@@ -40,7 +40,7 @@ class RoleParams(Params):
 
     control_period_s: float = 0.01
     force_cutoff_hz: float = 3.18
-    settle_s: float = 1.0            # stand still this long, then walk
+    settle_s: float = 0.5            # stand still this long, then walk
     walk: bool = True
     nominal_object_mass_kg: float = 10.0   # the paper's nominal f_z: half the object's weight on each robot
 
