@@ -17,7 +17,8 @@ Then the Hessian is tridiagonal and constant (built once), the moving box is a p
 sample and the stability constraint is one dense row per axis with the exact integral of the piecewise-linear
 ZMP. When the box yaw is constant over the horizon the problem is rotated into the box frame and split into
 two independent C-variable QPs (x and y); otherwise one coupled 2C-variable QP with rotated box rows is solved.
-Both use the ProxSuite sparse backend, warm-started from the shifted previous solution (primal and duals).
+Both use the ProxSuite sparse backend, warm-started from the shifted previous solution projected into the current
+boxes (primal only: shifted duals and the unprojected shift both cost more iterations, up to 28 instead of 7).
 """
 
 from __future__ import annotations
@@ -195,8 +196,6 @@ class IsMpc:
     def reset(self) -> None:
         """Forget the previous solution (warm start and fallback)."""
         self._prev_z: np.ndarray | None = None          # (C, 2) world frame, at t_{k-1} + delta .. + C delta
-        self._prev_mode: tuple | None = None             # ('split', yaw) or ('coupled',)
-        self._prev_duals: list | None = None
         self._last_state: np.ndarray | None = None       # (3, 2) reference state of the last tick
 
     @property
@@ -214,7 +213,7 @@ class IsMpc:
         return qp
 
     def _solve_axis(self, axis: int, g: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                    warm: tuple | None):
+                    warm: np.ndarray | None):
         qp = self._split_qp[axis]
         if qp is None:
             qp = self._new_qp(self._n, 1, self._n)
@@ -222,14 +221,11 @@ class IsMpc:
             self._split_qp[axis] = qp
         else:
             qp.update(g=g, b=b, l=lo, u=hi)
-        if warm is None:
-            qp.solve(None, None, None)
-        else:
-            qp.solve(*warm)
+        qp.solve(warm, None, None)
         return qp.results
 
     def _solve_coupled(self, g: np.ndarray, b: np.ndarray, rows: sp.csc_matrix, lo: np.ndarray, hi: np.ndarray,
-                       warm: tuple | None):
+                       warm: np.ndarray | None):
         n = self._n
         qp = self._coupled_qp
         if qp is None:
@@ -238,10 +234,7 @@ class IsMpc:
             self._coupled_qp = qp
         else:
             qp.update(g=g, b=b, C=rows, l=lo, u=hi)
-        if warm is None:
-            qp.solve(None, None, None)
-        else:
-            qp.solve(*warm)
+        qp.solve(warm, None, None)
         return qp.results
 
     # ------------------------------------------------------------------ tick
@@ -261,8 +254,7 @@ class IsMpc:
         vel = np.asarray(state.com_velocity_xy, dtype=float)
         z0 = np.asarray(state.zmp_xy, dtype=float)
         w = np.zeros(2) if disturbance_xy is None else np.asarray(disturbance_xy, dtype=float)
-        if not (np.all(np.isfinite(com)) and np.all(np.isfinite(vel)) and np.all(np.isfinite(z0))
-                and np.all(np.isfinite(w)) and math.isfinite(t_s)):
+        if not math.isfinite(float(com.sum() + vel.sum() + z0.sum() + w.sum()) + t_s):
             return self._fallback(t0, 0.0, state, disturbance_xy, 'non-finite input')
         if self._plan_arrays is None or self._plan_arrays.plan is not plan:
             self._plan_arrays = _PlanArrays(plan)
@@ -284,34 +276,23 @@ class IsMpc:
             mb_b = mb @ rot                 # rows R^T mb_i
             z0_b = rot.T @ z0
             rhs_b = rot.T @ rhs
-            mode = ('split', yaw)
-            same = self._prev_mode == mode and self._prev_duals is not None
             sol = np.empty((n, 2))
-            results = []
             build_ms = (time.perf_counter() - t0) * 1e3
             t1 = time.perf_counter()
             status = 'solved'
             for a in range(2):
                 g = -2.0 * self._w_c * mb_b[:, a]
                 g[0] -= 2.0 * z0_b[a]
-                warm = None
-                if shifted is not None:
-                    x_w = shifted @ rot[:, a]
-                    if same:
-                        y_w, z_w = self._prev_duals[a]
-                        warm = (x_w, y_w, np.concatenate([z_w[1:], z_w[-1:]]))
-                    else:
-                        warm = (x_w, None, None)
-                res = self._solve_axis(a, g, rhs_b[a:a + 1], mb_b[:, a] - half[a], mb_b[:, a] + half[a], warm)
+                lo, hi = mb_b[:, a] - half[a], mb_b[:, a] + half[a]
+                warm = None if shifted is None else np.clip(shifted @ rot[:, a], lo, hi)
+                res = self._solve_axis(a, g, rhs_b[a:a + 1], lo, hi, warm)
                 if res.info.status != _SOLVED:
                     status = f'axis {a}: {res.info.status.name}'
                     break
                 sol[:, a] = res.x
-                results.append(res)
             solve_ms = (time.perf_counter() - t1) * 1e3
             if status != 'solved':
                 return self._fallback(t0, solve_ms, state, disturbance_xy, status, build_ms)
-            self._prev_duals = [(r.y.copy(), r.z.copy()) for r in results]
             z_world = sol @ rot.T
         else:
             cos, sin = np.cos(yaw_h), np.sin(yaw_h)
@@ -324,16 +305,11 @@ class IsMpc:
             g = -2.0 * self._w_c * np.concatenate([mb[:, 0], mb[:, 1]])
             g[0] -= 2.0 * z0[0]
             g[n] -= 2.0 * z0[1]
-            mode = ('coupled',)
             warm = None
-            if shifted is not None:
-                x_w = np.concatenate([shifted[:, 0], shifted[:, 1]])
-                if self._prev_mode == mode and self._prev_duals is not None:
-                    y_w, z_w = self._prev_duals[0]
-                    z_s = np.concatenate([z_w[1:n], z_w[n - 1:n], z_w[n + 1:], z_w[-1:]])
-                    warm = (x_w, y_w, z_s)
-                else:
-                    warm = (x_w, None, None)
+            if shifted is not None:     # shifted previous plan, projected into the current boxes
+                bx = np.clip(cos * shifted[:, 0] + sin * shifted[:, 1], lo[:n], hi[:n])
+                by = np.clip(-sin * shifted[:, 0] + cos * shifted[:, 1], lo[n:], hi[n:])
+                warm = np.concatenate([cos * bx - sin * by, sin * bx + cos * by])
             build_ms = (time.perf_counter() - t0) * 1e3
             t1 = time.perf_counter()
             res = self._solve_coupled(g, rhs, rows, lo, hi, warm)
@@ -341,11 +317,9 @@ class IsMpc:
             if res.info.status != _SOLVED:
                 return self._fallback(t0, solve_ms, state, disturbance_xy, f'coupled: {res.info.status.name}',
                                       build_ms)
-            self._prev_duals = [(res.y.copy(), res.z.copy())]
             z_world = np.stack([res.x[:n], res.x[n:]], 1)
         if not np.all(np.isfinite(z_world)):
             return self._fallback(t0, solve_ms, state, disturbance_xy, 'non-finite solution', build_ms)
-        self._prev_mode = mode
         self._prev_z = z_world
         result = self._result(np.stack([com, vel, z0]), z_world, w, True, False, 'solved', solve_ms, build_ms, t0)
         result.box_centres = mb
@@ -388,6 +362,4 @@ class IsMpc:
         else:
             z_world = np.repeat(state3[2][None, :], self._n, axis=0)
         self._prev_z = z_world
-        self._prev_mode = None
-        self._prev_duals = None
         return self._result(state3, z_world, w, False, True, status, solve_ms, build_ms, t0)
