@@ -10,14 +10,14 @@ import sys
 from conftest import REPO_ROOT
 
 
-def test_short_carry_both_up_grasp_held_follower_walks_with_the_leader(ros_domain_id, tmp_path):
+def test_short_carry_both_up_grasp_held_follower_walks_with_the_leader(tmp_path):
     # 4 s of sim time: standing 0.5 s, first step at 1.1 s, then about 5 steps each at 0.05 m/s.
     # (Known limit, see the issue note: with the current whole-body controller the leader falls near
     # t = 4.4 s, so the issue's 6 s run is not in this suite yet.)
     env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
     result = subprocess.run(
         [sys.executable, str(REPO_ROOT / 'scripts' / 'run_scenario.py'), 's1', '--out', str(tmp_path),
-         '--duration', '4.0', '--no-record', '--domain-id', str(ros_domain_id)],
+         '--duration', '4.0', '--no-record'],   # run_scenario picks a domain of its own (not the session's)
         env=env, capture_output=True, text=True, timeout=300,
     )
     assert (tmp_path / 'metrics.json').exists(), result.stderr[-3000:]
