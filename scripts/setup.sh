@@ -57,6 +57,7 @@ step "fixing the CMake paths hard-coded in the ROS wheels"
 "$VENV/bin/python" "$ROOT/scripts/fix_wheel_cmake_paths.py" "$VENV" || fail "fix_wheel_cmake_paths.py"
 
 step "building the workspace with colcon"
+mkdir -p "$WS/log"
 (
   cd "$WS"
   export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
