@@ -1,23 +1,284 @@
-"""record_node: Records chosen topics to an MCAP file.
+"""record_node: records ROS 2 topics to an MCAP file (ros2 profile, ros2msg schemas, zstd chunks).
 
-Not implemented yet (issue #7): this entry point only parses its arguments.
+Thin node over :mod:`coop_sim.mcap_io`: raw (still serialized) subscriptions, one per topic,
+discovered periodically from the graph; each message is written as is, so recording costs no
+deserialization. Log times come from ``/clock`` when the graph has a sim clock (``--clock auto``),
+else from the wall clock; publish times are always the wall-clock receive times. SIGINT, SIGTERM
+or ``--duration`` end the recording and finalise the file (summary and indexes written).
+
+    record_node OUT.mcap [--topics T ...] [--duration S] [--clock auto|sim|wall] [--force]
 """
 
+from __future__ import annotations
+
 import argparse
+import os
+import re
+import signal
 import sys
+import time
+from dataclasses import dataclass
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+from rosgraph_msgs.msg import Clock
+
+from coop_sim import mcap_io
+
+CLOCK_TOPIC = '/clock'
+DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
+
+
+@dataclass(frozen=True)
+class RecordOptions:
+    """Validated command line of record_node."""
+
+    output: str
+    topics: tuple[str, ...] | None  # None: every topic in the graph (minus ``exclude``)
+    exclude: tuple[str, ...]  # regular expressions, full match
+    duration_s: float | None  # wall seconds; None: until SIGINT/SIGTERM
+    clock: str  # auto | sim | wall
+    chunk_size_bytes: int
+    compression: str
+    discovery_period_s: float
+    flush_interval_s: float
+    queue_depth: int
 
 
 def build_parser() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(
+    p = argparse.ArgumentParser(
         prog='record_node',
-        description='Records chosen topics to an MCAP file.',
+        description='Records chosen topics to an MCAP file (ros2 profile, ros2msg schemas, zstd chunks). '
+        'Stop with Ctrl-C / SIGTERM or --duration; the file is finalised either way.',
+        epilog='Log times: with --clock auto, sim time from /clock when a /clock publisher exists '
+        '(messages before the first /clock are dropped), else wall time. Publish times: wall-clock receive time.',
     )
+    p.add_argument('output', help='MCAP file to write (must not exist unless --force)')
+    p.add_argument('--topics', nargs='+', metavar='TOPIC', help='topics to record (default: all, discovered '
+                   'from the graph, except /rosout and /parameter_events)')
+    p.add_argument('--exclude', nargs='+', default=[], metavar='REGEX', help='topics to leave out (full match)')
+    p.add_argument('--duration', type=float, metavar='S', help='stop after S wall-clock seconds')
+    p.add_argument('--clock', choices=('auto', 'sim', 'wall'), default='auto', help='source of log times')
+    p.add_argument('--chunk-size', type=int, default=mcap_io.DEFAULT_CHUNK_SIZE_BYTES, metavar='BYTES',
+                   help='uncompressed chunk size (default %(default)s)')
+    p.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd')
+    p.add_argument('--discovery-period', type=float, default=0.25, metavar='S',
+                   help='graph polling period for new topics (default %(default)s s)')
+    p.add_argument('--flush-interval', type=float, default=1.0, metavar='S',
+                   help='close a chunk at least every S wall seconds, bounding what a crash loses; 0: off')
+    p.add_argument('--queue-depth', type=int, default=1000, help='subscription history depth')
+    p.add_argument('-f', '--force', action='store_true', help='overwrite OUTPUT if it exists')
+    return p
 
 
-def main(argv=None) -> int:
-    build_parser().parse_args(argv)
-    print('record_node: not implemented yet (issue #7)', file=sys.stderr)
-    return 1
+def parse_options(argv: list[str] | None) -> RecordOptions:
+    """Parse and validate; argparse exits 2 with a message on any bad argument."""
+    parser = build_parser()
+    a = parser.parse_args(argv)
+    out = os.path.abspath(a.output)
+    if os.path.isdir(out):
+        parser.error(f'output {a.output!r} is a directory; give a file name such as run.mcap')
+    if not os.path.isdir(os.path.dirname(out)):
+        parser.error(f'output directory {os.path.dirname(out)!r} does not exist')
+    if os.path.exists(out) and not a.force:
+        parser.error(f'output {a.output!r} exists (use --force to overwrite)')
+    if a.duration is not None and not a.duration > 0:
+        parser.error(f'--duration must be > 0, got {a.duration}')
+    if a.chunk_size <= 0:
+        parser.error(f'--chunk-size must be > 0, got {a.chunk_size}')
+    if not a.discovery_period > 0:
+        parser.error(f'--discovery-period must be > 0, got {a.discovery_period}')
+    if a.flush_interval < 0:
+        parser.error(f'--flush-interval must be >= 0, got {a.flush_interval}')
+    if a.queue_depth <= 0:
+        parser.error(f'--queue-depth must be > 0, got {a.queue_depth}')
+    for rx in a.exclude:
+        try:
+            re.compile(rx)
+        except re.error as exc:
+            parser.error(f'--exclude {rx!r}: {exc}')
+    topics = None
+    if a.topics:
+        bad = [t for t in a.topics if not t.startswith('/') or ' ' in t]
+        if bad:
+            parser.error(f'topics must be absolute names such as /leader/odom: {bad}')
+        topics = tuple(dict.fromkeys(a.topics))
+    return RecordOptions(out, topics, tuple(a.exclude), a.duration, a.clock, a.chunk_size, a.compression,
+                         a.discovery_period, a.flush_interval, a.queue_depth)
+
+
+def wanted(topic: str, options: RecordOptions) -> bool:
+    """Whether ``topic`` is to be recorded under ``options``."""
+    if any(re.fullmatch(rx, topic) for rx in options.exclude):
+        return False
+    if options.topics is not None:
+        return topic in options.topics
+    hidden = any(part.startswith('_') for part in topic.split('/'))
+    return not hidden and topic not in DEFAULT_EXCLUDE
+
+
+def _policy_name(policy: object) -> str:
+    return getattr(policy, 'name', str(policy)).lower()
+
+
+class RecordNode(Node):
+    """Subscribes (raw) to the selected topics as they appear and writes them to a RecordingWriter."""
+
+    def __init__(self, options: RecordOptions, writer: mcap_io.RecordingWriter, **kwargs) -> None:
+        super().__init__('record', **kwargs)
+        self.options = options
+        self.writer = writer
+        self.sim_time_ns: int | None = None
+        self.mode: str | None = None if options.clock == 'auto' else options.clock
+        self.dropped_before_clock = 0
+        self._topic_subs: dict[str, object] = {}
+        self._skipped: set[str] = set()
+        self._qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=options.queue_depth,
+            reliability=ReliabilityPolicy.BEST_AVAILABLE,
+            durability=DurabilityPolicy.BEST_AVAILABLE,
+        )
+        self.create_timer(options.discovery_period_s, self.discover)
+        if options.flush_interval_s > 0:
+            self.create_timer(options.flush_interval_s, self.writer.flush)
+        self.discover()
+
+    # -- graph -------------------------------------------------------------------------------
+    def discover(self) -> None:
+        """Subscribe to every newly seen selected topic (and /clock, for the log times)."""
+        # /clock first: on a tie in one executor wait, its callback then runs before the data's.
+        graph = sorted(self.get_topic_names_and_types(), key=lambda item: item[0] != CLOCK_TOPIC)
+        for topic, types in graph:
+            if topic in self._topic_subs or topic in self._skipped:
+                continue
+            record = wanted(topic, self.options)
+            track_clock = topic == CLOCK_TOPIC and self.mode != 'wall'
+            if not (record or track_clock):
+                continue
+            type_name = types[0]
+            if len(types) > 1:
+                self.get_logger().warning(f'{topic} has several types {types}; recording it as {type_name}')
+            try:
+                msg_class = mcap_io.import_message_class(type_name)
+                channel = self.writer.add_topic(topic, type_name, self._offered_qos(topic)) if record else None
+            except (mcap_io.UnknownMessageType, ValueError) as exc:
+                self._skipped.add(topic)
+                self.get_logger().warning(f'not recording {topic}: {exc}')
+                continue
+            if topic == CLOCK_TOPIC:
+                callback = self._clock_callback(channel)
+            else:
+                callback = self._message_callback(channel)
+            self._topic_subs[topic] = self.create_subscription(msg_class, topic, callback, self._qos, raw=True)
+            if record:
+                self.get_logger().info(f'recording {topic} [{type_name}]')
+
+    def _offered_qos(self, topic: str) -> dict[str, str]:
+        infos = self.get_publishers_info_by_topic(topic)
+        if not infos:
+            return {}
+        rel = {_policy_name(i.qos_profile.reliability) for i in infos}
+        dur = {_policy_name(i.qos_profile.durability) for i in infos}
+        return {
+            'reliability': 'reliable' if rel == {'reliable'} else 'best_effort',
+            'durability': 'transient_local' if dur == {'transient_local'} else 'volatile',
+        }
+
+    def missing_topics(self) -> list[str]:
+        """Requested topics never seen in the graph."""
+        return [t for t in (self.options.topics or ()) if t not in self._topic_subs and t not in self._skipped]
+
+    # -- time --------------------------------------------------------------------------------
+    def _decide_mode(self) -> str:
+        if self.mode is None:
+            has_clock = self.sim_time_ns is not None or bool(self.get_publishers_info_by_topic(CLOCK_TOPIC))
+            self.mode = 'sim' if has_clock else 'wall'
+            self.get_logger().info(f'log times from the {"sim clock (/clock)" if has_clock else "wall clock"}')
+        return self.mode
+
+    def log_time_ns(self) -> int | None:
+        if self._decide_mode() == 'wall':
+            return time.time_ns()
+        return self.sim_time_ns
+
+    # -- callbacks ---------------------------------------------------------------------------
+    def _message_callback(self, channel: int):
+        def callback(data: bytes) -> None:
+            t = self.log_time_ns()
+            if t is None:
+                self.dropped_before_clock += 1
+                return
+            self.writer.write(channel, data, t, time.time_ns())
+
+        return callback
+
+    def _clock_callback(self, channel: int | None):
+        def callback(data: bytes) -> None:
+            stamp = deserialize_message(data, Clock).clock
+            self.sim_time_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+            if channel is not None:
+                t = self.log_time_ns()
+                self.writer.write(channel, data, t if t is not None else self.sim_time_ns, time.time_ns())
+
+        return callback
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    options = parse_options(remove_ros_args(['record_node', *argv])[1:])
+    stop = {'reason': ''}
+
+    def on_signal(signum, _frame) -> None:
+        stop['reason'] = signal.Signals(signum).name
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    rclpy.init(args=['record_node', *argv], signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        writer = mcap_io.RecordingWriter(options.output, options.chunk_size_bytes, options.compression)
+    except OSError as exc:
+        print(f'record_node: error: cannot write {options.output}: {exc.strerror}', file=sys.stderr)
+        rclpy.shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    node = RecordNode(options, writer)
+    executor.add_node(node)
+    log = node.get_logger()
+    log.info(f'recording to {options.output} (clock: {options.clock}); Ctrl-C to stop')
+    deadline = None if options.duration_s is None else time.monotonic() + options.duration_s
+    try:
+        while not stop['reason']:
+            if deadline is not None and time.monotonic() >= deadline:
+                stop['reason'] = 'duration'
+                break
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(200):  # drain what is already queued
+            executor.spin_once(timeout_sec=0.0)
+    finally:
+        writer.close()
+        counts = dict(writer.message_counts)
+        missing = node.missing_topics()
+        dropped = node.dropped_before_clock
+        executor.remove_node(node)
+        node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+    total = sum(counts.values())
+    print(f'record_node: stopped ({stop["reason"]}); wrote {total} messages on {len(counts)} topics to '
+          f'{options.output}', file=sys.stderr)
+    for topic, n in sorted(counts.items()):
+        print(f'  {topic}: {n}', file=sys.stderr)
+    if dropped:
+        print(f'record_node: dropped {dropped} messages received before the first /clock', file=sys.stderr)
+    if missing:
+        print(f'record_node: warning: never seen: {" ".join(missing)}', file=sys.stderr)
+    return 0
 
 
 if __name__ == '__main__':
