@@ -92,7 +92,10 @@ def main(argv=None) -> int:
     wall0 = time.monotonic()
     try:
         if not args.no_record and record_available():
-            start('record', [executable('coop_sim', 'record_node'), '--out', str(args.out / 'run.mcap')])
+            # log times from the wall clock: with --clock auto the recorder dropped every message here
+            # (it never saw /clock in this 3-process run; see the issue note)
+            start('record', [executable('coop_sim', 'record_node'), str(args.out / 'run.mcap'), '--force',
+                             '--clock', 'wall'])
         if scenario.leader.kind == 'robot':
             start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)])
         start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
@@ -135,9 +138,7 @@ def main(argv=None) -> int:
 
 
 def record_available() -> bool:
-    text = pathlib.Path(executable('coop_sim', 'record_node'))
-    src = ROOT / 'ros2_ws' / 'src' / 'coop_sim' / 'coop_sim' / 'record_node.py'
-    return text.exists() and 'not implemented yet' not in src.read_text()
+    return pathlib.Path(executable('coop_sim', 'record_node')).exists()
 
 
 def write_follower_params(scenario, path: pathlib.Path) -> None:
