@@ -245,7 +245,9 @@ class Agent:
         else:
             if self.planner is not None:
                 self.plan = self.planner.plan(t, self.plan, *planner_args)
-            self.plan = _shift(self.plan, t)
+            from coop_control.leader_planner import shift_plan
+
+            self.plan = shift_plan(self.plan, t)
             plan = self.plan
             from coop_control.ismpc import MpcState
 
@@ -308,10 +310,3 @@ class Agent:
                           contact=contact, mpc_ms=mpc_ms, wbc_ms=cmd.total_ms,
                           tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok)
 
-
-def _shift(plan: FootstepPlan, t_s: float) -> FootstepPlan:
-    """Timeline convention: drop supports that ``t_s`` has left behind."""
-    steps, prev = plan.steps, plan.previous
-    while len(steps) > 1 and t_s >= steps[1].t_start_s:
-        prev, steps = steps[0], steps[1:]
-    return plan if steps is plan.steps else FootstepPlan(tuple(steps), prev)
