@@ -36,11 +36,16 @@ class AgentParams(Params):
     hands_follow_body: bool = True         # default hand targets: standing offset carried with the CoM/yaw ref
     com_generator: str = 'auto'            # 'ismpc', 'dcm' (ZMP on the moving-box centre), 'auto' (dcm if MPC fails)
     dcm_preview_s: float = 2.5
+    # what the MPC starts from each tick: 'reference' (its own previous output, open loop) or 'observer'
+    # (the disturbance observer's CoM estimate from the measured CoM, and w_hat in the stability constraint) [13]
+    mpc_state: str = 'reference'
 
     def validate(self) -> None:
         require_positive(self, 'control_period_s', 'dcm_preview_s')
         if self.com_generator not in ('ismpc', 'dcm', 'auto'):
             raise ParameterError('com_generator', f"must be 'ismpc', 'dcm' or 'auto', got {self.com_generator!r}")
+        if self.mpc_state not in ('reference', 'observer'):
+            raise ParameterError('mpc_state', f"must be 'reference' or 'observer', got {self.mpc_state!r}")
 
 
 class DcmGenerator:
@@ -150,9 +155,10 @@ class Agent:
 
     def __init__(self, robot: RobotModel, gait: GaitParams | None = None, planner: Any = None,
                  params: AgentParams | None = None, wbc_params: WbcParams | None = None,
-                 mpc_params: Any = None):
+                 mpc_params: Any = None, observer_params: Any = None):
         from coop_control.ismpc import IsMpc, MpcParams
         from coop_control.lip import pendulum_frequency
+        from coop_control.observer import DisturbanceObserver, ObserverParams
 
         self.robot = robot
         self.p = params or AgentParams()
@@ -165,6 +171,8 @@ class Agent:
         self.dcm = DcmGenerator(self.eta, self.p.control_period_s, self.p.dcm_preview_s, self.gait.double_support_s,
                                 (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
         self.generator_used = ''
+        self.observer = DisturbanceObserver(observer_params or ObserverParams(), self.eta, self.p.control_period_s)
+        self.disturbance_xy = np.zeros(2)      # w_hat (m/s^2) of the last tick
         self._data = robot.model.createData()
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
         self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
@@ -215,6 +223,7 @@ class Agent:
         com = self._stand_com if self._stand_com is not None else np.zeros(3)
         self._mpc_state = np.stack([com[:2], np.zeros(2), com[:2]])
         self.mpc.reset()
+        self.observer.reset()
 
     # ----------------------------------------------------------------- tick
     def tick(self, sensors: Any, planner_args: tuple = (), hand_targets_world: np.ndarray | None = None,
@@ -251,11 +260,20 @@ class Agent:
             plan = self.plan
             from coop_control.ismpc import MpcState
 
-            st = self._mpc_state
+            st = self._mpc_state.copy()
+            w_hat = None
+            if self.p.mpc_state == 'measured':
+                st[0], st[1] = com[:2], vcom[:2]
+            elif self.p.mpc_state == 'observer':
+                # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors
+                w_hat = self.observer.update(com[:2], vcom[:2], st[2])
+                est = self.observer.state
+                st[0], st[1] = est[0], est[1]
+                self.disturbance_xy = w_hat
             tm = time.perf_counter()
             res = None
             if self.p.com_generator != 'dcm':
-                res = self.mpc.step(t, MpcState(st[0].copy(), st[1].copy(), st[2].copy()), plan)
+                res = self.mpc.step(t, MpcState(st[0].copy(), st[1].copy(), st[2].copy()), plan, w_hat)
                 mpc_ok = res.ok
             if res is not None and (res.ok or self.p.com_generator == 'ismpc'):
                 c, cv, ca, zmp = res.com, res.com_velocity, res.com_acceleration, res.zmp.copy()

@@ -131,6 +131,7 @@ class CarrierRole:
         m, d = self.robot.model, self._data
         pin.framesForwardKinematics(m, d, q)
         out = np.empty((2, 3))
+        self._measured_hands_world = np.array([d.oMf[h].translation for h in self._hand_ids])
         for k, h in enumerate(self._hand_ids):
             out[k] = -d.oMf[h].rotation @ sensors.wrist_force_n[k] + np.array([0.0, 0.0, self._hand_mass_kg[k]
                                                                                  * GRAVITY_MPS2])
@@ -160,6 +161,8 @@ class CarrierRole:
             self.agent.tick(sensors)            # measure the feet once (standing command, discarded)
         frame = self._frame_from_agent(t)
         self.frame = frame
+        self.measured_hands_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
+                                              for p in self._measured_hands_world])
         settle = self.params.settle_s
         if t >= settle and not self._walking and self.params.walk and not stale:
             self.agent.start_walking(t, Foot.RIGHT)
@@ -241,3 +244,37 @@ class FollowerRole(CarrierRole):
     def report(self) -> tuple[np.ndarray, float, np.ndarray]:
         p = self.planner
         return p.delta_p.copy(), float(p.delta_theta), p.hand_error.copy()
+
+
+def load_follower_config(path) -> tuple[AdmittanceParams, FollowerPlannerParams, list[Obstacle]]:
+    """(admittance, planner, obstacles) from the follower's own YAML file (None: the paper's defaults).
+
+    Keys, all optional: ``admittance`` (AdmittanceParams), ``planner`` (FollowerPlannerParams),
+    ``obstacles`` (list of ``{x, y, radius_m}`` in the follower's own map).
+    """
+    import pathlib
+
+    import yaml
+
+    from coop_control.params import ParameterError
+
+    data = {}
+    if path is not None:
+        try:
+            data = yaml.safe_load(pathlib.Path(path).read_text()) or {}
+        except FileNotFoundError:
+            raise ParameterError('', f'{path}: no such file') from None
+    if not isinstance(data, dict):
+        raise ParameterError('', f'{path}: expected a mapping at the top level')
+    unknown = set(data) - {'admittance', 'planner', 'obstacles'}
+    if unknown:
+        raise ParameterError(sorted(unknown)[0], 'unknown key (known keys: admittance, planner, obstacles)')
+    admittance = AdmittanceParams.from_dict(data.get('admittance'), prefix='admittance')
+    planner = FollowerPlannerParams.from_dict(data.get('planner'), prefix='planner')
+    obstacles = []
+    for i, o in enumerate(data.get('obstacles') or []):
+        try:
+            obstacles.append(Obstacle(float(o['x']), float(o['y']), float(o['radius_m'])))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ParameterError(f'obstacles[{i}]', f'expected {{x, y, radius_m}}, got {o!r} ({exc})') from None
+    return admittance, planner, obstacles

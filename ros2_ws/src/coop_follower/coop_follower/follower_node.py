@@ -17,8 +17,6 @@ import argparse
 import pathlib
 import sys
 
-import yaml
-
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -31,38 +29,13 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def load_follower_params(path: pathlib.Path | None):
-    """(AdmittanceParams, FollowerPlannerParams, obstacles) from the follower's own YAML."""
-    from coop_control.admittance import AdmittanceParams
-    from coop_control.follower_planner import FollowerPlannerParams, Obstacle
-    from coop_control.params import ParameterError
-
-    data = {}
-    if path is not None:
-        try:
-            data = yaml.safe_load(path.read_text()) or {}
-        except FileNotFoundError:
-            raise ParameterError('', f'{path}: no such file') from None
-    unknown = set(data) - {'admittance', 'planner', 'obstacles'}
-    if unknown:
-        raise ParameterError(sorted(unknown)[0], 'unknown key (known keys: admittance, planner, obstacles)')
-    admittance = AdmittanceParams.from_dict(data.get('admittance'), prefix='admittance')
-    planner = FollowerPlannerParams.from_dict(data.get('planner'), prefix='planner')
-    obstacles = []
-    for i, o in enumerate(data.get('obstacles') or []):
-        try:
-            obstacles.append(Obstacle(float(o['x']), float(o['y']), float(o['radius_m'])))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ParameterError(f'obstacles[{i}]', f'expected {{x, y, radius_m}}, got {o!r} ({exc})') from None
-    return admittance, planner, obstacles
-
-
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from coop_control.params import ParameterError
+    from coop_control.roles import load_follower_config
 
     try:
-        admittance, planner, obstacles = load_follower_params(args.params)
+        admittance, planner, obstacles = load_follower_config(args.params)
     except ParameterError as exc:
         print(f'follower_node: {exc}', file=sys.stderr)
         return 2

@@ -11,16 +11,15 @@ last command. Ends at the scenario's duration, on a fall or on a lost grasp, and
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import pathlib
 import signal
 import sys
 import time
 
-import mujoco
 import numpy as np
 
+from coop_sim.episode import Episode
 from coop_sim.scenario import ScenarioError, load_scenario
 
 
@@ -70,8 +69,9 @@ class SimNode:
         self.object_pub = n.create_publisher(PoseStamped, '/object/pose', TELEMETRY_QOS)
         self.pubs = {}
         self.commands: dict[str, tuple[int, dict[str, np.ndarray]]] = {}
-        self.gait: dict[str, list[tuple[float, float, float, float, float, float]]] = {}
-        self.delta_p: dict[str, list[tuple[float, float, float]]] = {}
+        self.episode = Episode(self.world)
+        self._wrench_stamp_ns: int | None = None
+        self._wrenches: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.order = JointOrder(self.world.robot_model.joint_names)
         self.rejected_commands = 0
         for agent in self.world.agents:
@@ -85,8 +85,6 @@ class SimNode:
                                   lambda msg, a=agent: self._on_command(a, msg), CONTROL_QOS)
             n.create_subscription(GaitState, f'/{agent}/gait_state',
                                   lambda msg, a=agent: self._on_gait(a, msg), TELEMETRY_QOS)
-            self.gait[agent] = []
-            self.delta_p[agent] = []
         self._clock_msg = Clock()
 
     # ----------------------------------------------------------------------------- callbacks
@@ -103,10 +101,9 @@ class SimNode:
         self.commands[agent] = (time_to_ns(msg.header.stamp), arrays)
 
     def _on_gait(self, agent: str, msg) -> None:
-        self.gait[agent].append((msg.mpc_solve_ms, msg.footstep_solve_ms, msg.wbc_solve_ms, msg.tick_ms,
-                                 float(msg.status), float(msg.rejected_inputs)))
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self.delta_p[agent].append((t, msg.delta_p.x, msg.delta_p.y))
+        self.episode.report(agent, t, (msg.mpc_solve_ms, msg.footstep_solve_ms, msg.wbc_solve_ms, msg.tick_ms),
+                            (msg.delta_p.x, msg.delta_p.y))
 
     # ----------------------------------------------------------------------------- publishing
 
@@ -116,6 +113,9 @@ class SimNode:
         from coop_ros.conversions import joint_state_msg, ns_to_time, odometry_msg, wrench_msg
 
         stamp = ns_to_time(stamp_ns)
+        if stamp_ns != self._wrench_stamp_ns:   # a resend of the same stamp repeats its noise (determinism)
+            self._wrench_stamp_ns = stamp_ns
+            self._wrenches = {a: self.world.noisy_wrist_wrenches(a) for a in self.world.agents}
         self._clock_msg.clock = stamp
         self.clock_pub.publish(self._clock_msg)
         for agent in self.world.agents:
@@ -128,7 +128,7 @@ class SimNode:
             pubs['odom'].publish(odometry_msg(stamp_ns, st.base_position_m, np.array([w, x, y, z]),
                                               rot.T @ st.base_linear_velocity_mps, st.base_angular_velocity_rps,
                                               child_frame_id=f'{agent}/pelvis'))
-            left, right = self.world.noisy_wrist_wrenches(agent)
+            left, right = self._wrenches[agent]
             pubs['wrench/left'].publish(wrench_msg(stamp_ns, left, f'{agent}/left_wrist'))
             pubs['wrench/right'].publish(wrench_msg(stamp_ns, right, f'{agent}/right_wrist'))
         pos, quat = self.world.object_pose()
@@ -155,69 +155,14 @@ def _quat_matrix_wxyz(w: float, x: float, y: float, z: float) -> np.ndarray:
     return base_rotation(np.array([x, y, z, w]))
 
 
-class RunLog:
-    """Per-tick ground truth for the metrics and plots."""
-
-    def __init__(self, world):
-        self.world = world
-        self.t: list[float] = []
-        self.object: list[np.ndarray] = []
-        self.com: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
-        self.base: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
-        self.hand_force: dict[str, float] = dict.fromkeys(world.agents, 0.0)
-        self.landed: dict[str, list[tuple[float, float, float, int, float]]] = {a: [] for a in world.agents}
-        self._contact: dict[str, np.ndarray] = {a: np.ones(2, dtype=bool) for a in world.agents}
-        self._root_body = {a: world.model.body(f'{a}/pelvis').id if _has_body(world.model, f'{a}/pelvis')
-                           else None for a in world.agents}
-
-    def record(self) -> None:
-        w, d = self.world, self.world.data
-        self.t.append(w.time_s)
-        pos, _ = w.object_pose()
-        self.object.append(np.array([pos[0], pos[1], pos[2], w.object_yaw()]))
-        for a in w.agents:
-            st = w.state(a)
-            body = self._root_body[a]
-            self.com[a].append(d.subtree_com[body].copy() if body is not None else st.base_position_m)
-            self.base[a].append(st.base_position_m.copy())
-            self.hand_force[a] = max(self.hand_force[a], float(np.max(np.linalg.norm(st.wrist_force_n, axis=1))))
-            for k in range(2):
-                if st.foot_contact[k] and not self._contact[a][k]:
-                    g = w.robots[a].foot_geoms[k]
-                    xmat = d.geom_xmat[g].reshape(3, 3)
-                    self.landed[a].append((float(d.geom_xpos[g][0]), float(d.geom_xpos[g][1]),
-                                           math.atan2(xmat[1, 0], xmat[0, 0]), k, w.time_s))
-            self._contact[a] = st.foot_contact.copy()
-
-
-def _has_body(model, name: str) -> bool:
-    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
-
-
-def fallen(world, agent: str, nominal_base_height_m: float) -> bool:
-    st = world.state(agent)
-    x, y, z, w = st.base_quat_xyzw
-    up_z = 1 - 2 * (x * x + y * y)     # z component of the base z axis
-    return bool(st.base_position_m[2] < 0.7 * nominal_base_height_m or up_z < math.cos(math.radians(45)))
-
-
 def run(args: argparse.Namespace) -> int:
     import rclpy
 
     from coop_ros.conversions import s_to_ns
-    from coop_sim.metrics import (
-        follower_velocity_rmse_mps,
-        min_obstacle_clearance_m,
-        object_path_rmse_m,
-        percentiles_ms,
-    )
 
     rclpy.init()
     sim = SimNode(args)
-    world, scenario = sim.world, sim.scenario
-    log = RunLog(world)
-    nominal_base_z = float(world.robot_model.q_standing[2])
-    fallen_flags = dict.fromkeys(world.agents, False)
+    world, episode = sim.world, sim.episode
     unresponsive: set[str] = set()
     stop = {'now': False}
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
@@ -226,12 +171,11 @@ def run(args: argparse.Namespace) -> int:
     sim_wall_start = None
     dt = world.control_period_s
     steps = int(round(sim.duration_s / dt))
-    reason = 'completed'
     next_progress = args.progress
     try:
         for k in range(steps):
             stamp_ns = s_to_ns(k * dt)
-            log.record()
+            episode.record()
             sim.publish_sensors(stamp_ns)
             if args.realtime:
                 target = (sim_wall_start or time.monotonic()) + k * dt
@@ -254,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
                         last_publish = now
                     if now - wait_start > limit:
                         if k == 0:
-                            reason = f'no first command from {", ".join(waiting)} within {limit:.0f} s'
+                            episode.end_reason = f'no first command from {", ".join(waiting)} within {limit:.0f} s'
                             stop['now'] = True
                         else:
                             sim.node.get_logger().error(
@@ -263,93 +207,30 @@ def run(args: argparse.Namespace) -> int:
                 if sim_wall_start is None:
                     sim_wall_start = time.monotonic()
             if stop['now']:
-                reason = reason if reason != 'completed' else 'interrupted'
+                if episode.end_reason == 'completed':
+                    episode.end_reason = 'interrupted'
                 break
             sim.apply_commands()
             world.step()
-            for a in world.agents:
-                fallen_flags[a] = fallen_flags[a] or fallen(world, a, nominal_base_z)
-            grasp = world.grasp_status()
-            if any(fallen_flags.values()):
-                reason = 'fall: ' + ', '.join(a for a, f in fallen_flags.items() if f)
-                break
-            if not grasp.kept:
-                reason = f'grasp lost (hand error {grasp.max_error_m:.3f} m)'
+            if episode.check_end() is not None:
                 break
             if args.progress and world.time_s + 1e-9 >= next_progress:
                 wall = time.monotonic() - (sim_wall_start or wall_start)
-                rtf = world.time_s / max(wall, 1e-9)
-                print(f'sim t={world.time_s:6.2f}/{sim.duration_s:.1f} s  realtime factor {rtf:.2f}',
-                      file=sys.stderr, flush=True)
+                print(f'sim t={world.time_s:6.2f}/{sim.duration_s:.1f} s  realtime factor '
+                      f'{world.time_s / max(wall, 1e-9):.2f}', file=sys.stderr, flush=True)
                 next_progress += args.progress
-        log.record()
+        episode.record()
     finally:
         wall_time = time.monotonic() - (sim_wall_start or wall_start)
-        completed = reason == 'completed'
-        t = np.array(log.t)
-        obj = np.array(log.object)
-        metrics = {
-            'scenario': scenario.name,
-            'completed': completed,
-            'end_reason': reason,
-            'fallen': fallen_flags,
-            'grasp_kept': not world.grasp_lost,
-            'sim_time_s': float(world.time_s),
-            'wall_time_s': float(wall_time),
-            'realtime_factor': float(world.time_s / max(wall_time, 1e-9)),
-            'object_path_rmse_m': object_path_rmse_m(t, obj[:, :2], scenario) if len(t) else None,
-            'unresponsive_agents': sorted(unresponsive),
-            'rejected_commands': sim.rejected_commands,
-        }
-        if 'follower' in world.agents and len(t) > 1:
-            base = np.array(log.base['follower'])
-            metrics['follower_velocity_rmse_mps'] = follower_velocity_rmse_mps(t, base[:, :2], scenario, base[0, :2])
-            metrics['follower_base_displacement_m'] = (base[-1, :2] - base[0, :2]).tolist()
-            metrics['max_follower_hand_force_n'] = log.hand_force['follower']
-        if scenario.obstacles:
-            foot = world.robot_model.foot_box_size_m
-            clearances = {a: min_obstacle_clearance_m([p[:3] for p in log.landed[a]], scenario.obstacles_for(a)
-                                                     or scenario.obstacles, foot[0], foot[1])
-                          for a in world.agents}
-            values = [v for v in clearances.values() if v is not None]
-            metrics['min_obstacle_clearance_m'] = min(values) if values else None
-            metrics['obstacle_clearance_by_agent_m'] = clearances
-        timing = {}
-        for a, rows in sim.gait.items():
-            if rows:
-                arr = np.array(rows)
-                timing[a] = {name: {k: v for k, v in percentiles_ms(arr[:, i]).items() if k in ('p50', 'p99')}
-                             for i, name in enumerate(('mpc', 'footsteps', 'wbc', 'tick'))}
-        metrics['timing_ms'] = timing
-        metrics['landed_footsteps'] = {a: len(v) for a, v in log.landed.items()}
+        metrics = episode.metrics(wall_time, unresponsive_agents=sorted(unresponsive),
+                                  rejected_commands=sim.rejected_commands)
         if args.out is not None:
-            args.out.mkdir(parents=True, exist_ok=True)
-            (args.out / 'metrics.json').write_text(json.dumps(_json_safe(metrics), indent=2))
-            np.savez_compressed(
-                args.out / 'timeseries.npz', t=t, object=obj,
-                **{f'com_{a}': np.array(v) for a, v in log.com.items()},
-                **{f'base_{a}': np.array(v) for a, v in log.base.items()},
-                **{f'landed_{a}': np.array(v).reshape(-1, 5) for a, v in log.landed.items()},
-                **{f'delta_p_{a}': np.array(v).reshape(-1, 3) for a, v in sim.delta_p.items()},
-                reference=np.array([scenario.reference_pose(ti) for ti in t]).reshape(-1, 3),
-                commanded_velocity=np.array([scenario.velocity_at(ti) for ti in t]).reshape(-1, 3),
-            )
-        print(f'sim_node: {reason}; sim {world.time_s:.2f} s in {wall_time:.1f} s wall '
+            episode.save(args.out, metrics)
+        print(f'sim_node: {episode.end_reason}; sim {world.time_s:.2f} s in {wall_time:.1f} s wall '
               f'(realtime factor {metrics["realtime_factor"]:.2f})', file=sys.stderr)
         sim.node.destroy_node()
         rclpy.try_shutdown()
     return 0
-
-
-def _json_safe(value):
-    """NaN and infinities become null (strict JSON readers reject them)."""
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,155 @@
+"""Bookkeeping of one scenario run, without ROS: ground truth per tick, end conditions, metrics.
+
+Shared by ``sim_node`` (three processes over ROS 2) and :mod:`coop_sim.inprocess` (one process, no
+ROS), so both report the same ``metrics.json`` keys (ARCHITECTURE.md) and ``timeseries.npz`` arrays.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+
+import mujoco
+import numpy as np
+
+from coop_sim.coop_world import CoopWorld
+from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
+
+TIMING_NAMES = ('mpc', 'footsteps', 'wbc', 'tick')
+
+
+def fallen(world: CoopWorld, agent: str, nominal_base_height_m: float) -> bool:
+    """Base below 70 % of its nominal height, or tilted by more than 45 degrees."""
+    st = world.state(agent)
+    x, y, _, _ = st.base_quat_xyzw
+    up_z = 1 - 2 * (x * x + y * y)     # z component of the base z axis
+    return bool(st.base_position_m[2] < 0.7 * nominal_base_height_m or up_z < math.cos(math.radians(45)))
+
+
+def json_safe(value):
+    """NaN and infinities become null (strict JSON readers reject them)."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+class Episode:
+    """Record the world each control period, detect the end of the run, and write its metrics."""
+
+    def __init__(self, world: CoopWorld):
+        self.world = world
+        self.scenario = world.scenario
+        self.t: list[float] = []
+        self.object: list[np.ndarray] = []
+        self.com: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
+        self.base: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
+        self.hand_force: dict[str, float] = dict.fromkeys(world.agents, 0.0)
+        self.landed: dict[str, list[tuple[float, float, float, int, float]]] = {a: [] for a in world.agents}
+        # what each agent reports about itself: (mpc, footsteps, wbc, tick) ms, and (t, delta_p x, y)
+        self.timing: dict[str, list[tuple[float, float, float, float]]] = {a: [] for a in world.agents}
+        self.delta_p: dict[str, list[tuple[float, float, float]]] = {a: [] for a in world.agents}
+        self.fallen: dict[str, bool] = dict.fromkeys(world.agents, False)
+        self.end_reason = 'completed'
+        self._contact = {a: np.ones(2, dtype=bool) for a in world.agents}
+        self._root_body = {a: mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'{a}/pelvis')
+                           for a in world.agents}
+        self._nominal_base_z = float(world.robot_model.q_standing[2])
+
+    def record(self) -> None:
+        w, d = self.world, self.world.data
+        self.t.append(w.time_s)
+        pos, _ = w.object_pose()
+        self.object.append(np.array([pos[0], pos[1], pos[2], w.object_yaw()]))
+        for a in w.agents:
+            st = w.state(a)
+            body = self._root_body[a]
+            self.com[a].append(d.subtree_com[body].copy() if body >= 0 else st.base_position_m)
+            self.base[a].append(st.base_position_m.copy())
+            self.hand_force[a] = max(self.hand_force[a], float(np.max(np.linalg.norm(st.wrist_force_n, axis=1))))
+            for k in range(2):
+                if st.foot_contact[k] and not self._contact[a][k]:
+                    g = w.robots[a].foot_geoms[k]
+                    xmat = d.geom_xmat[g].reshape(3, 3)
+                    self.landed[a].append((float(d.geom_xpos[g][0]), float(d.geom_xpos[g][1]),
+                                           math.atan2(xmat[1, 0], xmat[0, 0]), k, w.time_s))
+            self._contact[a] = st.foot_contact.copy()
+
+    def report(self, agent: str, t_s: float, timings_ms: tuple[float, float, float, float],
+               delta_p_xy: tuple[float, float]) -> None:
+        """What an agent says about its own tick (from its gait state)."""
+        self.timing[agent].append(tuple(float(v) for v in timings_ms))
+        self.delta_p[agent].append((float(t_s), float(delta_p_xy[0]), float(delta_p_xy[1])))
+
+    def check_end(self) -> str | None:
+        """After a physics step: the reason the run ends now (a fall, a lost grasp), else None."""
+        for a in self.world.agents:
+            self.fallen[a] = self.fallen[a] or fallen(self.world, a, self._nominal_base_z)
+        if any(self.fallen.values()):
+            self.end_reason = 'fall: ' + ', '.join(a for a, f in self.fallen.items() if f)
+            return self.end_reason
+        grasp = self.world.grasp_status()
+        if not grasp.kept:
+            self.end_reason = f'grasp lost (hand error {grasp.max_error_m:.3f} m)'
+            return self.end_reason
+        return None
+
+    def metrics(self, wall_time_s: float, **extra) -> dict:
+        """The ``metrics.json`` content (keys in ARCHITECTURE.md)."""
+        world, scenario = self.world, self.scenario
+        t = np.array(self.t)
+        obj = np.array(self.object)
+        m = {
+            'scenario': scenario.name,
+            'completed': self.end_reason == 'completed',
+            'end_reason': self.end_reason,
+            'fallen': dict(self.fallen),
+            'grasp_kept': not world.grasp_lost,
+            'sim_time_s': float(world.time_s),
+            'wall_time_s': float(wall_time_s),
+            'realtime_factor': float(world.time_s / max(wall_time_s, 1e-9)),
+            'object_path_rmse_m': object_path_rmse_m(t, obj[:, :2], scenario) if len(t) else None,
+        }
+        m.update(extra)
+        if 'follower' in world.agents and len(t) > 1:
+            base = np.array(self.base['follower'])
+            m['follower_velocity_rmse_mps'] = follower_velocity_rmse_mps(t, base[:, :2], scenario, base[0, :2])
+            m['follower_base_displacement_m'] = (base[-1, :2] - base[0, :2]).tolist()
+            m['max_follower_hand_force_n'] = self.hand_force['follower']
+        if scenario.obstacles:
+            foot = world.robot_model.foot_box_size_m
+            clearances = {a: min_obstacle_clearance_m([p[:3] for p in self.landed[a]], scenario.obstacles_for(a)
+                                                     or scenario.obstacles, foot[0], foot[1])
+                          for a in world.agents}
+            values = [v for v in clearances.values() if v is not None]
+            m['min_obstacle_clearance_m'] = min(values) if values else None
+            m['obstacle_clearance_by_agent_m'] = clearances
+        timing = {}
+        for a, rows in self.timing.items():
+            if rows:
+                arr = np.array(rows)
+                timing[a] = {name: {k: v for k, v in percentiles_ms(arr[:, i]).items() if k in ('p50', 'p99')}
+                             for i, name in enumerate(TIMING_NAMES)}
+        m['timing_ms'] = timing
+        m['landed_footsteps'] = {a: len(v) for a, v in self.landed.items()}
+        return m
+
+    def save(self, out: pathlib.Path, metrics: dict) -> None:
+        """``metrics.json`` and ``timeseries.npz`` (what ``scripts/plots.py`` draws)."""
+        scenario = self.scenario
+        out.mkdir(parents=True, exist_ok=True)
+        (out / 'metrics.json').write_text(json.dumps(json_safe(metrics), indent=2))
+        t = np.array(self.t)
+        np.savez_compressed(
+            out / 'timeseries.npz', t=t, object=np.array(self.object),
+            **{f'com_{a}': np.array(v) for a, v in self.com.items()},
+            **{f'base_{a}': np.array(v) for a, v in self.base.items()},
+            **{f'landed_{a}': np.array(v).reshape(-1, 5) for a, v in self.landed.items()},
+            **{f'delta_p_{a}': np.array(v).reshape(-1, 3) for a, v in self.delta_p.items()},
+            reference=np.array([scenario.reference_pose(ti) for ti in t]).reshape(-1, 3),
+            commanded_velocity=np.array([scenario.velocity_at(ti) for ti in t]).reshape(-1, 3),
+        )

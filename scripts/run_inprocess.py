@@ -1,0 +1,50 @@
+"""Run a scenario in one process without ROS (same world, roles and metrics as run_scenario.sh).
+
+Usage: scripts/run_inprocess.sh SCENARIO [--out DIR] [--duration S]
+
+For quick development loops and batches: no DDS, no message conversion. The three-process
+``run_scenario.sh`` is what the project's figures come from.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parent
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog='run_inprocess.sh', description=__doc__.split('\n\n')[0])
+    p.add_argument('scenario', help='bundled scenario name (s1, ...) or YAML path')
+    p.add_argument('--out', type=pathlib.Path, default=None, help='directory for metrics.json, timeseries.npz, '
+                   'velocity.png')
+    p.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
+    p.add_argument('--follower-params', type=pathlib.Path, default=None, help="the follower's own YAML")
+    p.add_argument('--progress', type=float, default=1.0, help='progress line every N sim seconds (0: none)')
+    args = p.parse_args(argv)
+    from coop_control.params import ParameterError
+    from coop_sim.inprocess import run_inprocess
+    from coop_sim.scenario import load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+        metrics = run_inprocess(scenario, args.duration, args.out, args.follower_params, args.progress)
+    except ParameterError as exc:
+        print(f'run_inprocess: {exc}', file=sys.stderr)
+        return 2
+    if args.out is not None:
+        sys.path.insert(0, str(ROOT))
+        from plots import velocity_figure
+
+        velocity_figure(args.out / 'timeseries.npz', args.out / 'velocity.png', title=scenario.name)
+    keys = ('completed', 'end_reason', 'realtime_factor', 'object_path_rmse_m', 'follower_velocity_rmse_mps',
+            'follower_base_displacement_m')
+    print(json.dumps({k: metrics.get(k) for k in keys}, indent=1))
+    return 0 if metrics['completed'] else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
