@@ -8,7 +8,7 @@ tick): a foot not in contact has its wrench forced to zero instead of its accele
 
 Equalities (18): floating-base rows of the dynamics (6); per foot, stance: sole spatial
 acceleration = 0 (plus a small velocity damping); swing: wrench = 0.
-Inequalities (nv - 6 + 18): torque limits; per foot, fz >= 0, linearised friction pyramid
+Inequalities (nv - 6 + 22): torque limits; per foot, fz >= 0, linearised friction pyramid
 |fx|, |fy| <= mu fz, CoP inside the sole box shrunk by ``cop_margin`` (|tx| <= w/2 fz,
 |ty| <= l/2 fz), |tz| <= mu_yaw fz.
 Weighted tasks (least squares on accelerations, PD + feed-forward): CoM (from IS-MPC), swing-foot
@@ -58,6 +58,10 @@ class WbcParams(Params):
     w_wrench_reg: float = 1e-5
     contact_damping: float = 10.0
     friction_mu: float = 0.6
+    # |tz| <= yaw_friction_mu fz per sole (m). The sim's box feet resist yaw only through friction at their
+    # contact points (condim 3); without this row the QP is free to ask for internal yaw torques between the
+    # feet in double support (up to +-130 N m seen in scenario 1), the feet spin and the robot falls.
+    # 0 drops the row (the old behaviour).
     yaw_friction_mu: float = 0.02
     cop_margin: float = 0.85        # fraction of the half sole size the CoP may use
     min_normal_force_n: float = 5.0
@@ -119,6 +123,7 @@ class WholeBodyController:
     """Builds the QP once; :meth:`solve` updates it from the state and the targets and returns a command."""
 
     N_FEET = 2
+    N_CONE = 11     # wrench inequality rows per foot
 
     def __init__(self, robot: RobotModel, params: WbcParams | None = None):
         self.robot, self.p = robot, params or WbcParams()
@@ -128,7 +133,7 @@ class WholeBodyController:
         self.nj = nv - 6
         self.n = n = nv + 6 * self.N_FEET
         self.n_eq = 6 + 6 * self.N_FEET
-        self.n_in = self.nj + 9 * self.N_FEET
+        self.n_in = self.nj + self.N_CONE * self.N_FEET
         self.sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
         self.hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
         self._zero_nv = np.zeros(robot.nv)
@@ -172,17 +177,22 @@ class WholeBodyController:
             ([0, 0, ly, 1, 0, 0], 0.0, np.inf),
             ([0, 0, -lx, 0, 1, 0], -np.inf, 0.0),       # |ty| <= lx fz
             ([0, 0, lx, 0, 1, 0], 0.0, np.inf),
+            ([0, 0, -mz, 0, 0, 1], -np.inf, 0.0),       # |tz| <= mu_yaw fz
+            ([0, 0, mz, 0, 0, 1], 0.0, np.inf),
         ]
+        if mz <= 0.0:         # row dropped: unbounded
+            rows[-2] = ([0, 0, 0, 0, 0, 0], -np.inf, np.inf)
+            rows[-1] = ([0, 0, 0, 0, 0, 0], -np.inf, np.inf)
         self._cone = np.array([r[0] for r in rows], dtype=float)
         self._cone_l = np.array([r[1] for r in rows])
         self._cone_u = np.array([r[2] for r in rows])
-        del mz
+        nc = self.N_CONE
         for k in range(self.N_FEET):
-            r0 = self.nj + 9 * k
+            r0 = self.nj + nc * k
             c0 = self.nv + 6 * k
-            self.C[r0:r0 + 9, c0:c0 + 6] = self._cone
-            self.l[r0:r0 + 9] = self._cone_l
-            self.u[r0:r0 + 9] = self._cone_u
+            self.C[r0:r0 + nc, c0:c0 + 6] = self._cone
+            self.l[r0:r0 + nc] = self._cone_l
+            self.u[r0:r0 + nc] = self._cone_u
         self.l[self.nj:][np.isinf(self.l[self.nj:])] = -1e20
         self.u[self.nj:][np.isinf(self.u[self.nj:])] = 1e20
 
@@ -246,7 +256,7 @@ class WholeBodyController:
         l[:nj] = -self.tau_max - h[6:] + tau_ext[6:]
         u[:nj] = self.tau_max - h[6:] + tau_ext[6:]
         for k in range(self.N_FEET):
-            l[nj + 9 * k] = p.min_normal_force_n if targets.contact[k] else 0.0
+            l[nj + self.N_CONE * k] = p.min_normal_force_n if targets.contact[k] else 0.0
         # --- tasks
         a_com = (targets.com_acceleration_mps2 + p.kp_com * (targets.com_position_m - com)
                  + p.kd_com * (targets.com_velocity_mps - vcom) - acom0)
