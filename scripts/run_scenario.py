@@ -4,7 +4,8 @@ Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [
 
 SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
 and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
-Writes DIR/metrics.json, DIR/run.mcap (through record_node, when available) and DIR/velocity.png.
+Writes DIR/metrics.json, DIR/run.mcap (through record_node, when available), DIR/velocity.png and
+DIR/processes.json (the command line of every process started).
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID (default: from the process id)')
     p.add_argument('--follower-params', type=pathlib.Path, default=None, help="the follower's own YAML")
     p.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit of the whole run (s)')
+    p.add_argument('--task-topic', action='store_true',
+                   help="the leader robot takes its task from /leader/cmd_vel (scripts/teleop.sh leader)")
     return p
 
 
@@ -65,7 +68,10 @@ def main(argv=None) -> int:
     procs: list[tuple[str, subprocess.Popen]] = []
     logs = {}
 
+    commands: dict[str, list[str]] = {}
+
     def start(name: str, cmd: list[str]) -> None:
+        commands[name] = cmd
         logs[name] = open(args.out / f'{name}.log', 'w')   # noqa: SIM115 - closed in the finally below
         procs.append((name, subprocess.Popen(cmd, env=env, stdout=logs[name], stderr=subprocess.STDOUT,
                                              start_new_session=True)))
@@ -97,8 +103,12 @@ def main(argv=None) -> int:
             start('record', [executable('coop_sim', 'record_node'), str(args.out / 'run.mcap'), '--force',
                              '--clock', 'wall'])
         if scenario.leader.kind == 'robot':
-            start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)])
+            start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)]
+                  + (['--task-topic'] if args.task_topic else []))
+        # the same follower whatever leads: no argument tells it whether a robot or a human is on the other side
         start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
+        commands['sim'] = sim_cmd
+        (args.out / 'processes.json').write_text(json.dumps(commands, indent=1))
         sim = subprocess.Popen(sim_cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                start_new_session=True)
         procs.append(('sim', sim))

@@ -76,6 +76,7 @@ class CoopWorld(World):
                 hand = self.robots[a].hand_bodies[0 if side == 'left' else 1]
                 self._welds.append((a, side, eq, hand))
         self.grasp_lost = False
+        self.human = HumanHands(self, scenario.leader.human) if scenario.leader.kind == 'human' else None
         self.reset()
 
     def _build_spec(self, robots, obstacles, timestep_s):  # noqa: D401 - extends World's spec
@@ -106,6 +107,11 @@ class CoopWorld(World):
                 spec.add_equality(name=f'grasp_{r.name}_{side}', type=mujoco.mjtEq.mjEQ_WELD,
                                   objtype=mujoco.mjtObj.mjOBJ_BODY, name1=self.OBJECT, name2=f'{r.name}/{hand}',
                                   solref=[0.01, 1.0])
+        if scenario.leader.kind == 'human':      # where the human's hands want the handles (drawn only)
+            for side in ('left', 'right'):
+                hand = spec.worldbody.add_body(name=f'human/{side}', mocap=True)
+                hand.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.04, 0, 0], contype=0, conaffinity=0,
+                              rgba=[0.9, 0.7, 0.6, 0.6])
         for g in spec.geoms:     # obstacles collide with the object (group 2) as well as with the feet
             if g.name.startswith('obstacle'):
                 g.contype, g.conaffinity = 3, 3
@@ -121,6 +127,8 @@ class CoopWorld(World):
         m, d = self.model, self.data
         hands = np.array([d.xpos[h] for _, _, _, h in self._welds])
         centre = hands.mean(axis=0)
+        if self.scenario.leader.kind == 'human':     # only the follower holds it: the centre is half a length ahead
+            centre = centre + np.array([self.object_half_length_m, 0.0, 0.0])
         d.qpos[self._object_qpos:self._object_qpos + 3] = centre
         d.qpos[self._object_qpos + 3:self._object_qpos + 7] = [1, 0, 0, 0]
         mujoco.mj_forward(m, d)
@@ -133,6 +141,23 @@ class CoopWorld(World):
             m.eq_data[eq, 6:10] = quat
             m.eq_data[eq, 10] = 1.0
         self.grasp_lost = False
+        if self.human is not None:
+            self.human.reset(centre, [m.eq_data[eq, 3:6].copy() for _, _, eq, _ in self._welds])
+
+    def step(self) -> None:
+        """One control period; a human leader's hand forces are recomputed at every physics step."""
+        if self.human is None:
+            super().step()
+            return
+        for _ in range(self.substeps):
+            self.human.apply()
+            mujoco.mj_step(self.model, self.data)
+
+    def set_human_twist(self, vx_mps: float, vy_mps: float, yaw_rate_rps: float) -> None:
+        """Drive the human's hands from an input twist (object frame) from now on, instead of the profile."""
+        if self.human is None:
+            raise RuntimeError('this scenario has no human leader')
+        self.human.twist = (float(vx_mps), float(vy_mps), float(yaw_rate_rps))
 
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(position, quaternion wxyz) of the object in the world."""
@@ -152,6 +177,9 @@ class CoopWorld(World):
         for _, _, eq, hand in self._welds:
             target = obj_pos + obj_rot @ m.eq_data[eq, 3:6]
             worst = max(worst, float(np.linalg.norm(d.xpos[hand] - target)))
+        if self.human is not None and self.human.released and not self.grasp_lost:
+            self.grasp_lost = True
+            worst = max(worst, self.human.max_stretch_m)
         if worst > self.grasp_loss_error_m and not self.grasp_lost:
             self.grasp_lost = True
             for _, _, eq, _ in self._welds:   # a lost grasp lets go
@@ -169,3 +197,96 @@ class CoopWorld(World):
             w[3:] += self._rng.normal(0.0, s.torque_noise_std_nm, 3) if s.torque_noise_std_nm > 0 else 0.0
             out.append(w)
         return out[0], out[1]
+
+
+class HumanHands:
+    """A human leader's two compliant hands on the leader-side handles (``leader.kind: human``).
+
+    Where the human wants each handle follows the scenario's velocity profile (the exact reference
+    pose), or an input twist once :meth:`CoopWorld.set_human_twist` was called. Each hand is a
+    spring-damper between that target and the handle, plus a quarter of the object's weight; the
+    wrists add a rotational spring keeping the object level. Forces are applied at the handle points
+    (``qfrc_applied``), the targets are drawn as mocap spheres. A hand dragged further than
+    ``release_m`` lets go (the grasp is lost).
+    """
+
+    def __init__(self, world: CoopWorld, spec):
+        self.world, self.spec = world, spec
+        m = world.model
+        self.mocap = [m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f'human/{s}')]
+                      for s in ('left', 'right')]
+        self.twist: tuple[float, float, float] | None = None
+        self._force = np.zeros(3)
+        self._torque = np.zeros(3)
+        self._vel6 = np.zeros(6)
+
+    def reset(self, centre: np.ndarray, follower_grasps: list[np.ndarray]) -> None:
+        """Grasp points mirrored from the follower's (object frame), the object's initial centre."""
+        self.centre0 = np.asarray(centre, dtype=float).copy()
+        self.points = [np.array([-g[0], g[1], g[2]]) for g in follower_grasps]
+        self.pose = np.zeros(3)             # (x, y, yaw) of the human's intended object pose
+        self._pose_t = 0.0
+        self.twist = None
+        self.released = False
+        self.max_stretch_m = 0.0
+        self.world.data.qfrc_applied[:] = 0.0
+        self.apply(forces=False)
+
+    def _target(self, t_s: float) -> tuple[np.ndarray, tuple[float, float, float]]:
+        scenario = self.world.scenario
+        if self.twist is None:
+            return scenario.reference_pose(t_s), scenario.velocity_at(t_s)
+        dt = t_s - self._pose_t
+        x, y, yaw = self.pose
+        vx, vy, wz = self.twist
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([x + (c * vx - s * vy) * dt, y + (s * vx + c * vy) * dt, yaw + wz * dt]), self.twist
+
+    def apply(self, forces: bool = True) -> None:
+        w = self.world
+        m, d = w.model, w.data
+        t = float(d.time)
+        pose, twist = self._target(t)
+        self.pose, self._pose_t = pose, t
+        d.qfrc_applied[:] = 0.0
+        x, y, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        centre = self.centre0 + np.array([x, y, w.scenario.lift_at(t)])
+        v_centre = R @ np.array([twist[0], twist[1], 0.0])
+        omega = np.array([0.0, 0.0, twist[2]])
+        body = w.object_body
+        obj_pos, obj_rot = d.xpos[body], d.xmat[body].reshape(3, 3)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, self._vel6, 0)
+        ang, lin = self._vel6[:3], self._vel6[3:]
+        sp = self.spec
+        weight_share = 0.25 * w.scenario.object.mass_kg * 9.81
+        for k, g in enumerate(self.points):
+            target = centre + R @ g
+            target_v = v_centre + np.cross(omega, R @ g)
+            d.mocap_pos[self.mocap[k]] = target
+            point = obj_pos + obj_rot @ g
+            v_point = lin + np.cross(ang, point - obj_pos)
+            stretch = float(np.linalg.norm(target - point))
+            self.max_stretch_m = max(self.max_stretch_m, stretch)
+            if stretch > sp.release_m:
+                self.released = True
+            if not forces or self.released:
+                continue
+            self._force[:] = sp.stiffness_npm * (target - point) + sp.damping_nspm * (target_v - v_point)
+            self._force[2] += weight_share
+            mujoco.mj_applyFT(m, d, self._force, np.zeros(3), point, body, d.qfrc_applied)
+        if forces and not self.released:      # level wrists: roll and pitch back to the target attitude
+            err = _rotation_log(R @ obj_rot.T)
+            self._torque[:2] = sp.rotational_stiffness_nmprad * err[:2] - sp.rotational_damping_nmsprad * ang[:2]
+            self._torque[2] = 0.0
+            mujoco.mj_applyFT(m, d, np.zeros(3), self._torque, obj_pos, body, d.qfrc_applied)
+
+
+def _rotation_log(R: np.ndarray) -> np.ndarray:
+    """Rotation vector of R (world frame)."""
+    angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0))))
+    if angle < 1e-9:
+        return np.zeros(3)
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * math.sin(angle))
+    return angle * axis

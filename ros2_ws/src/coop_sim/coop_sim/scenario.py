@@ -59,10 +59,23 @@ class ObstacleSpec:
 
 
 @dataclasses.dataclass(frozen=True)
+class HumanHandsSpec:
+    """The compliant hands of a human leader (``leader.kind: human``): a spring-damper per hand between
+    where the human wants the handle and where it is, plus the human's share of the object's weight."""
+
+    stiffness_npm: float = 400.0          # per hand, each axis (a relaxed human arm: a few hundred N/m)
+    damping_nspm: float = 60.0
+    rotational_stiffness_nmprad: float = 40.0   # wrists keep the object level (roll, pitch)
+    rotational_damping_nmsprad: float = 8.0
+    release_m: float = 0.25               # the human lets go when a hand is dragged this far from its target
+
+
+@dataclasses.dataclass(frozen=True)
 class LeaderSpec:
     kind: str = 'robot'
     velocity_profile: tuple[tuple[float, float, float, float], ...] = ((0.0, 0.0, 0.0, 0.0),)
     lift_profile: tuple[tuple[float, float], ...] = ()
+    human: HumanHandsSpec = HumanHandsSpec()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -250,13 +263,25 @@ def parse_scenario(data: Any, source: str = '<mapping>') -> Scenario:
     )
 
     leader = _mapping(data['leader'], 'leader')
-    _check_keys(leader, ('kind', 'velocity_profile', 'lift_profile'), 'leader')
+    _check_keys(leader, ('kind', 'velocity_profile', 'lift_profile', 'human'), 'leader')
     if 'velocity_profile' not in leader:
         raise ScenarioError('leader.velocity_profile', 'required key is missing')
+    kind = _choice(leader.get('kind', 'robot'), 'leader.kind', LEADER_KINDS)
+    human = _mapping(leader.get('human', {}) or {}, 'leader.human')
+    if human and kind != 'human':
+        raise ScenarioError('leader.human', "only meaningful with leader.kind: human")
+    human_keys = ('stiffness', 'damping', 'rotational_stiffness', 'rotational_damping', 'release')
+    _check_keys(human, human_keys, 'leader.human')
+    defaults = HumanHandsSpec()
+    human_spec = HumanHandsSpec(**{
+        f.name: _number(human[key], f'leader.human.{key}', positive=True) if key in human else getattr(defaults, f.name)
+        for key, f in zip(human_keys, dataclasses.fields(HumanHandsSpec), strict=True)
+    })
     leader_spec = LeaderSpec(
-        kind=_choice(leader.get('kind', 'robot'), 'leader.kind', LEADER_KINDS),
+        kind=kind,
         velocity_profile=_rows(leader['velocity_profile'], 'leader.velocity_profile', 4),
         lift_profile=_rows(leader['lift_profile'], 'leader.lift_profile', 2) if 'lift_profile' in leader else (),
+        human=human_spec,
     )
 
     obstacles = data.get('obstacles', []) or []

@@ -2,7 +2,8 @@
 
 Publishes ``/clock``, per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the
 ground-truth ``/object/pose``; applies each agent's ``joint_command`` as joint servos at every physics
-step. Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every
+step. With a human leader (``leader.kind: human``) the sim moves the human's compliant hands itself, from the
+scenario's profile or from ``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives. Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every
 agent, then advances one control period. ``--realtime``: advances on the wall clock, holding the
 last command. Ends at the scenario's duration, on a fall or on a lost grasp, and writes
 ``metrics.json`` (and ``timeseries.npz`` for the plots) into ``--out``.
@@ -86,8 +87,20 @@ class SimNode:
             n.create_subscription(GaitState, f'/{agent}/gait_state',
                                   lambda msg, a=agent: self._on_gait(a, msg), TELEMETRY_QOS)
         self._clock_msg = Clock()
+        if self.world.human is not None:       # a human leader follows its profile until a twist arrives
+            from geometry_msgs.msg import Twist
+
+            n.create_subscription(Twist, '/human/cmd_vel', self._on_human_twist, CONTROL_QOS)
 
     # ----------------------------------------------------------------------------- callbacks
+
+    def _on_human_twist(self, msg) -> None:
+        values = (msg.linear.x, msg.linear.y, msg.angular.z)
+        if not all(math.isfinite(v) for v in values):
+            self.rejected_commands += 1
+            self.node.get_logger().warn('/human/cmd_vel: non-finite twist rejected', throttle_duration_sec=1.0)
+            return
+        self.world.set_human_twist(*values)
 
     def _on_command(self, agent: str, msg) -> None:
         from coop_ros.conversions import joint_command_arrays, time_to_ns
