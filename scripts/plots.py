@@ -19,13 +19,20 @@ def _window_velocity(t: np.ndarray, x: np.ndarray, window_s: float = 0.6) -> tup
     return t[n:] - 0.5 * window_s, (x[n:] - x[:-n]) / (t[n:] - t[:-n])
 
 
-def velocity_figure(npz_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
-    """The paper's Fig. 5: x-velocity of leader and follower CoM vs the commanded object velocity; delta_p x."""
-    d = np.load(npz_path)
+def velocity_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title: str = '') -> None:
+    """The paper's Fig. 5: x-velocity of leader and follower CoM vs the commanded object velocity; delta_p x.
+
+    ``npz_path``: the sim's ``timeseries.npz``, or a mapping with the same arrays (see ``plot_run.py``);
+    without ``commanded_velocity`` the object's measured velocity is drawn instead.
+    """
+    d = np.load(npz_path) if isinstance(npz_path, str | pathlib.Path) else npz_path
     t = d['t']
     fig, (ax_v, ax_d) = plt.subplots(1, 2, figsize=(11, 4))
-    ref_v = d['commanded_velocity'][:, 0] if len(d['commanded_velocity']) else np.zeros_like(t)
-    ax_v.plot(t, ref_v, 'k--', label='object reference')
+    if 'commanded_velocity' in d and len(d['commanded_velocity']):
+        ax_v.plot(t, d['commanded_velocity'][:, 0], 'k--', label='object reference')
+    elif 'object' in d and len(d['object']):
+        tv, v = _window_velocity(t, d['object'][:, 0])
+        ax_v.plot(tv, v, 'k--', label='object (measured)')
     for agent, colour in (('leader', 'tab:red'), ('follower', 'tab:blue')):
         key = f'com_{agent}'
         if key in d and len(d[key]):

@@ -98,10 +98,10 @@ def main(argv=None) -> int:
     wall0 = time.monotonic()
     try:
         if not args.no_record and record_available():
-            # log times from the wall clock: with --clock auto the recorder dropped every message here
-            # (it never saw /clock in this 3-process run; see the issue note)
+            # log times from /clock; the sim waits for the recorder before its first tick (nothing is missed)
             start('record', [executable('coop_sim', 'record_node'), str(args.out / 'run.mcap'), '--force',
-                             '--clock', 'wall'])
+                             '--clock', 'sim'])
+            sim_cmd += ['--wait-for-subscriber', 'record']
         if scenario.leader.kind == 'robot':
             start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)]
                   + (['--task-topic'] if args.task_topic else []))

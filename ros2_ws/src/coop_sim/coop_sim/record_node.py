@@ -157,6 +157,10 @@ class RecordNode(Node):
         for topic, types in graph:
             if topic in self._topic_subs or topic in self._skipped:
                 continue
+            if not self.get_publishers_info_by_topic(topic):
+                # only subscribers so far (an agent waiting for the sim): a BEST_AVAILABLE subscription made now
+                # would pick transient-local durability and never match the volatile publisher to come
+                continue
             record = wanted(topic, self.options)
             track_clock = topic == CLOCK_TOPIC and self.mode != 'wall'
             if not (record or track_clock):

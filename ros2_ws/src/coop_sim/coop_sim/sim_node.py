@@ -2,9 +2,10 @@
 
 Publishes ``/clock``, per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the
 ground-truth ``/object/pose``; applies each agent's ``joint_command`` as joint servos at every physics
-step. With a human leader (``leader.kind: human``) the sim moves the human's compliant hands itself, from the
-scenario's profile or from ``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives. Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every
-agent, then advances one control period. ``--realtime``: advances on the wall clock, holding the
+step. With a human leader (``leader.kind: human``) the sim moves the human's compliant hands itself,
+from the scenario's profile or from ``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives.
+Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every agent,
+then advances one control period. ``--realtime``: advances on the wall clock, holding the
 last command. Ends at the scenario's duration, on a fall or on a lost grasp, and writes
 ``metrics.json`` (and ``timeseries.npz`` for the plots) into ``--out``.
 """
@@ -39,6 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help='wall seconds without a command before an agent is declared unresponsive and its '
                         'servos hold the last command (default 2)')
     p.add_argument('--progress', type=float, default=1.0, help='print progress every N sim seconds (0: never)')
+    p.add_argument('--wait-for-subscriber', metavar='NODE', default=None,
+                   help='before the first tick, wait (up to --startup-timeout) until the node NODE (e.g. record) '
+                        'subscribes to every topic of the run, so a recording starts at t = 0')
     return p
 
 
@@ -153,6 +157,30 @@ class SimNode:
         o.w, o.x, o.y, o.z = (float(v) for v in quat)
         self.object_pub.publish(pose)
 
+    def run_topics(self) -> list[str]:
+        topics = ['/clock', '/object/pose']
+        for agent in self.world.agents:
+            topics += [f'/{agent}/{name}' for name in ('joint_states', 'odom', 'wrench/left', 'wrench/right',
+                                                       'joint_command', 'gait_state', 'footstep_plan')]
+        return topics
+
+    def wait_for_subscriber(self, node_name: str, timeout_s: float) -> bool:
+        """Spin until ``node_name`` subscribes to every run topic; False on timeout (a warning, not an error)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            missing = [t for t in self.run_topics()
+                       if not any(i.node_name == node_name for i in self.node.get_subscriptions_info_by_topic(t))]
+            if not missing:
+                # the graph shows the subscriptions before every other publisher has matched them: let the
+                # agents' publishers match too (DDS discovery is asynchronous), then start
+                settle = time.monotonic() + 1.0
+                while time.monotonic() < settle:
+                    self.executor.spin_once(timeout_sec=0.05)
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        self.node.get_logger().warn(f'{node_name} did not subscribe to {", ".join(missing)} within {timeout_s:.0f} s')
+        return False
+
     def apply_commands(self) -> None:
         from coop_sim.world import JointCommand
 
@@ -186,6 +214,8 @@ def run(args: argparse.Namespace) -> int:
     steps = int(round(sim.duration_s / dt))
     next_progress = args.progress
     try:
+        if args.wait_for_subscriber:
+            sim.wait_for_subscriber(args.wait_for_subscriber, args.startup_timeout)
         for k in range(steps):
             stamp_ns = s_to_ns(k * dt)
             episode.record()

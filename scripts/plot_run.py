@@ -1,0 +1,121 @@
+"""The figures of a run from its recording alone (no sim output needed).
+
+Usage: scripts/plot_run.sh FILE.mcap --out DIR [--salvage]
+
+Reads ``/leader/gait_state``, ``/follower/gait_state`` (CoM, delta_p), ``/object/pose`` and the
+``footstep_plan`` topics, by their header stamps (sim time), and writes DIR/velocity.png (the paper's
+Fig. 5, with the object's measured velocity as reference) and DIR/footsteps.png (every planned
+support footstep of each agent, and the object's path).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parent
+
+
+def _stamp_s(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[dict, dict]:
+    """(arrays in the ``timeseries.npz`` layout, support footsteps per agent) from an MCAP file."""
+    import numpy as np
+
+    from coop_sim import mcap_io
+
+    com: dict[str, list] = {'leader': [], 'follower': []}
+    delta_p: list = []
+    obj: list = []
+    supports: dict[str, dict] = {'leader': {}, 'follower': {}}
+    for topic, _, msg in mcap_io.read_messages(path, salvage=salvage):
+        agent = topic.split('/')[1] if topic.count('/') >= 2 else ''
+        if topic.endswith('/gait_state') and agent in com:
+            t = _stamp_s(msg)
+            com[agent].append((t, msg.com.x, msg.com.y, msg.com.z))
+            if agent == 'follower':
+                delta_p.append((t, msg.delta_p.x, msg.delta_p.y))
+        elif topic.endswith('/footstep_plan') and agent in supports:
+            for s in msg.steps:
+                supports[agent][round(s.t_start, 3)] = (s.x, s.y, s.theta, s.foot)
+        elif topic == '/object/pose':
+            q = msg.pose.orientation
+            yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+            obj.append((_stamp_s(msg), msg.pose.position.x, msg.pose.position.y, msg.pose.position.z, yaw))
+    base = com['follower'] or com['leader']
+    if not base:
+        raise ValueError(f'{path}: no /leader/gait_state or /follower/gait_state messages to plot')
+    t = np.array([r[0] for r in base])
+    out = {'t': t, 'delta_p_follower': np.array(delta_p).reshape(-1, 3)}
+    for agent, rows in com.items():
+        if rows:
+            a = np.array(sorted(rows))
+            out[f'com_{agent}'] = np.stack([np.interp(t, a[:, 0], a[:, k]) for k in (1, 2, 3)], axis=1)
+    if obj:
+        a = np.array(sorted(obj))
+        out['object'] = np.stack([np.interp(t, a[:, 0], a[:, k]) for k in (1, 2, 3, 4)], axis=1)
+    steps = {a: np.array([v for _, v in sorted(s.items())]).reshape(-1, 4) for a, s in supports.items()}
+    return out, steps
+
+
+def footsteps_figure(series: dict, steps: dict, png_path: pathlib.Path, title: str = '') -> None:
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    fig, ax = plt.subplots(figsize=(9, 5))
+    for agent, colour in (('leader', 'tab:red'), ('follower', 'tab:blue')):
+        for k, (x, y, theta, _foot) in enumerate(steps.get(agent, ())):
+            c, s = math.cos(theta), math.sin(theta)
+            corner = (x - 0.09 * c + 0.035 * s, y - 0.09 * s - 0.035 * c)
+            ax.add_patch(Rectangle(corner, 0.18, 0.07, angle=math.degrees(theta), fill=False, color=colour,
+                                   lw=0.8, label=f'{agent} footsteps' if k == 0 else None))
+    if 'object' in series:
+        ax.plot(series['object'][:, 0], series['object'][:, 1], 'k-', lw=1.5, label='object path')
+    ax.set_aspect('equal')
+    ax.autoscale_view()
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.legend(loc='best', fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title(title or 'planned footsteps')
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog='plot_run.sh', description=__doc__.split('\n\n')[0])
+    p.add_argument('recording', type=pathlib.Path, help='an MCAP file written by record_node / run_scenario')
+    p.add_argument('--out', type=pathlib.Path, required=True, help='directory for the PNG files')
+    p.add_argument('--salvage', action='store_true', help='plot the valid prefix of a damaged file')
+    args = p.parse_args(argv)
+    if not args.recording.is_file():
+        print(f'plot_run: {args.recording}: no such file', file=sys.stderr)
+        return 2
+    from coop_sim.mcap_io import McapReadError
+
+    try:
+        series, steps = series_from_recording(args.recording, args.salvage)
+    except (McapReadError, ValueError) as exc:
+        print(f'plot_run: {exc}', file=sys.stderr)
+        return 2
+    sys.path.insert(0, str(ROOT))
+    from plots import velocity_figure
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    velocity_figure(series, args.out / 'velocity.png', title=args.recording.name)
+    footsteps_figure(series, steps, args.out / 'footsteps.png', title=args.recording.name)
+    print(f'plot_run: {args.out / "velocity.png"}, {args.out / "footsteps.png"} '
+          f'({len(series["t"])} samples, t = {series["t"][0]:.2f} .. {series["t"][-1]:.2f} s)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
