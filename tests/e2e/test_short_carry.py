@@ -15,10 +15,8 @@ import numpy as np
 import pytest
 from conftest import REPO_ROOT
 
-# Standing 0.5 s, first step at 1.1 s, then about 4 steps each at 0.05 m/s. The run is kept short of the
-# point where the coupled gait becomes sensitive to rounding (about 3.5 s, see the issue note), so the
-# figures below are the same on every machine.
-DURATION_S = 3.2
+# Standing 0.5 s, first step at 1.1 s, then about 8 steps each at 0.05 m/s (the issue's short run).
+DURATION_S = 6.0
 ENV = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
 
 
@@ -47,7 +45,7 @@ def test_short_carry_both_up_grasp_held_follower_walks_with_the_leader(two_runs)
     # the object moves along +x; the follower's base has followed it by more than 5 cm
     assert m['follower_base_displacement_m'][0] > 0.05, m['follower_base_displacement_m']
     assert series['object'][-1, 0] > 0.05
-    assert len(series['landed_follower']) >= 3
+    assert len(series['landed_follower']) >= 6
     for key in ('wall_time_s', 'realtime_factor', 'object_path_rmse_m', 'follower_velocity_rmse_mps',
                 'max_follower_hand_force_n', 'timing_ms'):
         assert key in m, key
@@ -57,10 +55,10 @@ def test_short_carry_both_up_grasp_held_follower_walks_with_the_leader(two_runs)
 def test_lockstep_runs_with_the_same_seed_give_the_same_follower_footsteps(two_runs):
     (_, a), (_, b) = two_runs
     steps_a, steps_b = a['landed_follower'], b['landed_follower']     # rows: x, y, yaw, foot, t_s
-    assert len(steps_a) == len(steps_b) >= 3
+    assert len(steps_a) == len(steps_b) >= 6
     np.testing.assert_array_equal(steps_a[:, 3:], steps_b[:, 3:])      # same feet at the same ticks
-    # same places: bitwise equality is out of reach (SIMD rounding in the solvers depends on memory
-    # alignment, about 1e-16 per tick), so within 1 mm and 0.01 rad
+    # same places (bitwise in practice; the tolerance leaves room for SIMD rounding that depends on memory
+    # alignment, which an ill-conditioned QP once amplified to millimetres)
     np.testing.assert_allclose(steps_a[:, :2], steps_b[:, :2], atol=1e-3)
     np.testing.assert_allclose(steps_a[:, 2], steps_b[:, 2], atol=1e-2)
 

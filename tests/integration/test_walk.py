@@ -6,8 +6,6 @@ import importlib.util
 import math
 import pathlib
 
-import pytest
-
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location('walk_script', ROOT / 'scripts' / 'walk.py')
 walk = importlib.util.module_from_spec(_spec)
@@ -61,7 +59,6 @@ def test_walk_forward_holding_2p5kg_per_hand():
     assert m['final_base_xy_yaw'][0] > 0.9
 
 
-@pytest.mark.xfail(reason='with IS-MPC (coupled yaw formulation) turning falls after ~3 steps; open item', strict=False)
 def test_walk_turn_45deg():
     m = walk.run('turn', progress=False)
     check_walk(m, min_steps=8)

@@ -37,6 +37,16 @@ def test_follower_velocity_rmse_for_a_perfect_and_a_lagging_follower():
     assert 0.2 * 0.05 < rmse < 0.2 * 0.10
 
 
+def test_gait_cycle_windows_see_through_the_walking_sway_that_1_s_windows_count_as_error():
+    s1 = load_scenario('s1')
+    t = np.arange(0.0, 30.0 + 1e-9, 0.01)
+    start = np.array([-0.6, 0.0])
+    tracking = np.array([start + s1.reference_pose(ti)[:2] for ti in t])
+    swaying = tracking + np.outer(0.058 * np.sin(2 * np.pi * t / 1.2), [0.0, 1.0])   # +-5.8 cm, two 0.6 s steps
+    assert follower_velocity_rmse_mps(t, swaying, s1, start, window_s=1.2) < 0.002
+    assert follower_velocity_rmse_mps(t, swaying, s1, start, window_s=1.0) > 0.02
+
+
 def test_rigid_point_velocity_includes_rotation():
     scenario = parse_scenario({'name': 'spin', 'duration': 5.0, 'leader': {'velocity_profile': [[0, 0, 0, 0.5]]}})
     v = rigid_point_reference_velocity(scenario, 0.0, np.array([-1.0, 0.0]))

@@ -13,6 +13,7 @@ import pathlib
 import mujoco
 import numpy as np
 
+from coop_control.footstep import GaitParams
 from coop_sim.coop_world import CoopWorld
 from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
 
@@ -117,7 +118,14 @@ class Episode:
         m.update(extra)
         if 'follower' in world.agents and len(t) > 1:
             base = np.array(self.base['follower'])
-            m['follower_velocity_rmse_mps'] = follower_velocity_rmse_mps(t, base[:, :2], scenario, base[0, :2])
+            # averaged over whole gait cycles (two steps), so the lateral sway of walking cancels out; the
+            # ARCHITECTURE's 1 s windows cut the 1.2 s sway cycle and measure the sway as much as the tracking
+            cycle_s = 2.0 * GaitParams().step_duration_s
+            m['follower_velocity_rmse_mps'] = follower_velocity_rmse_mps(t, base[:, :2], scenario, base[0, :2],
+                                                                         window_s=cycle_s)
+            m['follower_velocity_rmse_1s_window_mps'] = follower_velocity_rmse_mps(t, base[:, :2], scenario,
+                                                                                   base[0, :2], window_s=1.0)
+            m['follower_velocity_window_s'] = cycle_s
             m['follower_base_displacement_m'] = (base[-1, :2] - base[0, :2]).tolist()
             m['max_follower_hand_force_n'] = self.hand_force['follower']
         if scenario.obstacles:
