@@ -115,11 +115,16 @@ def main(argv=None) -> int:
         for line in sim.stdout:
             sys.stderr.write(line)
             sys.stderr.flush()
+            if line.strip() == 'fault: leader_crash':        # the scenario's fault: the leader process dies
+                for name, p in procs:
+                    if name == 'leader' and p.poll() is None:
+                        os.killpg(p.pid, signal.SIGKILL)
+                        print('run_scenario: leader process killed (leader_crash fault)', file=sys.stderr)
             if time.monotonic() - wall0 > args.timeout:
                 print('run_scenario: wall-clock limit reached', file=sys.stderr)
                 break
             for name, p in procs:
-                if name != 'sim' and p.poll() is not None and p.returncode not in (0, -2):
+                if name != 'sim' and p.poll() is not None and p.returncode not in (0, -2, -9):
                     print(f'run_scenario: {name} exited with {p.returncode} (see {args.out}/{name}.log)',
                           file=sys.stderr)
         rc = sim.wait()

@@ -193,6 +193,9 @@ class Agent:
         self._swing_start: tuple[np.ndarray, float] | None = None
         self._landed_key: float | None = None
         self._feet_now: tuple[np.ndarray, np.ndarray] = (np.zeros((2, 3)), np.zeros(2))
+        self._com_now: np.ndarray | None = None
+        self._vcom_now: np.ndarray | None = None
+        self._stop_requested = False
 
     # ----------------------------------------------------------------- helpers
     def _measure(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -204,6 +207,7 @@ class Agent:
         pos = np.array([d.oMf[f].translation for f in self._sole_ids])
         yaw = np.array([_yaw_of(d.oMf[f].rotation) for f in self._sole_ids])
         self._feet_now = (pos, yaw)
+        self._com_now, self._vcom_now = com, vcom
         return com, vcom, pos, yaw
 
     def footsteps_now(self, t_s: float) -> tuple[Footstep, Footstep]:
@@ -220,10 +224,36 @@ class Agent:
 
         left, right = self.footsteps_now(t_s)
         self.plan = initial_plan(left, right, t_s + lead_s, self.gait, first_support)
-        com = self._stand_com if self._stand_com is not None else np.zeros(3)
-        self._mpc_state = np.stack([com[:2], np.zeros(2), com[:2]])
+        # the MPC starts from where the CoM is (after a stop it need not be where it was told to stand)
+        com = self._com_now if self._com_now is not None else np.zeros(3)
+        vel = self._vcom_now if self._vcom_now is not None else np.zeros(3)
+        self._mpc_state = np.stack([com[:2], vel[:2], com[:2]])
+        self._stop_requested = False
         self.mpc.reset()
         self.observer.reset()
+
+    def stop_walking(self) -> None:
+        """Stop at the next double support (the step in the air lands as planned) and stand there."""
+        if self.plan is not None:
+            self._stop_requested = True
+
+    @property
+    def walking(self) -> bool:
+        return self.plan is not None
+
+    def _stop_if_requested(self, t_s: float) -> None:
+        if not self._stop_requested or self.plan is None:
+            return
+        if gait_phase(self.plan, t_s, self.gait.double_support_s).double_support:
+            # stand centred over the feet where they are, as in the standing posture
+            pos, yaw = self._feet_now
+            mid = 0.5 * (pos[0, :2] + pos[1, :2])
+            c, s = math.cos(_mean_yaw(float(yaw[0]), float(yaw[1]))), math.sin(_mean_yaw(float(yaw[0]), float(yaw[1])))
+            offset = np.array([[c, -s], [s, c]]) @ self._com_offset0[:2]
+            self._stand_com = np.array([mid[0] + offset[0], mid[1] + offset[1], self._stand_com[2]])
+            self.plan = None
+            self._stop_requested = False
+            self._swing_key = None
 
     # ----------------------------------------------------------------- tick
     def tick(self, sensors: Any, planner_args: tuple = (), hand_targets_world: np.ndarray | None = None,
@@ -239,6 +269,7 @@ class Agent:
         if self._stand_com is None:
             self._ground_z = float(feet_pos[:, 2].mean())
             self._stand_com = com.copy()
+        self._stop_if_requested(t)
         z_com = self._ground_z + self.robot.com_height_m
         mpc_ms, mpc_ok = 0.0, True
         contact = (True, True)
@@ -264,6 +295,7 @@ class Agent:
             w_hat = None
             if self.p.mpc_state == 'measured':
                 st[0], st[1] = com[:2], vcom[:2]
+
             elif self.p.mpc_state == 'observer':
                 # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors
                 w_hat = self.observer.update(com[:2], vcom[:2], st[2])

@@ -43,6 +43,8 @@ class RoleParams(Params):
     settle_s: float = 0.5            # stand still this long, then walk
     walk: bool = True
     nominal_object_mass_kg: float = 10.0   # the paper's nominal f_z: half the object's weight on each robot
+    max_consecutive_failures: int = 3      # this many solver failures in a row: stop stepping, hold in double support
+    resume_after_s: float = 0.3            # stepping resumes once inputs and solvers are good again this long
 
     def validate(self) -> None:
         require_positive(self, 'control_period_s', 'force_cutoff_hz')
@@ -66,6 +68,8 @@ class RoleOutput:
     rejected_inputs: int
     stepping: bool
     support_foot: int                    # Foot value, or 2 in double support
+    solver_failures: int = 0             # MPC or WBC failures so far (each fell back)
+    holding: bool = False                # stepping stopped: stale input or repeated solver failures
 
 
 def link_mass_kg(robot: RobotModel, link: str) -> float:
@@ -105,6 +109,11 @@ class CarrierRole:
             h.f_ref_world3 = self.nominal_hand_force_world[0].copy()
         self._walking = False
         self.frame: LocalFrame | None = None
+        self.solver_failures = 0
+        self.consecutive_failures = 0
+        self.stops = 0                       # times stepping was stopped by a hold
+        self._good_since_s = 0.0             # inputs and solvers good since then
+        self._last_frame: SensorData | None = None
 
     def _standing_hands_local(self) -> np.ndarray:
         m, d, q = self.robot.model, self._data, self.robot.q_standing
@@ -154,9 +163,27 @@ class CarrierRole:
         sensors = self.gate.filter(raw)
         if sensors is None:
             return None
+        self._last_frame = raw
+        return self._tick(sensors)
+
+    def tick_without_sensors(self, t_s: float) -> RoleOutput | None:
+        """A control period with no new sensor data (a dropped stream): hold, on the last good values."""
+        if self._last_frame is None:
+            return None
+        held = self.gate.held_frame(t_s, self._last_frame)
+        return None if held is None else self._tick(held)
+
+    def _tick(self, sensors: SensorData) -> RoleOutput:
         t = float(sensors.t_s)
         forces = self.force_filter.update(self.hand_forces_world(sensors))
         stale = self.gate.stale(t)
+        hold = stale or self.consecutive_failures >= self.params.max_consecutive_failures
+        if hold:
+            self._good_since_s = t
+            if self._walking:                   # the step in the air lands, then the robot stands
+                self.agent.stop_walking()
+                self._walking = False
+                self.stops += 1
         if self.frame is None:
             self.agent.tick(sensors)            # measure the feet once (standing command, discarded)
         frame = self._frame_from_agent(t)
@@ -164,14 +191,16 @@ class CarrierRole:
         self.measured_hands_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
                                               for p in self._measured_hands_world])
         settle = self.params.settle_s
-        if t >= settle and not self._walking and self.params.walk and not stale:
+        rested = self.stops == 0 or t - self._good_since_s >= self.params.resume_after_s
+        if (t >= settle and not self._walking and not self.agent.walking and self.params.walk and not hold
+                and rested):
             self.agent.start_walking(t, Foot.RIGHT)
             self._walking = True
         if t >= settle:
             for k in range(2):
                 self.hands[k].step(forces[k], frame)
         footstep_ms = 0.0
-        if self._walking and not stale:
+        if self._walking and not hold:
             plan, footstep_ms = self.plan_footsteps(t, frame)
             if plan is not None:
                 self.agent.plan = plan
@@ -184,6 +213,11 @@ class CarrierRole:
         # stiff grasp is an algebraic loop that destabilises both robots
         out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities,
                               hand_forces_world=self.nominal_hand_force_world)
+        if out.mpc_ok and out.command.ok:
+            self.consecutive_failures = 0
+        else:
+            self.consecutive_failures += 1
+            self.solver_failures += 1
         delta_p, delta_theta, err = self.report()
         support = 2
         if out.contact == (True, False):
@@ -191,21 +225,50 @@ class CarrierRole:
         elif out.contact == (False, True):
             support = int(Foot.RIGHT)
         return RoleOutput(out, delta_p, delta_theta, err, forces, hand_pos, footstep_ms, self.gate.rejected,
-                          self._walking and not stale, support)
+                          self._walking and not hold, support, self.solver_failures, hold)
 
 
 class LeaderRole(CarrierRole):
-    """Knows the task: ``task(t_s) -> (vx, vy, yaw_rate)`` of the object in its own frame."""
+    """Knows the task: ``task(t_s) -> (vx, vy, yaw_rate)`` of the object in its own frame, and optionally
+    ``lift(t_s) -> height offset (m)`` of the object (a scenario's ``lift_profile``): the leader raises the
+    rest positions of both its hands by it (Simulation 4); the follower only feels the result."""
 
     def __init__(self, robot: RobotModel, task: Callable[[float], Sequence[float]],
                  stance_in_object_xy: np.ndarray, admittance: AdmittanceParams = LEADER_ADMITTANCE,
-                 planner: LeaderPlannerParams | None = None, **kwargs):
+                 planner: LeaderPlannerParams | None = None, lift: Callable[[float], float] | None = None,
+                 **kwargs):
         super().__init__(robot, admittance, **kwargs)
         self.task = task
+        self.lift = lift
+        self.lift_m = 0.0
+        # with a lift profile: PI on the hands' height error (admittance r_z - measured), sent to the WBC as
+        # extra expected load, so the arms really raise the object (the acceleration-level hand task alone
+        # sags ~7 cm under the follower's grip and the follower, which only feels forces, is not lifted)
+        self.lift_gains = (150.0, 150.0, 20.0)          # kp N/m, ki N/(m s), |extra force| <= N, per hand
+        self._lift_integral = np.zeros(2)
+        self._nominal_hand_force_z = float(self.nominal_hand_force_world[0, 2])
         self.planner = LeaderFootstepPlanner(planner or LeaderPlannerParams(), self.gait)
         self.stance_in_object_xy = np.asarray(stance_in_object_xy, dtype=float)
         self._object_pose = np.zeros(3)       # integrated from the task: the leader's own belief
         self._last_t: float | None = None
+
+    def hand_forces_world(self, sensors: SensorData) -> np.ndarray:
+        """As the carrier's; first moves the hands' rest positions to the lift of this tick (every tick reads
+        its sensors here, before the admittance step)."""
+        if self.lift is not None:
+            self.lift_m = float(self.lift(float(sensors.t_s)))
+            for k, hand in enumerate(self.hands):
+                hand.set_reference(self.r_ref_local[k] + np.array([0.0, 0.0, self.lift_m]))
+            measured = getattr(self, 'measured_hands_local', None)      # last tick's, in F above the ground
+            if measured is not None:
+                kp, ki, limit = self.lift_gains
+                dt = self.params.control_period_s
+                for k, hand in enumerate(self.hands):
+                    e = float(hand.r[2] - measured[k][2])
+                    self._lift_integral[k] = float(np.clip(self._lift_integral[k] + e * dt, -limit / ki, limit / ki))
+                    extra = float(np.clip(kp * e + ki * self._lift_integral[k], -limit, limit))
+                    self.nominal_hand_force_world[k, 2] = self._nominal_hand_force_z - extra
+        return super().hand_forces_world(sensors)
 
     def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
         import time

@@ -109,6 +109,17 @@ class InputGate:
         out.wrist_force_n, out.wrist_torque_nm = force, torque
         return out
 
+    def held_frame(self, t_s: float, template: SensorData) -> SensorData | None:
+        """No new data at ``t_s`` (a dropped stream): the last good values, without refreshing their age."""
+        if self._last_good_state is None:
+            return None
+        out = dataclasses.replace(template, t_s=t_s)
+        for k, v in self._last_good_state.items():
+            setattr(out, k, v)
+        out.wrist_force_n = self._last_good_wrench[:, :3].copy()
+        out.wrist_torque_nm = self._last_good_wrench[:, 3:].copy()
+        return out
+
     def stale(self, t_s: float) -> bool:
         """True when some channel has had no good value for longer than ``stale_after_s``."""
         limit = self.params.stale_after_s

@@ -69,6 +69,12 @@ class AgentNode(Node):
         self.create_subscription(WrenchStamped, 'wrench/left', lambda m: self._on('wrench/left', m), CONTROL_QOS)
         self.create_subscription(WrenchStamped, 'wrench/right', lambda m: self._on('wrench/right', m), CONTROL_QOS)
         self._last_plan_key: tuple | None = None
+        # a dropped sensor stream: /clock keeps coming, so the agent still ticks (and holds) on it
+        from rosgraph_msgs.msg import Clock
+
+        self._last_sensor_stamp_ns: int | None = None
+        self.held_ticks = 0
+        self.create_subscription(Clock, '/clock', self._on_clock, CONTROL_QOS)
 
     def _on(self, topic: str, msg) -> None:
         stamp = time_to_ns(msg.header.stamp)
@@ -83,6 +89,20 @@ class AgentNode(Node):
             for old in [s for s in self._pending if s < stamp]:   # a tick that never completed is dropped
                 del self._pending[old]
             self._tick(stamp, bucket)
+
+    def _on_clock(self, msg) -> None:
+        """No complete sensor set for longer than the gate's stale limit: tick on the clock, holding."""
+        stamp = time_to_ns(msg.clock)
+        last = self._last_sensor_stamp_ns
+        gate = getattr(self.role, 'gate', None)
+        if last is None or gate is None or stamp in self._answered:
+            return
+        if stamp - last > int(gate.params.stale_after_s * 1e9):
+            held = getattr(self.role, 'tick_without_sensors', None)
+            out = held(ns_to_s(stamp)) if held is not None else None
+            if out is not None:
+                self.held_ticks += 1
+                self._publish(stamp, out, time.perf_counter())
 
     def _sensor_data(self, stamp_ns: int, msgs: dict[str, object]) -> SensorData:
         nan3 = np.full(3, np.nan)
@@ -104,10 +124,14 @@ class AgentNode(Node):
 
     def _tick(self, stamp_ns: int, msgs: dict[str, object]) -> None:
         t0 = time.perf_counter()
+        self._last_sensor_stamp_ns = stamp_ns
         out = self.role.tick(self._sensor_data(stamp_ns, msgs))
         if out is None:     # no valid state yet: nothing safe to command
             self.malformed += 1
             return
+        self._publish(stamp_ns, out, t0)
+
+    def _publish(self, stamp_ns: int, out: RoleOutput, t0: float) -> None:
         c = out.tick.command
         cmd = joint_command_msg(stamp_ns, c.names, c.position, c.velocity, c.effort, c.kp, c.kd)
         self.command_pub.publish(cmd)
@@ -136,13 +160,14 @@ class AgentNode(Node):
         g.average_hand_error.x, g.average_hand_error.y = (float(v) for v in out.hand_error_xy)
         g.support_foot = int(out.support_foot)
         g.status = GaitState.STATUS_OK if t.mpc_ok else GaitState.STATUS_FALLBACK
-        if not out.stepping:
+        if out.holding:
             g.status = GaitState.STATUS_HOLD
         g.mpc_solve_ms = float(t.mpc_ms)
         g.footstep_solve_ms = float(out.footstep_ms)
         g.wbc_solve_ms = float(t.wbc_ms)
         g.tick_ms = float(node_tick_ms)
         g.rejected_inputs = int(out.rejected_inputs)
+        g.solver_failures = int(out.solver_failures)
         return g
 
 

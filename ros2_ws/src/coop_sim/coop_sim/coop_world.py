@@ -77,6 +77,9 @@ class CoopWorld(World):
                 self._welds.append((a, side, eq, hand))
         self.grasp_lost = False
         self.human = HumanHands(self, scenario.leader.human) if scenario.leader.kind == 'human' else None
+        self._torso_body = {a: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f'{a}/{self.robot_model.torso_frame}')
+                            for a in self.agents}
+        self._nominal_object_mass = (float(m.body_mass[self.object_body]), m.body_inertia[self.object_body].copy())
         self.reset()
 
     def _build_spec(self, robots, obstacles, timestep_s):  # noqa: D401 - extends World's spec
@@ -124,6 +127,9 @@ class CoopWorld(World):
         super().reset()
         if not hasattr(self, '_welds'):
             return
+        if hasattr(self, '_nominal_object_mass'):        # undo an object_mass fault
+            self.model.body_mass[self.object_body] = self._nominal_object_mass[0]
+            self.model.body_inertia[self.object_body] = self._nominal_object_mass[1]
         m, d = self.model, self.data
         hands = np.array([d.xpos[h] for _, _, _, h in self._welds])
         centre = hands.mean(axis=0)
@@ -143,6 +149,41 @@ class CoopWorld(World):
         self.grasp_lost = False
         if self.human is not None:
             self.human.reset(centre, [m.eq_data[eq, 3:6].copy() for _, _, eq, _ in self._welds])
+
+    def apply_faults(self) -> list[str]:
+        """The scenario's physical faults at the current time (push, object mass); returns what started now.
+
+        Sensor faults (``wrench_nan``, ``sensor_dropout``) and ``leader_crash`` act where sensors are
+        published and commands applied (see :meth:`sensor_fault`, ``sim_node``, :mod:`coop_sim.inprocess`).
+        """
+        t = self.time_s
+        started = [f'{f.kind} {f.agent}'.strip() for f in self.scenario.faults
+                   if f.t_s <= t < f.t_s + self.control_period_s - 1e-9]
+        d, m = self.data, self.model
+        for agent in self.agents:
+            body = self._torso_body[agent]
+            pushes = self.scenario.active_faults(t, 'push', agent)
+            d.xfrc_applied[body, :3] = np.sum([f.force_n for f in pushes], axis=0) if pushes else 0.0
+        masses = self.scenario.active_faults(t, 'object_mass')
+        if masses:
+            mass = masses[-1].mass_kg
+            if abs(m.body_mass[self.object_body] - mass) > 1e-12:
+                scale = mass / m.body_mass[self.object_body]
+                m.body_mass[self.object_body] = mass
+                m.body_inertia[self.object_body] *= scale
+        return started
+
+    def sensor_fault(self, agent: str) -> str | None:
+        """'dropout' (publish nothing for this agent), 'nan' (NaN wrist wrenches) or None, now."""
+        t = self.time_s
+        if self.scenario.active_faults(t, 'sensor_dropout', agent):
+            return 'dropout'
+        if self.scenario.active_faults(t, 'wrench_nan', agent):
+            return 'nan'
+        return None
+
+    def leader_crashed(self) -> bool:
+        return bool(self.scenario.active_faults(self.time_s, 'leader_crash'))
 
     def step(self) -> None:
         """One control period; a human leader's hand forces are recomputed at every physics step."""

@@ -29,7 +29,8 @@ def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -
     robot: RobotModel = world.robot_model
     roles: dict[str, CarrierRole] = {}
     if 'leader' in world.agents:
-        roles['leader'] = LeaderRole(robot, world.scenario.velocity_at, np.array([stance_distance_m(robot), 0.0]))
+        roles['leader'] = LeaderRole(robot, world.scenario.velocity_at, np.array([stance_distance_m(robot), 0.0]),
+                                     lift=world.scenario.lift_at if world.scenario.leader.lift_profile else None)
     admittance, planner, obstacles = load_follower_config(follower_params)
     roles['follower'] = FollowerRole(robot, admittance=admittance, planner=planner, obstacles=obstacles)
     return roles
@@ -63,14 +64,26 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
     steps = int(round((duration_s if duration_s is not None else scenario.duration_s) / dt))
     wall0 = time.monotonic()
     next_progress = progress_s
+    last_sensor_t: dict[str, float] = {}
     for k in range(steps):
         t_stamp = int(round(k * dt * 1e9)) / 1e9    # as sim_node stamps (integer ns), not the summed MuJoCo time
         episode.record()
         wrenches = {a: world.noisy_wrist_wrenches(a) for a in world.agents}
+        started = world.apply_faults()
+        if 'leader_crash' in started:
+            roles.pop('leader', None)               # its servos hold the last command
         outputs = {}
         for agent, role in roles.items():
             t0 = time.perf_counter()
-            out_k = role.tick(sensor_data(world, agent, wrenches[agent], t_stamp))
+            fault = world.sensor_fault(agent)
+            if fault == 'dropout':                   # as the node: ticks on the clock once its input is stale
+                last = last_sensor_t.get(agent, -np.inf)
+                out_k = role.tick_without_sensors(t_stamp) if t_stamp - last > role.gate.params.stale_after_s else None
+            else:
+                if fault == 'nan':
+                    wrenches[agent] = (np.full(6, np.nan), np.full(6, np.nan))
+                last_sensor_t[agent] = t_stamp
+                out_k = role.tick(sensor_data(world, agent, wrenches[agent], t_stamp))
             if out_k is None:
                 continue
             c = out_k.tick.command

@@ -25,6 +25,7 @@ OBJECT_KINDS = ('table', 'bar')
 LEADER_KINDS = ('robot', 'human')
 OBSTACLE_KINDS = ('cylinder', 'box')
 AGENTS = ('leader', 'follower')
+FAULT_KINDS = ('push', 'wrench_nan', 'sensor_dropout', 'leader_crash', 'object_mass')
 
 
 class ScenarioError(ParameterError):
@@ -56,6 +57,27 @@ class ObstacleSpec:
         if self.kind == 'cylinder':
             return self.radius_m
         return 0.5 * math.hypot(self.size_m[0], self.size_m[1])
+
+
+@dataclasses.dataclass(frozen=True)
+class FaultSpec:
+    """A fault the sim injects at ``t_s`` (issue 8): ``push`` (force on the agent's torso, world frame, for
+    ``duration_s``), ``wrench_nan`` (the agent's wrist wrenches become NaN), ``sensor_dropout`` (the agent's
+    sensors are not published), ``leader_crash`` (the leader process is killed; its servos hold the last
+    command), ``object_mass`` (the object's mass becomes ``mass_kg``)."""
+
+    kind: str
+    t_s: float
+    agent: str = ''
+    duration_s: float = 0.0
+    force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mass_kg: float = 0.0
+
+    def active(self, t_s: float) -> bool:
+        """Within [t, t + duration) (instantaneous kinds: from t on)."""
+        if self.kind in ('leader_crash', 'object_mass'):
+            return t_s >= self.t_s
+        return self.t_s <= t_s < self.t_s + self.duration_s
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,6 +117,10 @@ class Scenario:
     sensors: SensorSpec = SensorSpec()
     seed: int = 0
     source: str = ''
+    faults: tuple[FaultSpec, ...] = ()
+
+    def active_faults(self, t_s: float, kind: str, agent: str | None = None) -> list[FaultSpec]:
+        return [f for f in self.faults if f.kind == kind and (agent is None or f.agent == agent) and f.active(t_s)]
 
     def velocity_at(self, t_s: float) -> tuple[float, float, float]:
         """Commanded object twist (vx, vy in the object frame, yaw rate) at time ``t_s``."""
@@ -232,6 +258,34 @@ def _parse_obstacle(data: Any, key: str) -> ObstacleSpec:
     )
 
 
+def _parse_fault(data: Any, key: str, leader_kind: str) -> FaultSpec:
+    data = _mapping(data, key)
+    kind = _choice(data.get('kind'), f'{key}.kind', FAULT_KINDS)
+    needs = {'push': ('agent', 'force', 'duration'), 'wrench_nan': ('agent', 'duration'),
+             'sensor_dropout': ('agent', 'duration'), 'leader_crash': (), 'object_mass': ('mass',)}[kind]
+    _check_keys(data, ('t', 'kind', *needs), key)
+    for k in ('t', *needs):
+        if k not in data:
+            raise ScenarioError(f'{key}.{k}', f'required for a {kind} fault')
+    fields: dict[str, Any] = {'kind': kind, 't_s': _number(data['t'], f'{key}.t', non_negative=True)}
+    if 'agent' in needs:
+        fields['agent'] = _choice(data['agent'], f'{key}.agent', AGENTS)
+        if fields['agent'] == 'leader' and leader_kind != 'robot':
+            raise ScenarioError(f'{key}.agent', 'this scenario has no leader robot')
+    if 'duration' in needs:
+        fields['duration_s'] = _number(data['duration'], f'{key}.duration', positive=True)
+    if 'force' in needs:
+        force = data['force']
+        if not isinstance(force, list | tuple) or len(force) != 3:
+            raise ScenarioError(f'{key}.force', f'expected [fx, fy, fz] in N, got {force!r}')
+        fields['force_n'] = tuple(_number(v, f'{key}.force[{i}]') for i, v in enumerate(force))
+    if 'mass' in needs:
+        fields['mass_kg'] = _number(data['mass'], f'{key}.mass', positive=True)
+    if kind == 'leader_crash' and leader_kind != 'robot':
+        raise ScenarioError(f'{key}.kind', 'leader_crash needs a leader robot')
+    return FaultSpec(**fields)
+
+
 def _validate_admittance_overrides(overrides: Mapping[str, Any]) -> None:
     """The follower's own parameter class validates its overrides; errors are renamed to scenario keys."""
     from coop_control.admittance import AdmittanceParams
@@ -247,7 +301,8 @@ def _validate_admittance_overrides(overrides: Mapping[str, Any]) -> None:
 def parse_scenario(data: Any, source: str = '<mapping>') -> Scenario:
     """Validate a scenario mapping; every error is a :class:`ScenarioError` naming the dotted key."""
     data = _mapping(data, '')
-    _check_keys(data, ('name', 'object', 'duration', 'leader', 'obstacles', 'follower', 'sensors', 'seed'), '')
+    _check_keys(data, ('name', 'object', 'duration', 'leader', 'obstacles', 'follower', 'sensors', 'seed', 'faults'),
+                '')
     for required in ('name', 'duration', 'leader'):
         if required not in data:
             raise ScenarioError(required, 'required key is missing')
@@ -303,6 +358,10 @@ def parse_scenario(data: Any, source: str = '<mapping>') -> Scenario:
         torque_noise_std_nm=_number(sensors.get('torque_noise_std', 0.05), 'sensors.torque_noise_std',
                                     non_negative=True),
     )
+    faults = data.get('faults', []) or []
+    if not isinstance(faults, list):
+        raise ScenarioError('faults', f'expected a list, got {faults!r}')
+    fault_specs = tuple(_parse_fault(f, f'faults[{i}]', leader_spec.kind) for i, f in enumerate(faults))
     seed = data.get('seed', 0)
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise ScenarioError('seed', f'expected an integer, got {seed!r}')
@@ -316,6 +375,7 @@ def parse_scenario(data: Any, source: str = '<mapping>') -> Scenario:
         sensors=sensor_spec,
         seed=seed,
         source=source,
+        faults=fault_specs,
     )
 
 

@@ -75,6 +75,7 @@ class SimNode:
         self.pubs = {}
         self.commands: dict[str, tuple[int, dict[str, np.ndarray]]] = {}
         self.episode = Episode(self.world)
+        self.crashed = False
         self._wrench_stamp_ns: int | None = None
         self._wrenches: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.order = JointOrder(self.world.robot_model.joint_names)
@@ -136,6 +137,9 @@ class SimNode:
         self._clock_msg.clock = stamp
         self.clock_pub.publish(self._clock_msg)
         for agent in self.world.agents:
+            fault = self.world.sensor_fault(agent)
+            if fault == 'dropout':
+                continue
             st = self.world.state(agent)
             x, y, z, w = st.base_quat_xyzw
             rot = _quat_matrix_wxyz(w, x, y, z)
@@ -146,6 +150,8 @@ class SimNode:
                                               rot.T @ st.base_linear_velocity_mps, st.base_angular_velocity_rps,
                                               child_frame_id=f'{agent}/pelvis'))
             left, right = self._wrenches[agent]
+            if fault == 'nan':
+                left, right = np.full(6, np.nan), np.full(6, np.nan)
             pubs['wrench/left'].publish(wrench_msg(stamp_ns, left, f'{agent}/left_wrist'))
             pubs['wrench/right'].publish(wrench_msg(stamp_ns, right, f'{agent}/right_wrist'))
         pos, quat = self.world.object_pose()
@@ -186,6 +192,8 @@ class SimNode:
 
         names = self.world.robot_model.joint_names
         for agent, (_, c) in self.commands.items():
+            if agent == 'leader' and self.crashed:
+                continue                       # its servos hold the last command it sent
             self.world.apply_command(agent, JointCommand(names, c['position'], c['velocity'], c['effort'],
                                                          c['kp'], c['kd']))
 
@@ -229,9 +237,14 @@ def run(args: argparse.Namespace) -> int:
             else:
                 wait_start = last_publish = time.monotonic()
                 limit = args.startup_timeout if k == 0 else args.command_timeout
+                # an agent whose sensors are dropped answers on /clock only after its stale limit: not awaited
+                excused = {a for a in world.agents if world.sensor_fault(a) == 'dropout'}
+                if sim.crashed:
+                    excused.add('leader')
                 while not stop['now']:
                     waiting = [a for a in world.agents
-                               if a not in unresponsive and sim.commands.get(a, (-1,))[0] != stamp_ns]
+                               if a not in unresponsive and a not in excused
+                               and sim.commands.get(a, (-1,))[0] != stamp_ns]
                     if not waiting:
                         break
                     sim.executor.spin_once(timeout_sec=0.01)
@@ -253,6 +266,11 @@ def run(args: argparse.Namespace) -> int:
                 if episode.end_reason == 'completed':
                     episode.end_reason = 'interrupted'
                 break
+            for started in world.apply_faults():
+                print(f'fault: {started} at t={world.time_s:.2f} s', file=sys.stderr, flush=True)
+                if started == 'leader_crash':
+                    sim.crashed = True
+                    print('fault: leader_crash', flush=True)      # run_scenario kills the leader on this line
             sim.apply_commands()
             world.step()
             if episode.check_end() is not None:
