@@ -62,34 +62,6 @@ def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[di
     return out, steps
 
 
-def footsteps_figure(series: dict, steps: dict, png_path: pathlib.Path, title: str = '') -> None:
-    import matplotlib
-
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
-
-    fig, ax = plt.subplots(figsize=(9, 5))
-    for agent, colour in (('leader', 'tab:red'), ('follower', 'tab:blue')):
-        for k, (x, y, theta, _foot) in enumerate(steps.get(agent, ())):
-            c, s = math.cos(theta), math.sin(theta)
-            corner = (x - 0.09 * c + 0.035 * s, y - 0.09 * s - 0.035 * c)
-            ax.add_patch(Rectangle(corner, 0.18, 0.07, angle=math.degrees(theta), fill=False, color=colour,
-                                   lw=0.8, label=f'{agent} footsteps' if k == 0 else None))
-    if 'object' in series:
-        ax.plot(series['object'][:, 0], series['object'][:, 1], 'k-', lw=1.5, label='object path')
-    ax.set_aspect('equal')
-    ax.autoscale_view()
-    ax.set_xlabel('x [m]')
-    ax.set_ylabel('y [m]')
-    ax.legend(loc='best', fontsize=8)
-    ax.grid(alpha=0.3)
-    ax.set_title(title or 'planned footsteps')
-    fig.tight_layout()
-    fig.savefig(png_path, dpi=110)
-    plt.close(fig)
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='plot_run.sh', description=__doc__.split('\n\n')[0])
     p.add_argument('recording', type=pathlib.Path, help='an MCAP file written by record_node / run_scenario')
@@ -107,11 +79,11 @@ def main(argv=None) -> int:
         print(f'plot_run: {exc}', file=sys.stderr)
         return 2
     sys.path.insert(0, str(ROOT))
-    from plots import velocity_figure
+    from plots import footsteps_figure, velocity_figure
 
     args.out.mkdir(parents=True, exist_ok=True)
     velocity_figure(series, args.out / 'velocity.png', title=args.recording.name)
-    footsteps_figure(series, steps, args.out / 'footsteps.png', title=args.recording.name)
+    footsteps_figure(series, args.out / 'footsteps.png', steps=steps, title=f'{args.recording.name}: planned supports')
     print(f'plot_run: {args.out / "velocity.png"}, {args.out / "footsteps.png"} '
           f'({len(series["t"])} samples, t = {series["t"][0]:.2f} .. {series["t"][-1]:.2f} s)')
     return 0

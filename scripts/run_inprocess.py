@@ -12,6 +12,7 @@ import argparse
 import json
 import pathlib
 import sys
+import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent
 
@@ -20,26 +21,36 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='run_inprocess.sh', description=__doc__.split('\n\n')[0])
     p.add_argument('scenario', help='bundled scenario name (s1, ...) or YAML path')
     p.add_argument('--out', type=pathlib.Path, default=None, help='directory for metrics.json, timeseries.npz, '
-                   'velocity.png')
+                   'velocity.png, footsteps.png, snapshots.png')
     p.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
     p.add_argument('--follower-params', type=pathlib.Path, default=None, help="the follower's own YAML")
     p.add_argument('--progress', type=float, default=1.0, help='progress line every N sim seconds (0: none)')
+    p.add_argument('--no-snapshots', action='store_true', help='skip snapshots.png (the offscreen render)')
     args = p.parse_args(argv)
     from coop_control.params import ParameterError
     from coop_sim.inprocess import run_inprocess
     from coop_sim.scenario import load_scenario
 
+    sys.path.insert(0, str(ROOT))
     try:
         scenario = load_scenario(args.scenario)
-        metrics = run_inprocess(scenario, args.duration, args.out, args.follower_params, args.progress)
+        follower_params = args.follower_params
+        if follower_params is None:    # the follower's own file as run_scenario.sh writes it: overrides, its obstacles
+            from run_scenario import write_follower_params
+
+            follower_params = (args.out or pathlib.Path(tempfile.mkdtemp(prefix='coop_'))) / 'follower_params.yaml'
+            follower_params.parent.mkdir(parents=True, exist_ok=True)
+            write_follower_params(scenario, follower_params)
+        metrics = run_inprocess(scenario, args.duration, args.out, follower_params, args.progress)
     except ParameterError as exc:
         print(f'run_inprocess: {exc}', file=sys.stderr)
         return 2
     if args.out is not None:
-        sys.path.insert(0, str(ROOT))
-        from plots import velocity_figure
+        from plots import run_figures
 
-        velocity_figure(args.out / 'timeseries.npz', args.out / 'velocity.png', title=scenario.name)
+        for name, status in run_figures(args.out, scenario, snapshots=not args.no_snapshots).items():
+            if status != 'ok':
+                print(f'run_inprocess: {name} not written: {status}', file=sys.stderr)
     keys = ('completed', 'end_reason', 'realtime_factor', 'object_path_rmse_m', 'follower_velocity_rmse_mps',
             'follower_base_displacement_m')
     print(json.dumps({k: metrics.get(k) for k in keys}, indent=1))

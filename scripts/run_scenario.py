@@ -4,8 +4,9 @@ Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [
 
 SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
 and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
-Writes DIR/metrics.json, DIR/run.mcap (through record_node, when available), DIR/velocity.png and
-DIR/processes.json (the command line of every process started).
+Writes DIR/metrics.json, DIR/timeseries.npz, DIR/run.mcap (through record_node, when available),
+DIR/velocity.png, DIR/footsteps.png, DIR/snapshots.png (scripts/plots.py) and DIR/processes.json (the
+command line of every process started).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
     p.add_argument('--realtime', action='store_true', help='sim advances on the wall clock')
     p.add_argument('--no-record', action='store_true', help='do not record run.mcap')
+    p.add_argument('--no-snapshots', action='store_true', help='skip snapshots.png (the offscreen render)')
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID (default: from the process id)')
     p.add_argument('--follower-params', type=pathlib.Path, default=None, help="the follower's own YAML")
     p.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit of the whole run (s)')
@@ -140,11 +142,13 @@ def main(argv=None) -> int:
         print(f'run_scenario: the sim wrote no metrics (exit {rc}); logs in {args.out}', file=sys.stderr)
         return rc or 1
     try:
-        from plots import velocity_figure
+        from plots import run_figures
 
-        velocity_figure(args.out / 'timeseries.npz', args.out / 'velocity.png', title=scenario.name)
+        for name, status in run_figures(args.out, scenario, snapshots=not args.no_snapshots).items():
+            if status != 'ok':
+                print(f'run_scenario: {name} not written: {status}', file=sys.stderr)
     except Exception as exc:  # a figure must not hide the metrics
-        print(f'run_scenario: velocity.png not written: {exc}', file=sys.stderr)
+        print(f'run_scenario: figures not written: {exc}', file=sys.stderr)
     metrics = json.loads(metrics_path.read_text())
     keys = ('completed', 'end_reason', 'fallen', 'grasp_kept', 'realtime_factor', 'object_path_rmse_m',
             'follower_velocity_rmse_mps')

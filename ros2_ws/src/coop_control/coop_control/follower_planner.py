@@ -68,7 +68,7 @@ class FollowerPlannerParams(Params):
     max_step_rotation_rad: float = 0.3               # bound on |Delta theta|
     degenerate_epsilon_m: float = 0.02               # hands' projections closer than this: degenerate axis
     relative_axis: bool = True                       # Delta theta relative to the reference hands' axis
-    obstacle_margin_m: float = 0.05                  # added to every obstacle radius
+    obstacle_margin_m: float = 0.12                  # added to every radius: >= foot half-diagonal (G1 0.097 m)
     obstacle_slots: int = 8                          # obstacles handled by the NLP (nearest first)
     freeze_swing_fraction: float = 0.3
     ipopt_max_iter: int = 60

@@ -45,7 +45,8 @@ def main(argv=None) -> int:
     robot = load_robot(args.robot)
     latest = {'twist': (0.0, 0.0, 0.0)}
     task = (lambda t: latest['twist']) if args.task_topic else scenario.velocity_at
-    role = LeaderRole(robot, task, np.array([stance_distance_m(robot), 0.0]))
+    lift = scenario.lift_at if scenario.leader.lift_profile and not args.task_topic else None
+    role = LeaderRole(robot, task, np.array([stance_distance_m(robot), 0.0]), lift=lift)
     node = AgentNode('leader', 'leader', role, robot.joint_names)
     if args.task_topic:
         def on_twist(msg: Twist) -> None:

@@ -42,7 +42,7 @@ def json_safe(value):
 class Episode:
     """Record the world each control period, detect the end of the run, and write its metrics."""
 
-    def __init__(self, world: CoopWorld):
+    def __init__(self, world: CoopWorld, snapshot_period_s: float = 0.5):
         self.world = world
         self.scenario = world.scenario
         self.t: list[float] = []
@@ -60,6 +60,17 @@ class Episode:
         self._root_body = {a: mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'{a}/pelvis')
                            for a in world.agents}
         self._nominal_base_z = float(world.robot_model.q_standing[2])
+        # object-obstacle distance (MuJoCo collision geometry), every tick: the bar must clear the obstacles
+        m = world.model
+        self._object_geoms = [g for g in range(m.ngeom)
+                              if m.geom_bodyid[g] == world.object_body and (m.geom_contype[g] or m.geom_conaffinity[g])]
+        self._obstacle_geoms = [g for g in range(m.ngeom)
+                                if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or '').startswith('obstacle')]
+        self.object_obstacle_distance: list[float] = []
+        # the whole state every snapshot_period_s (stroboscopic renders of the run, scripts/plots.py)
+        self.snapshot_period_s = snapshot_period_s
+        self.snapshot_t: list[float] = []
+        self.snapshot_qpos: list[np.ndarray] = []
 
     def record(self) -> None:
         w, d = self.world, self.world.data
@@ -79,6 +90,21 @@ class Episode:
                     self.landed[a].append((float(d.geom_xpos[g][0]), float(d.geom_xpos[g][1]),
                                            math.atan2(xmat[1, 0], xmat[0, 0]), k, w.time_s))
             self._contact[a] = st.foot_contact.copy()
+        if self._obstacle_geoms:
+            self.object_obstacle_distance.append(self.object_obstacle_clearance_now())
+        if not self.snapshot_t or w.time_s >= self.snapshot_t[-1] + self.snapshot_period_s - 1e-9:
+            self.snapshot_t.append(w.time_s)
+            self.snapshot_qpos.append(d.qpos.copy())
+
+    def object_obstacle_clearance_now(self, distmax_m: float = 1.0) -> float:
+        """Smallest distance (m) between the object's collision geoms and the obstacles' (negative: penetration),
+        capped at ``distmax_m``; ``mujoco.mj_geomDistance`` on the current state."""
+        m, d = self.world.model, self.world.data
+        best = distmax_m
+        for a in self._object_geoms:
+            for b in self._obstacle_geoms:
+                best = min(best, float(mujoco.mj_geomDistance(m, d, a, b, distmax_m, None)))
+        return best
 
     def report(self, agent: str, t_s: float, timings_ms: tuple[float, float, float, float],
                delta_p_xy: tuple[float, float]) -> None:
@@ -136,6 +162,11 @@ class Episode:
             values = [v for v in clearances.values() if v is not None]
             m['min_obstacle_clearance_m'] = min(values) if values else None
             m['obstacle_clearance_by_agent_m'] = clearances
+        if self.object_obstacle_distance:
+            dist = np.array(self.object_obstacle_distance)
+            k = int(np.argmin(dist))
+            m['object_obstacle_clearance_m'] = float(dist[k])
+            m['object_obstacle_clearance_t_s'] = float(t[k]) if k < len(t) else None
         timing = {}
         for a, rows in self.timing.items():
             if rows:
@@ -160,4 +191,7 @@ class Episode:
             **{f'delta_p_{a}': np.array(v).reshape(-1, 3) for a, v in self.delta_p.items()},
             reference=np.array([scenario.reference_pose(ti) for ti in t]).reshape(-1, 3),
             commanded_velocity=np.array([scenario.velocity_at(ti) for ti in t]).reshape(-1, 3),
+            object_obstacle_distance=np.array(self.object_obstacle_distance),
+            snapshot_t=np.array(self.snapshot_t),
+            snapshot_qpos=np.array(self.snapshot_qpos).reshape(len(self.snapshot_t), -1),
         )
