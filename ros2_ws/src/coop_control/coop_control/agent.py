@@ -26,6 +26,8 @@ from coop_control.params import ParameterError, Params, require_positive
 from coop_control.robot_model import RobotModel
 from coop_control.wbc import JointCommand, WbcParams, WbcTargets, WholeBodyController
 
+MPC_STATES = ('reference', 'measured', 'blend', 'observer')
+
 
 @dataclasses.dataclass(frozen=True)
 class AgentParams(Params):
@@ -36,16 +38,27 @@ class AgentParams(Params):
     hands_follow_body: bool = True         # default hand targets: standing offset carried with the CoM/yaw ref
     com_generator: str = 'auto'            # 'ismpc', 'dcm' (ZMP on the moving-box centre), 'auto' (dcm if MPC fails)
     dcm_preview_s: float = 2.5
-    # what the MPC starts from each tick: 'reference' (its own previous output, open loop) or 'observer'
-    # (the disturbance observer's CoM estimate from the measured CoM, and w_hat in the stability constraint) [13]
+    # what the MPC starts from each tick: 'reference' (its own previous output, open loop), 'measured' (the
+    # measured CoM position and velocity), 'blend' (the reference moved by mpc_feedback_gain towards the measured
+    # state each tick) or 'observer' (the disturbance observer's CoM estimate from the measured CoM, and w_hat in
+    # the stability constraint) [13]. In the closed-loop modes the WBC is given the MPC state at t_k (not its
+    # prediction at t_k + delta) with the LIP acceleration of the ZMP planned over [t_k, t_k + delta], and its CoM
+    # task weight is raised to closed_loop_com_weight: at the default w_com = 100 the QP realises only ~7 % of the
+    # commanded CoM acceleration while walking (the LIP model the MPC relies on then does not hold).
     mpc_state: str = 'reference'
+    mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
+    closed_loop_com_weight: float = 1000.0  # WbcParams.w_com in the closed-loop modes (0: leave it)
 
     def validate(self) -> None:
         require_positive(self, 'control_period_s', 'dcm_preview_s')
         if self.com_generator not in ('ismpc', 'dcm', 'auto'):
             raise ParameterError('com_generator', f"must be 'ismpc', 'dcm' or 'auto', got {self.com_generator!r}")
-        if self.mpc_state not in ('reference', 'observer'):
-            raise ParameterError('mpc_state', f"must be 'reference' or 'observer', got {self.mpc_state!r}")
+        if self.mpc_state not in MPC_STATES:
+            raise ParameterError('mpc_state', f'must be one of {MPC_STATES}, got {self.mpc_state!r}')
+        if not 0.0 < self.mpc_feedback_gain <= 1.0:
+            raise ParameterError('mpc_feedback_gain', f'must be in (0, 1], got {self.mpc_feedback_gain!r}')
+        if self.closed_loop_com_weight < 0:
+            raise ParameterError('closed_loop_com_weight', f'must not be negative, got {self.closed_loop_com_weight!r}')
 
 
 class DcmGenerator:
@@ -293,9 +306,15 @@ class Agent:
 
             st = self._mpc_state.copy()
             w_hat = None
+            closed_loop = self.p.mpc_state != 'reference'
+            if closed_loop and self.p.closed_loop_com_weight > 0 and self.wbc.p.w_com != self.p.closed_loop_com_weight:
+                self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self.p.closed_loop_com_weight)
             if self.p.mpc_state == 'measured':
                 st[0], st[1] = com[:2], vcom[:2]
-
+            elif self.p.mpc_state == 'blend':
+                g = self.p.mpc_feedback_gain
+                st[0] += g * (com[:2] - st[0])
+                st[1] += g * (vcom[:2] - st[1])
             elif self.p.mpc_state == 'observer':
                 # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors
                 w_hat = self.observer.update(com[:2], vcom[:2], st[2])
@@ -315,9 +334,19 @@ class Agent:
                 self.generator_used = 'dcm'
             mpc_ms = (time.perf_counter() - tm) * 1e3
             self._mpc_state = np.stack([c, cv, zmp])
-            com_ref = np.array([c[0], c[1], z_com])
-            com_vel = np.array([cv[0], cv[1], 0.0])
-            com_acc = np.array([ca[0], ca[1], 0.0])
+            if not closed_loop:
+                # open loop: the prediction at t_k + delta (the reference the WBC PD tracks, as before)
+                com_ref = np.array([c[0], c[1], z_com])
+                com_vel = np.array([cv[0], cv[1], 0.0])
+                com_acc = np.array([ca[0], ca[1], 0.0])
+            else:
+                # closed loop: the state at t_k the MPC started from (the measured one: the PD adds nothing)
+                # and the LIP acceleration of the mean ZMP of [t_k, t_k + delta]. The prediction at t_k + delta
+                # compared with the state at t_k gave the PD a positive CoM velocity feedback (kp delta v).
+                a2 = self.eta**2 * (st[0] - 0.5 * (st[2] + zmp)) + (np.zeros(2) if w_hat is None else w_hat)
+                com_ref = np.array([st[0][0], st[0][1], z_com])
+                com_vel = np.array([st[1][0], st[1][1], 0.0])
+                com_acc = np.array([a2[0], a2[1], 0.0])
             ph = gait_phase(plan, t, gait.double_support_s)
             sup = plan.steps[0]
             nxt = plan.steps[1] if len(plan.steps) > 1 else sup
