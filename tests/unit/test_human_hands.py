@@ -56,7 +56,7 @@ def test_springs_pull_the_handles_to_the_target_and_carry_a_quarter_of_the_weigh
     force = d.qfrc_applied[dof:dof + 3]
     k = world.scenario.leader.human.stiffness_npm
     assert force[0] == pytest.approx(2 * k * 0.02, rel=1e-6)
-    assert force[2] == pytest.approx(0.5 * world.scenario.object.mass_kg * 9.81, rel=1e-6)
+    assert force[2] == pytest.approx(0.5 * world.model.body_mass[world.object_body] * 9.81, rel=1e-6)
     world.reset()
 
 

@@ -73,13 +73,16 @@ class AgentNode(Node):
         from rosgraph_msgs.msg import Clock
 
         self._last_sensor_stamp_ns: int | None = None
+        self._held: set[int] = set()        # the stamp answered by a held tick (no sensors)
         self.held_ticks = 0
         self.create_subscription(Clock, '/clock', self._on_clock, CONTROL_QOS)
 
     def _on(self, topic: str, msg) -> None:
         stamp = time_to_ns(msg.header.stamp)
         if stamp in self._answered:
-            if topic == 'joint_states':
+            if stamp in self._held:         # sensors are back: the next /clock must not hold again
+                self._last_sensor_stamp_ns = stamp
+            elif topic == 'joint_states':   # the sim resent this tick's sensors: repeat the answer
                 self.command_pub.publish(self._answered[stamp])
             return
         bucket = self._pending.setdefault(stamp, {})
@@ -103,6 +106,7 @@ class AgentNode(Node):
             if out is not None:
                 self.held_ticks += 1
                 self._publish(stamp, out, time.perf_counter())
+                self._held = {stamp}      # answered without sensors (see _on)
 
     def _sensor_data(self, stamp_ns: int, msgs: dict[str, object]) -> SensorData:
         nan3 = np.full(3, np.nan)
@@ -125,6 +129,7 @@ class AgentNode(Node):
     def _tick(self, stamp_ns: int, msgs: dict[str, object]) -> None:
         t0 = time.perf_counter()
         self._last_sensor_stamp_ns = stamp_ns
+        self._held = set()
         out = self.role.tick(self._sensor_data(stamp_ns, msgs))
         if out is None:     # no valid state yet: nothing safe to command
             self.malformed += 1

@@ -17,7 +17,7 @@ import numpy as np
 
 from coop_control.robot_model import RobotModel, load_robot
 from coop_sim.scenario import Scenario
-from coop_sim.world import Obstacle, RobotPlacement, World
+from coop_sim.world import JointCommand, Obstacle, RobotPlacement, World
 
 AGENT_YAW_RAD = {'follower': 0.0, 'leader': math.pi}
 AGENT_SIDE = {'follower': -1.0, 'leader': 1.0}
@@ -127,6 +127,9 @@ class CoopWorld(World):
         super().reset()
         if not hasattr(self, '_welds'):
             return
+        self._faults_started: set[int] = set()
+        self._released: set[str] = set()
+        self.data.eq_active[:] = 1
         if hasattr(self, '_nominal_object_mass'):        # undo an object_mass fault
             self.model.body_mass[self.object_body] = self._nominal_object_mass[0]
             self.model.body_inertia[self.object_body] = self._nominal_object_mass[1]
@@ -156,9 +159,12 @@ class CoopWorld(World):
         Sensor faults (``wrench_nan``, ``sensor_dropout``) and ``leader_crash`` act where sensors are
         published and commands applied (see :meth:`sensor_fault`, ``sim_node``, :mod:`coop_sim.inprocess`).
         """
-        t = self.time_s
-        started = [f'{f.kind} {f.agent}'.strip() for f in self.scenario.faults
-                   if f.t_s <= t < f.t_s + self.control_period_s - 1e-9]
+        t = self.time_s + 1e-9          # MuJoCo's time is a sum of steps: 3.9999999 means 4.0
+        started = []
+        for i, f in enumerate(self.scenario.faults):
+            if i not in self._faults_started and t >= f.t_s:
+                self._faults_started.add(i)
+                started.append(f'{f.kind} {f.agent}'.strip())
         d, m = self.data, self.model
         for agent in self.agents:
             body = self._torso_body[agent]
@@ -182,8 +188,30 @@ class CoopWorld(World):
             return 'nan'
         return None
 
+    def dropout_started_s(self, agent: str) -> float:
+        """Start time of the agent's sensor dropout in progress (inf when none)."""
+        active = self.scenario.active_faults(self.time_s, 'sensor_dropout', agent)
+        return min(f.t_s for f in active) if active else float('inf')
+
     def leader_crashed(self) -> bool:
         return bool(self.scenario.active_faults(self.time_s, 'leader_crash'))
+
+    def release_grasp(self, agent: str) -> None:
+        """``agent``'s hands let go of the object (its welds are deactivated)."""
+        for a, _, eq, _ in self._welds:
+            if a == agent:
+                self.data.eq_active[eq] = 0
+        self._released.add(agent)
+
+    def hold_servos(self, name: str, kp_nm_per_rad: float = 300.0, kd_nms_per_rad: float = 10.0) -> None:
+        """What a servo drive does when its command stream dies (``leader_crash``): hold the present joint
+        positions stiffly, keeping the last feed-forward torque."""
+        r = self.robots[name]
+        last = self.last_commands.get(name)
+        effort = last.effort if last is not None else np.zeros(len(r.joint_names))
+        n = len(r.joint_names)
+        self.apply_command(name, JointCommand(r.joint_names, self.data.qpos[r.qpos_adr].copy(), np.zeros(n), effort,
+                                              np.full(n, kp_nm_per_rad), np.full(n, kd_nms_per_rad)))
 
     def step(self) -> None:
         """One control period; a human leader's hand forces are recomputed at every physics step."""
@@ -215,7 +243,9 @@ class CoopWorld(World):
         obj_pos = d.xpos[self.object_body]
         obj_rot = d.xmat[self.object_body].reshape(3, 3)
         worst = 0.0
-        for _, _, eq, hand in self._welds:
+        for a, _, eq, hand in self._welds:
+            if a in self._released:
+                continue
             target = obj_pos + obj_rot @ m.eq_data[eq, 3:6]
             worst = max(worst, float(np.linalg.norm(d.xpos[hand] - target)))
         if self.human is not None and self.human.released and not self.grasp_lost:
@@ -301,7 +331,7 @@ class HumanHands:
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, self._vel6, 0)
         ang, lin = self._vel6[:3], self._vel6[3:]
         sp = self.spec
-        weight_share = 0.25 * w.scenario.object.mass_kg * 9.81
+        weight_share = 0.25 * float(m.body_mass[w.object_body]) * 9.81    # its half of what the object weighs now
         for k, g in enumerate(self.points):
             target = centre + R @ g
             target_v = v_centre + np.cross(omega, R @ g)

@@ -54,6 +54,7 @@ class Episode:
         # what each agent reports about itself: (mpc, footsteps, wbc, tick) ms, and (t, delta_p x, y)
         self.timing: dict[str, list[tuple[float, float, float, float]]] = {a: [] for a in world.agents}
         self.delta_p: dict[str, list[tuple[float, float, float]]] = {a: [] for a in world.agents}
+        self.status: dict[str, list[tuple[float, int, int, int]]] = {a: [] for a in world.agents}
         self.fallen: dict[str, bool] = dict.fromkeys(world.agents, False)
         self.end_reason = 'completed'
         self._contact = {a: np.ones(2, dtype=bool) for a in world.agents}
@@ -107,16 +108,22 @@ class Episode:
         return best
 
     def report(self, agent: str, t_s: float, timings_ms: tuple[float, float, float, float],
-               delta_p_xy: tuple[float, float]) -> None:
-        """What an agent says about its own tick (from its gait state)."""
+               delta_p_xy: tuple[float, float], status: int = 0, rejected_inputs: int = 0,
+               solver_failures: int = 0) -> None:
+        """What an agent says about its own tick (from its gait state; ``status`` is a GaitState STATUS_*)."""
         self.timing[agent].append(tuple(float(v) for v in timings_ms))
         self.delta_p[agent].append((float(t_s), float(delta_p_xy[0]), float(delta_p_xy[1])))
+        self.status[agent].append((float(t_s), int(status), int(rejected_inputs), int(solver_failures)))
 
     def check_end(self) -> str | None:
         """After a physics step: the reason the run ends now (a fall, a lost grasp), else None."""
         for a in self.world.agents:
             self.fallen[a] = self.fallen[a] or fallen(self.world, a, self._nominal_base_z)
-        if any(self.fallen.values()):
+        # after a leader_crash fault the run goes on: what counts is that the follower stays up
+        crashed = {'leader'} if self.world.leader_crashed() else set()
+        if crashed and self.fallen.get('leader'):
+            self.world.release_grasp('leader')          # a robot that falls lets go
+        if any(f for a, f in self.fallen.items() if a not in crashed):
             self.end_reason = 'fall: ' + ', '.join(a for a, f in self.fallen.items() if f)
             return self.end_reason
         grasp = self.world.grasp_status()
@@ -174,6 +181,11 @@ class Episode:
                 timing[a] = {name: {k: v for k, v in percentiles_ms(arr[:, i]).items() if k in ('p50', 'p99')}
                              for i, name in enumerate(TIMING_NAMES)}
         m['timing_ms'] = timing
+        # what the agents reported of themselves: time spent holding (GaitState.STATUS_HOLD = 2), bad inputs
+        m['hold_s'] = {a: float(sum(1 for r in rows if r[1] == 2) * world.control_period_s)
+                       for a, rows in self.status.items() if rows}
+        m['rejected_inputs'] = {a: rows[-1][2] for a, rows in self.status.items() if rows}
+        m['solver_failures'] = {a: rows[-1][3] for a, rows in self.status.items() if rows}
         m['landed_footsteps'] = {a: len(v) for a, v in self.landed.items()}
         return m
 
@@ -189,6 +201,7 @@ class Episode:
             **{f'base_{a}': np.array(v) for a, v in self.base.items()},
             **{f'landed_{a}': np.array(v).reshape(-1, 5) for a, v in self.landed.items()},
             **{f'delta_p_{a}': np.array(v).reshape(-1, 3) for a, v in self.delta_p.items()},
+            **{f'status_{a}': np.array(v).reshape(-1, 4) for a, v in self.status.items()},
             reference=np.array([scenario.reference_pose(ti) for ti in t]).reshape(-1, 3),
             commanded_velocity=np.array([scenario.velocity_at(ti) for ti in t]).reshape(-1, 3),
             object_obstacle_distance=np.array(self.object_obstacle_distance),

@@ -71,7 +71,8 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
         wrenches = {a: world.noisy_wrist_wrenches(a) for a in world.agents}
         started = world.apply_faults()
         if 'leader_crash' in started:
-            roles.pop('leader', None)               # its servos hold the last command
+            roles.pop('leader', None)
+            world.hold_servos('leader')             # its drives hold where the joints are
         outputs = {}
         for agent, role in roles.items():
             t0 = time.perf_counter()
@@ -89,8 +90,10 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
             c = out_k.tick.command
             world.apply_command(agent, JointCommand(names, c.position, c.velocity, c.effort, c.kp, c.kd))
             t = out_k.tick
+            status = 2 if out_k.holding else (0 if t.mpc_ok else 1)          # GaitState.STATUS_*
             episode.report(agent, world.time_s, (t.mpc_ms, out_k.footstep_ms, t.wbc_ms,
-                                                 (time.perf_counter() - t0) * 1e3), out_k.delta_p_xy)
+                                                 (time.perf_counter() - t0) * 1e3), out_k.delta_p_xy,
+                           status, out_k.rejected_inputs, out_k.solver_failures)
             outputs[agent] = out_k
         if on_tick is not None:
             on_tick(world, outputs)

@@ -75,6 +75,7 @@ class FaultSpec:
 
     def active(self, t_s: float) -> bool:
         """Within [t, t + duration) (instantaneous kinds: from t on)."""
+        t_s += 1e-9          # summed simulator time: 3.9999999 means 4.0
         if self.kind in ('leader_crash', 'object_mass'):
             return t_s >= self.t_s
         return self.t_s <= t_s < self.t_s + self.duration_s

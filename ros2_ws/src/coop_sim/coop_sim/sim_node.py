@@ -24,6 +24,8 @@ import numpy as np
 from coop_sim.episode import Episode
 from coop_sim.scenario import ScenarioError, load_scenario
 
+DROPOUT_GRACE_S = 0.15      # a dropped agent answers on /clock after its 100 ms stale limit; wait for it after this
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -121,7 +123,7 @@ class SimNode:
     def _on_gait(self, agent: str, msg) -> None:
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.episode.report(agent, t, (msg.mpc_solve_ms, msg.footstep_solve_ms, msg.wbc_solve_ms, msg.tick_ms),
-                            (msg.delta_p.x, msg.delta_p.y))
+                            (msg.delta_p.x, msg.delta_p.y), msg.status, msg.rejected_inputs, msg.solver_failures)
 
     # ----------------------------------------------------------------------------- publishing
 
@@ -237,8 +239,10 @@ def run(args: argparse.Namespace) -> int:
             else:
                 wait_start = last_publish = time.monotonic()
                 limit = args.startup_timeout if k == 0 else args.command_timeout
-                # an agent whose sensors are dropped answers on /clock only after its stale limit: not awaited
-                excused = {a for a in world.agents if world.sensor_fault(a) == 'dropout'}
+                # an agent whose sensors are dropped answers on /clock only once its input is stale (100 ms, the
+                # agents' contract): not awaited until then, awaited again after (lockstep keeps its timeline)
+                excused = {a for a in world.agents if world.sensor_fault(a) == 'dropout'
+                           and world.time_s - world.dropout_started_s(a) < DROPOUT_GRACE_S}
                 if sim.crashed:
                     excused.add('leader')
                 while not stop['now']:
@@ -270,6 +274,7 @@ def run(args: argparse.Namespace) -> int:
                 print(f'fault: {started} at t={world.time_s:.2f} s', file=sys.stderr, flush=True)
                 if started == 'leader_crash':
                     sim.crashed = True
+                    world.hold_servos('leader')        # its drives hold where the joints are
                     print('fault: leader_crash', flush=True)      # run_scenario kills the leader on this line
             sim.apply_commands()
             world.step()

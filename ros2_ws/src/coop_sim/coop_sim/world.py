@@ -177,6 +177,7 @@ class World:
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.robots = {r.name: SimRobot(self, r) for r in robots}
+        self.last_commands: dict[str, JointCommand] = {}
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, 'floor')
         self._wrench = np.zeros(6)
         self.reset()
@@ -260,6 +261,7 @@ class World:
             idx = np.array([order[n] for n in r.joint_names])
             cmd = JointCommand(r.joint_names, cmd.position[idx], cmd.velocity[idx], cmd.effort[idx],
                                cmd.kp[idx], cmd.kd[idx])
+        self.last_commands[name] = cmd
         m.actuator_biasprm[r.actuators, 1] = -cmd.kp
         m.actuator_biasprm[r.actuators, 2] = -cmd.kd
         self.data.ctrl[r.actuators] = cmd.effort + cmd.kp * cmd.position + cmd.kd * cmd.velocity

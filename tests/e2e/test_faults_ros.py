@@ -1,0 +1,66 @@
+"""Each fault kind through the real three-process run (sim_node injects, the agent nodes cope). Slow."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import yaml
+from conftest import REPO_ROOT
+
+T = 2.0
+FOLLOWER_FAULTS = {
+    'push': {'kind': 'push', 'agent': 'follower', 'force': [0.0, 40.0, 0.0], 'duration': 0.2},
+    'wrench_nan': {'kind': 'wrench_nan', 'agent': 'follower', 'duration': 0.2},
+    'sensor_dropout': {'kind': 'sensor_dropout', 'agent': 'follower', 'duration': 0.2},
+    'object_mass': {'kind': 'object_mass', 'mass': 12.0},      # 14 kg: the follower falls (issue note)
+}
+
+
+def _run(tmp_path, fault: dict, leader: str, duration: float) -> tuple[dict, str]:
+    scenario = {'name': f'fault_{fault["kind"]}', 'duration': duration, 'object': {'kind': 'table', 'mass': 10.0},
+                'leader': {'kind': leader, 'velocity_profile': [[0.0, 0.0, 0.0, 0.0], [1.0, 0.05, 0.0, 0.0]]},
+                'faults': [dict(fault, t=T)]}
+    path = tmp_path / 'scenario.yaml'
+    path.write_text(yaml.safe_dump(scenario))
+    env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+    result = subprocess.run([sys.executable, str(REPO_ROOT / 'scripts' / 'run_scenario.py'), str(path), '--out',
+                             str(tmp_path / 'out'), '--no-record'], env=env, capture_output=True, text=True,
+                            timeout=600)
+    assert (tmp_path / 'out' / 'metrics.json').exists(), result.stderr[-3000:]
+    return json.loads((tmp_path / 'out' / 'metrics.json').read_text()), result.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('name', sorted(FOLLOWER_FAULTS))
+def test_follower_fault_over_ros(tmp_path, name):
+    m, _ = _run(tmp_path, FOLLOWER_FAULTS[name], 'human', 5.0)
+    assert m['completed'], m['end_reason']
+    assert m['fallen'] == {'follower': False} and m['grasp_kept']
+    assert m['unresponsive_agents'] == []
+    if name == 'wrench_nan':          # 20 ticks x 2 wrists rejected and counted, then held
+        assert m['rejected_inputs']['follower'] >= 40
+        assert m['hold_s']['follower'] >= 0.09
+    if name == 'sensor_dropout':      # held ticks on /clock once the input is 100 ms old
+        assert m['hold_s']['follower'] >= 0.09
+        assert m['solver_failures']['follower'] == 0
+
+
+@pytest.mark.slow
+def test_leader_crash_kills_the_leader_process_and_the_run_goes_on(tmp_path):
+    m, log = _run(tmp_path, {'kind': 'leader_crash'}, 'robot', 4.0)
+    assert 'leader process killed (leader_crash fault)' in log
+    assert m['sim_time_s'] > T + 0.3           # the sim did not stop with the leader
+    assert m['unresponsive_agents'] == []       # a crashed leader is not waited for
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason='the crashed leader, frozen mid-step, topples within ~1 s and pulls the '
+                                       'follower down through the rigid grasp (see the issue note)')
+def test_after_a_leader_crash_the_follower_stops_within_2_s_and_stays_up(tmp_path):
+    m, _ = _run(tmp_path, {'kind': 'leader_crash'}, 'robot', 6.0)
+    assert not m['fallen']['follower']
+    assert m['completed']

@@ -1,0 +1,108 @@
+"""Faults injected from the scenario (issue 8), run in one process on the real world, roles and solvers.
+
+The human leader (compliant hands) keeps these runs about the follower alone; each run is short.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from coop_control.ismpc import IsMpc
+from coop_sim.inprocess import run_inprocess
+from coop_sim.scenario import ScenarioError, parse_scenario
+
+FAULT_T = 2.0
+HALF_TICK = 0.005        # the logged times are MuJoCo's summed steps: compare with half a tick of margin
+
+
+def _scenario(*faults: dict, leader: str = 'human', duration: float = 4.0):
+    return parse_scenario({
+        'name': 'fault', 'duration': duration, 'object': {'kind': 'table', 'mass': 10.0},
+        'leader': {'kind': leader, 'velocity_profile': [[0.0, 0.0, 0.0, 0.0], [1.0, 0.05, 0.0, 0.0]]},
+        'faults': list(faults),
+    })
+
+
+def _run(scenario, configure=None) -> tuple[dict, np.ndarray]:
+    rows = []
+
+    def on_tick(world, outputs):
+        o = outputs.get('follower')
+        rows.append((world.time_s, o is not None, o is not None and o.holding, o is not None and o.stepping,
+                     o.rejected_inputs if o is not None else -1, o.solver_failures if o is not None else -1))
+
+    metrics = run_inprocess(scenario, configure=configure, on_tick=on_tick)
+    return metrics, np.array(rows, dtype=float)
+
+
+def test_fault_entries_are_validated_and_errors_name_the_key():
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.force'):
+        _scenario({'t': 1.0, 'kind': 'push', 'agent': 'follower', 'duration': 0.2})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.kind'):
+        _scenario({'t': 1.0, 'kind': 'meteor'})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.agent'):
+        _scenario({'t': 1.0, 'kind': 'wrench_nan', 'agent': 'leader', 'duration': 0.2})   # no leader robot
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.kind'):
+        _scenario({'t': 1.0, 'kind': 'leader_crash'})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.speed'):
+        _scenario({'t': 1.0, 'kind': 'object_mass', 'mass': 12.0, 'speed': 1})
+
+
+def test_nan_wrenches_are_rejected_counted_and_the_follower_holds_then_walks_again():
+    m, r = _run(_scenario({'t': FAULT_T, 'kind': 'wrench_nan', 'agent': 'follower', 'duration': 0.2}))
+    assert m['completed'], m['end_reason']
+    t, holding, stepping, rejected = r[:, 0], r[:, 2] > 0, r[:, 3] > 0, r[:, 4]
+    before = (t > 1.5) & (t < FAULT_T - HALF_TICK)
+    during = (t > FAULT_T - HALF_TICK) & (t < FAULT_T + 0.2 - HALF_TICK)
+    assert stepping[before].all() and not holding[before].any()
+    # both wrist channels rejected at each of the fault's 20 ticks, nothing after it
+    assert rejected[during][-1] - rejected[before][-1] == 2 * 20
+    assert rejected[-1] == rejected[during][-1]
+    # stale once no good wrench came for 100 ms: hold from then on, for as long as the fault lasts
+    first_hold = t[holding & (t > 1.0)][0]
+    assert FAULT_T + 0.09 <= first_hold <= FAULT_T + 0.12
+    assert holding[(t > first_hold) & (t < FAULT_T + 0.2 - HALF_TICK)].all()
+    # good data again: stepping resumes after the resume delay (0.3 s) and the next double support
+    assert stepping[t > FAULT_T + 1.2].all()
+
+
+def test_a_dropped_sensor_stream_makes_the_follower_tick_on_held_values_and_hold():
+    m, r = _run(_scenario({'t': FAULT_T, 'kind': 'sensor_dropout', 'agent': 'follower', 'duration': 0.2}))
+    assert m['completed'], m['end_reason']
+    t, ticked, holding, stepping = r[:, 0], r[:, 1] > 0, r[:, 2] > 0, r[:, 3] > 0
+    gap = (t > FAULT_T - HALF_TICK) & (t < FAULT_T + 0.2 - HALF_TICK)
+    # no command for the first 100 ms (servos hold the last one), then held ticks that hold balance
+    assert not ticked[gap & (t < FAULT_T + 0.09)].any()
+    assert ticked[gap & (t > FAULT_T + 0.12)].all() and holding[gap & (t > FAULT_T + 0.12)].all()
+    assert stepping[t > FAULT_T + 1.2].all()
+
+
+def test_three_solver_failures_in_a_row_stop_the_stepping_and_the_robot_stays_up():
+    def failing_mpc(roles):          # a real ProxSuite solve that cannot converge in one iteration
+        a = roles['follower'].agent
+        a.mpc = IsMpc(dataclasses.replace(a.mpc.params, max_iter=1), a.gait, a.eta)
+
+    m, r = _run(_scenario(), configure=failing_mpc)
+    assert m['completed'], m['end_reason']
+    t, holding, stepping, failures = r[:, 0], r[:, 2] > 0, r[:, 3] > 0, r[:, 5]
+    assert failures[-1] >= 3
+    first_hold = t[holding & (t > 0.2)][0]
+    assert failures[t == first_hold][0] >= 3
+    assert not stepping[(t > first_hold) & (t < first_hold + 0.3)].any()
+    assert not m['fallen']['follower']
+
+
+def test_a_lateral_push_on_the_follower_torso_is_survived():
+    m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'push', 'agent': 'follower', 'force': [0.0, 40.0, 0.0],
+                           'duration': 0.2}))
+    assert m['completed'], m['end_reason']
+
+
+def test_a_heavier_object_is_carried_on():
+    # +20 %: the follower's share grows by 10 N over the nominal load its controllers assume (14 kg: it falls)
+    m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'object_mass', 'mass': 12.0}, duration=5.0))
+    assert m['completed'], m['end_reason']
+    assert m['grasp_kept']
