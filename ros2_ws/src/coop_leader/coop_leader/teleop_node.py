@@ -40,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='zero command this long after the last key, s (default 0.5; 0: never)')
     p.add_argument('--repeat-rate', type=float, default=10.0,
                    help='republish the current command at this rate, Hz (default 10; 0: only on change)')
+    p.add_argument('--check', action='store_true', help='validate the options and the terminal, then exit')
     return p
 
 
@@ -65,6 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     fd = sys.stdin.fileno()
     if not os.isatty(fd):
         parser.error('stdin is not a terminal: run teleop_node in an interactive terminal')
+    if args.check:
+        return 0
 
     from geometry_msgs.msg import Twist
     from rclpy.signals import SignalHandlerOptions
