@@ -68,3 +68,30 @@ def test_footsteps_figure_takes_explicit_steps_as_from_a_recording(short_run, tm
     series = {'t': d['t'], 'object': d['object']}          # what plot_run.py rebuilds from an MCAP
     footsteps_figure(series, tmp_path / 'f.png', steps=steps, obstacles=scenario.obstacles)
     _png_ok(tmp_path / 'f.png', 10_000)
+
+
+def test_run_all_report_has_one_row_per_scenario_and_links_the_figures(short_run, tmp_path):
+    import json
+
+    from plots import run_figures
+    from run_all_scenarios import report_md, row_of
+
+    scenario, out, _ = short_run
+    run_figures(out, scenario, snapshots=False)
+    metrics = json.loads((out / 'metrics.json').read_text())
+    row = row_of(out.name, metrics, 12.0, out.parent)
+    missing = row_of('s9', None, 1.0, tmp_path, note='wall-clock limit 10 s')
+    text = report_md([row, missing], 'in process')
+    table = [line for line in text.splitlines() if line.startswith(f'| {out.name} |') or line.startswith('| s9 |')]
+    assert len(table) == 2
+    assert f'[velocity]({out.name}/velocity.png)' in table[0]
+    assert f'{metrics["object_path_rmse_m"]:.3f}' in table[0]
+    assert '| no | wall-clock limit 10 s |' in table[1]
+
+
+def test_run_all_scenarios_help():
+    import subprocess
+
+    result = subprocess.run([sys.executable, str(REPO_ROOT / 'scripts' / 'run_all_scenarios.py'), '--help'],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and '--out' in result.stdout and 'report.md' in result.stdout
