@@ -1,0 +1,108 @@
+"""Random scenarios within the envelope of issue 8, for Monte Carlo evaluation (no ROS).
+
+:func:`random_scenario` draws a scenario mapping (validated by :func:`coop_sim.scenario.parse_scenario`):
+object speed up to 0.12 m/s, yaw rate up to 0.15 rad/s, lateral segments, object mass 5-15 kg, wrist
+force noise 0-1 N, table or bar. :func:`summarize` turns the runs' metrics into the summary.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from coop_control.params import Params, require_positive
+
+
+@dataclasses.dataclass(frozen=True)
+class Envelope(Params):
+    """Bounds of the random scenarios."""
+
+    max_speed_mps: float = 0.12
+    max_yaw_rate_rps: float = 0.15
+    lateral_speed_mps: float = 0.05
+    mass_kg: tuple[float, float] = (5.0, 15.0)
+    max_force_noise_n: float = 1.0
+    segments: tuple[int, int] = (3, 4)
+    segment_s: tuple[float, float] = (4.0, 6.0)
+
+    def validate(self) -> None:
+        require_positive(self, 'max_speed_mps', 'max_yaw_rate_rps', 'lateral_speed_mps', 'mass_kg', 'segment_s')
+
+
+def random_scenario(rng: np.random.Generator, index: int, envelope: Envelope | None = None) -> dict:
+    """One random scenario (a mapping in the scenario-file schema); segment kinds: straight, lateral, curve."""
+    env = envelope or Envelope()
+    n = int(rng.integers(env.segments[0], env.segments[1] + 1))
+    t, rows = 0.0, []
+    for k in range(n):
+        kind = 'straight' if k == 0 else str(rng.choice(['straight', 'lateral', 'curve']))
+        vx = float(rng.uniform(0.03, env.max_speed_mps))
+        if kind == 'straight':
+            row = [t, vx, 0.0, 0.0]
+        elif kind == 'lateral':
+            row = [t, 0.0, float(rng.choice([-1.0, 1.0])) * env.lateral_speed_mps, 0.0]
+        else:
+            row = [t, vx, 0.0, float(rng.uniform(-env.max_yaw_rate_rps, env.max_yaw_rate_rps))]
+        rows.append([round(v, 4) for v in row])
+        t += float(rng.uniform(*env.segment_s))
+    return {
+        'name': f'mc_{index:03d}',
+        'duration': round(t, 2),
+        'object': {'kind': str(rng.choice(['table', 'bar'])), 'mass': round(float(rng.uniform(*env.mass_kg)), 2)},
+        'leader': {'kind': 'robot', 'velocity_profile': rows},
+        'sensors': {'force_noise_std': round(float(rng.uniform(0.0, env.max_force_noise_n)), 3)},
+        'seed': int(rng.integers(0, 2**31 - 1)),
+    }
+
+
+def success(metrics: dict) -> bool:
+    """Completed, nobody fell, the grasp held."""
+    return bool(metrics.get('completed') and not any((metrics.get('fallen') or {}).values())
+                and metrics.get('grasp_kept'))
+
+
+def _distribution(values: Sequence[float]) -> dict[str, float] | None:
+    v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if not len(v):
+        return None
+    return {'min': float(v.min()), 'p50': float(np.percentile(v, 50)), 'p90': float(np.percentile(v, 90)),
+            'max': float(v.max()), 'mean': float(v.mean())}
+
+
+def summarize(runs: Sequence[dict]) -> dict:
+    """``runs``: one dict per run with ``name``, ``scenario`` (mapping) and ``metrics``."""
+    ok = [r for r in runs if success(r['metrics'])]
+    return {
+        'runs': len(runs),
+        'successes': len(ok),
+        'failures': [{'name': r['name'], 'end_reason': r['metrics'].get('end_reason'),
+                      'sim_time_s': r['metrics'].get('sim_time_s')} for r in runs if not success(r['metrics'])],
+        'object_path_rmse_m': _distribution([r['metrics'].get('object_path_rmse_m') for r in runs]),
+        'follower_velocity_rmse_mps': _distribution([r['metrics'].get('follower_velocity_rmse_mps') for r in runs]),
+        'realtime_factor': _distribution([r['metrics'].get('realtime_factor') for r in runs]),
+    }
+
+
+def summary_markdown(summary: dict, runs: Sequence[dict]) -> str:
+    lines = [f"# Monte Carlo: {summary['successes']} / {summary['runs']} runs succeeded", '',
+             '| run | object | mass kg | segments (t, vx, vy, wz) | result | sim s | path RMSE m | vel RMSE m/s |',
+             '|---|---|---|---|---|---|---|---|']
+    for r in runs:
+        m, s = r['metrics'], r['scenario']
+        segs = '; '.join(f'{row[0]:.0f}: {row[1]:.2f} {row[2]:+.2f} {row[3]:+.2f}'
+                         for row in s['leader']['velocity_profile'])
+        result = 'ok' if success(m) else m.get('end_reason', '?')
+        path = m.get('object_path_rmse_m')
+        vel = m.get('follower_velocity_rmse_mps')
+        lines.append(f"| {r['name']} | {s['object']['kind']} | {s['object']['mass']:.1f} | {segs} | {result} | "
+                     f"{m.get('sim_time_s', 0):.1f} | {path if path is None else f'{path:.3f}'} | "
+                     f"{vel if vel is None else f'{vel:.3f}'} |")
+    for key in ('object_path_rmse_m', 'follower_velocity_rmse_mps'):
+        d = summary.get(key)
+        if d:
+            lines.append('')
+            lines.append(f"{key}: p50 {d['p50']:.3f}, p90 {d['p90']:.3f}, max {d['max']:.3f}")
+    return '\n'.join(lines) + '\n'

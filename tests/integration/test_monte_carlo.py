@@ -1,0 +1,58 @@
+"""Monte Carlo: the random scenarios stay in the envelope and validate; the script writes its summary."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+from conftest import REPO_ROOT
+
+from coop_sim.montecarlo import Envelope, random_scenario, success, summarize
+from coop_sim.scenario import parse_scenario
+
+
+def test_random_scenarios_validate_and_stay_in_the_envelope():
+    env = Envelope()
+    rng = np.random.default_rng(3)
+    kinds = set()
+    for i in range(200):
+        data = random_scenario(rng, i, env)
+        s = parse_scenario(data)
+        rows = np.array(s.leader.velocity_profile)
+        assert np.all(np.hypot(rows[:, 1], rows[:, 2]) <= env.max_speed_mps + 1e-9)
+        assert np.all(np.abs(rows[:, 3]) <= env.max_yaw_rate_rps + 1e-9)
+        assert env.mass_kg[0] <= s.object.mass_kg <= env.mass_kg[1]
+        assert 0.0 <= s.sensors.force_noise_std_n <= env.max_force_noise_n
+        kinds.add(s.object.kind)
+        kinds.update('lateral' for r in rows if r[1] == 0.0 and r[2] != 0.0)
+        kinds.update('curve' for r in rows if r[3] != 0.0)
+    assert kinds == {'table', 'bar', 'lateral', 'curve'}
+    # the same seed draws the same scenarios
+    assert random_scenario(np.random.default_rng(7), 0) == random_scenario(np.random.default_rng(7), 0)
+
+
+def test_summary_counts_successes_and_lists_failures():
+    ok = {'completed': True, 'fallen': {'leader': False, 'follower': False}, 'grasp_kept': True,
+          'object_path_rmse_m': 0.05, 'follower_velocity_rmse_mps': 0.02, 'realtime_factor': 2.0}
+    fell = dict(ok, completed=False, fallen={'leader': True, 'follower': False}, end_reason='fall: leader')
+    runs = [{'name': 'a', 'scenario': {}, 'metrics': ok}, {'name': 'b', 'scenario': {}, 'metrics': fell}]
+    s = summarize(runs)
+    assert (s['runs'], s['successes']) == (2, 1)
+    assert s['failures'] == [{'name': 'b', 'end_reason': 'fall: leader', 'sim_time_s': None}]
+    assert not success(fell) and success(ok)
+
+
+def test_script_runs_short_scenarios_and_writes_the_summary(tmp_path):
+    result = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '2', '--duration', '2.0',
+                             '--out', str(tmp_path), '--seed', '5'], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    assert summary['runs'] == 2 and summary['seed'] == 5 and summary['mode'] == 'inprocess'
+    assert (tmp_path / 'summary.md').read_text().startswith('# Monte Carlo:')
+    for i in range(2):
+        assert (tmp_path / f'run_{i:03d}' / 'metrics.json').exists()
+        assert (tmp_path / f'run_{i:03d}' / 'scenario.yaml').exists()
+    bad = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '0', '--out', str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and 'Traceback' not in bad.stderr
