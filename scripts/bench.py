@@ -1,4 +1,4 @@
-"""Timing bench: IS-MPC tick and solve vs a straightforward dense ProxSuite baseline, and the follower footstep QP.
+"""Timing bench of the whole stack: IS-MPC vs a dense baseline, footsteps, WBC, messages, physics, and s1's RTF.
 
 The IS-MPC runs in closed loop on the exact LIP (a walking plan at 0.1 m/s, a constant disturbance estimated by
 the observer). On the same recorded inputs (a second pass, so that the two share no caches) the baseline solves
@@ -6,6 +6,12 @@ the same QP in its textbook form: the ZMP velocities as variables (2C = 332), x 
 rows, 2 stability equalities, built from scratch and handed to a new dense ProxSuite solver each tick,
 warm-started with the shifted previous solution. A shorter turning walk times the coupled (varying box yaw)
 IS-MPC path, and the follower footstep planner is timed without and with three obstacles on its way.
+
+Stack (``--stack-ticks``): scenario s1 in one process (the real world, both roles), timing each control
+period's physics (MuJoCo, 5 steps), each agent's MPC, footsteps, WBC and whole role tick, and the
+message path a tick costs over ROS (sim side: state to JointState, Odometry, 2 WrenchStamped, serialized;
+agent side: deserialized and converted back; the JointCommand both ways). ``--s1``: s1 in full with
+three processes (scripts/run_scenario.py, lockstep, no recording), its real-time factor and node timings.
 """
 
 from __future__ import annotations
@@ -222,6 +228,84 @@ def bench_footsteps(ticks: int, obstacles: bool, label: str) -> dict[str, float]
     return stats(times[1:])
 
 
+def bench_stack(ticks: int) -> dict:
+    """Per-component timings of s1 in one process, plus the ROS message conversions of one tick."""
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+
+    from coop_msgs.msg import JointCommand as JointCommandMsg
+    from coop_ros import conversions as cv
+    from coop_sim.coop_world import CoopWorld
+    from coop_sim.inprocess import build_roles, sensor_data
+    from coop_sim.scenario import load_scenario
+    from coop_sim.world import JointCommand
+
+    world = CoopWorld(load_scenario('s1'))
+    roles = build_roles(world)
+    names = world.robot_model.joint_names
+    order = cv.JointOrder(names)
+    dt = world.control_period_s
+    times: dict[str, list[float]] = {k: [] for k in ('physics', 'messages')}
+    for agent in roles:
+        for k in ('mpc', 'footsteps', 'wbc', 'tick'):
+            times[f'{agent} {k}'] = []
+    for k in range(ticks):
+        progress('stack', k, ticks)
+        stamp = cv.s_to_ns(k * dt)
+        wrenches = {a: world.noisy_wrist_wrenches(a) for a in world.agents}
+        for agent, role in roles.items():
+            st = world.state(agent)
+            t0 = time.perf_counter()
+            out = role.tick(sensor_data(world, agent, wrenches[agent], stamp / 1e9))
+            tick_ms = (time.perf_counter() - t0) * 1e3
+            c = out.tick.command
+            # the same tick's messages over ROS: sim -> agent (4 sensor messages), agent -> sim (command)
+            t1 = time.perf_counter()
+            x, y, z, w = st.base_quat_xyzw
+            left, right = wrenches[agent]
+            msgs = [(cv.joint_state_msg(stamp, names, st.joint_positions, st.joint_velocities), JointState),
+                    (cv.odometry_msg(stamp, st.base_position_m, np.array([w, x, y, z]), st.base_linear_velocity_mps,
+                                     st.base_angular_velocity_rps), Odometry),
+                    (cv.wrench_msg(stamp, left, 'l'), WrenchStamped), (cv.wrench_msg(stamp, right, 'r'), WrenchStamped)]
+            got = [deserialize_message(serialize_message(m), cls) for m, cls in msgs]
+            order.joint_state_arrays(got[0])
+            cv.odometry_arrays(got[1])
+            cv.wrench_array(got[2])
+            cv.wrench_array(got[3])
+            cmd = cv.joint_command_msg(stamp, c.names, c.position, c.velocity, c.effort, c.kp, c.kd)
+            cv.joint_command_arrays(deserialize_message(serialize_message(cmd), JointCommandMsg), order)
+            times['messages'].append((time.perf_counter() - t1) * 1e3)
+            times[f'{agent} mpc'].append(out.tick.mpc_ms)
+            times[f'{agent} footsteps'].append(out.footstep_ms)
+            times[f'{agent} wbc'].append(out.tick.wbc_ms)
+            times[f'{agent} tick'].append(tick_ms)
+            world.apply_command(agent, JointCommand(names, c.position, c.velocity, c.effort, c.kp, c.kd))
+        t2 = time.perf_counter()
+        world.step()
+        times['physics'].append((time.perf_counter() - t2) * 1e3)
+    return {k: stats(v) for k, v in times.items() if v}
+
+
+def bench_s1(duration_s: float) -> dict:
+    """s1 with three processes in lockstep (scripts/run_scenario.py): real-time factor and node timings."""
+    import os
+    import pathlib
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, str(pathlib.Path(__file__).resolve().parent / 'run_scenario.py'), 's1', '--out', out,
+               '--no-record', '--duration', str(duration_s)]
+        env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+        print(f'  s1, three processes, {duration_s:.0f} s of sim time ...', file=sys.stderr, flush=True)
+        subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=1800)
+        m = json.loads((pathlib.Path(out) / 'metrics.json').read_text())
+    return {k: m.get(k) for k in ('completed', 'end_reason', 'sim_time_s', 'wall_time_s', 'realtime_factor',
+                                  'timing_ms')}
+
+
 def fmt_row(name: str, st: dict[str, float]) -> str:
     return f'{name:<34} {st["p50"]:8.3f} {st["p90"]:8.3f} {st["p99"]:8.3f} {st["max"]:8.3f}'
 
@@ -232,7 +316,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--json', metavar='FILE', help='write the figures to FILE as JSON')
     parser.add_argument('--no-baseline', action='store_true', help='skip the dense ProxSuite baseline')
     parser.add_argument('--no-footsteps', action='store_true', help='skip the follower footstep planner')
+    parser.add_argument('--stack-ticks', type=int, default=1000,
+                        help='control ticks of the whole-stack bench on s1 (default 1000; 0: skip)')
+    parser.add_argument('--s1', type=float, default=0.0, metavar='S',
+                        help='also run S seconds of s1 with three processes and report its real-time factor')
     args = parser.parse_args(argv)
+    if args.stack_ticks < 0 or args.s1 < 0:
+        parser.error('--stack-ticks and --s1 must not be negative')
     if args.ticks < 2:
         parser.error('--ticks must be at least 2')
 
@@ -279,6 +369,22 @@ def main(argv: list[str] | None = None) -> int:
               f'p99: solve {b["p99"] / m["p99"]:.1f}x, tick {bt["p99"] / mt["p99"]:.1f}x')
         print(f'max |first ZMP IS-MPC - baseline|: {report["baseline_max_first_zmp_difference_m"]:.2e} m')
     print(f'counts straight: {straight["counts"]}; turning: {turning["counts"]}')
+    if args.stack_ticks:
+        stack = bench_stack(args.stack_ticks)
+        report['stack_ms'] = stack
+        print(f'\nwhole stack, s1 in one process, {args.stack_ticks} ticks (ms)')
+        print(f'{"":<34} {"p50":>8} {"p90":>8} {"p99":>8} {"max":>8}')
+        for name, st in stack.items():
+            print(fmt_row(name if name != 'messages' else 'messages (one agent, one tick)', st))
+        tick = stack['physics']['p50'] + sum(stack[f'{a} tick']['p50'] for a in ('leader', 'follower'))
+        report['stack_period_p50_ms'] = tick
+        print(f'one control period (physics + both agents), p50: {tick:.2f} ms of a 10 ms period '
+              f'({10.0 / tick:.2f}x real time on one core)')
+    if args.s1:
+        s1 = bench_s1(args.s1)
+        report['s1_three_processes'] = s1
+        print(f'\ns1, three processes, lockstep: {s1["sim_time_s"]:.1f} s of sim in {s1["wall_time_s"]:.1f} s wall, '
+              f'real-time factor {s1["realtime_factor"]:.2f} ({s1["end_reason"]})')
     if args.json:
         with open(args.json, 'w') as fh:
             json.dump(report, fh, indent=2)

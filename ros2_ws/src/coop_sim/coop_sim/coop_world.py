@@ -141,6 +141,7 @@ class CoopWorld(World):
         d.qpos[self._object_qpos:self._object_qpos + 3] = centre
         d.qpos[self._object_qpos + 3:self._object_qpos + 7] = [1, 0, 0, 0]
         mujoco.mj_forward(m, d)
+        self._version += 1
         for _, _, eq, hand in self._welds:
             # relpose: pose of body2 (hand) in body1 (object); anchor at the hand origin
             pos = d.xpos[hand] - centre

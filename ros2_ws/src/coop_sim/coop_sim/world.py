@@ -178,6 +178,8 @@ class World:
         self.data = mujoco.MjData(self.model)
         self.robots = {r.name: SimRobot(self, r) for r in robots}
         self.last_commands: dict[str, JointCommand] = {}
+        self._state_cache: dict[str, tuple[tuple[float, int], RobotState]] = {}
+        self._version = 0            # bumped whenever the state changes without the time changing
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, 'floor')
         self._wrench = np.zeros(6)
         self.reset()
@@ -223,6 +225,7 @@ class World:
 
     def reset(self) -> None:
         """Every robot in its standing posture at its placement, at rest, zero commands."""
+        self._version += 1
         mujoco.mj_resetData(self.model, self.data)
         for pl in self.placements:
             self.set_configuration(pl.name, self.initial_q(pl.name))
@@ -240,7 +243,8 @@ class World:
         return q
 
     def set_configuration(self, name: str, q: np.ndarray, v: np.ndarray | None = None) -> None:
-        """Set a robot's state from Pinocchio (q, v)."""
+        """Set a robot's state from Pinocchio (q, v) (call ``mujoco.mj_forward`` before reading sensors)."""
+        self._version += 1
         r, d = self.robots[name], self.data
         d.qpos[r.root_qpos:r.root_qpos + 3] = q[0:3]
         d.qpos[r.root_qpos + 3:r.root_qpos + 7] = [q[6], q[3], q[4], q[5]]
@@ -278,6 +282,16 @@ class World:
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
 
     def state(self, name: str) -> RobotState:
+        """The robot's sensor readout now (computed once per physics state; treat it as read-only)."""
+        key = (float(self.data.time), self._version)
+        cached = self._state_cache.get(name)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        state = self._read_state(name)
+        self._state_cache[name] = (key, state)
+        return state
+
+    def _read_state(self, name: str) -> RobotState:
         r, d = self.robots[name], self.data
         qw = d.qpos[r.root_qpos + 3:r.root_qpos + 7]
         sd = d.sensordata
