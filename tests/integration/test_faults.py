@@ -10,7 +10,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from coop_control.ismpc import IsMpc
 from coop_sim.inprocess import run_inprocess
 from coop_sim.scenario import ScenarioError, parse_scenario
 
@@ -83,7 +82,7 @@ def test_a_dropped_sensor_stream_makes_the_follower_tick_on_held_values_and_hold
 def test_three_solver_failures_in_a_row_stop_the_stepping_and_the_robot_stays_up():
     def failing_mpc(roles):          # a real ProxSuite solve that cannot converge in one iteration
         a = roles['follower'].agent
-        a.mpc = IsMpc(dataclasses.replace(a.mpc.params, max_iter=1), a.gait, a.eta)
+        a.set_mpc_params(dataclasses.replace(a.mpc.params, max_iter=1))
 
     m, r = _run(_scenario(), configure=failing_mpc)
     assert m['completed'], m['end_reason']

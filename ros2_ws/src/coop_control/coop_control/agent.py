@@ -46,6 +46,10 @@ class AgentParams(Params):
     # task weight is raised to closed_loop_com_weight: at the default w_com = 100 the QP realises only ~7 % of the
     # commanded CoM acceleration while walking (the LIP model the MPC relies on then does not hold).
     mpc_state: str = 'reference'
+    # the known object load (hand_forces_world) enters the MPC as the disturbance it causes (eq. 1), so the CoM
+    # plans to lean against it; without it the whole-body QP has to find that offset within the soles alone
+    load_feedforward: bool = True
+    load_feedforward_ramp_s: float = 0.5   # standing from t = 0: the CoM leans back against the load this gradually
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
     closed_loop_com_weight: float = 1000.0  # WbcParams.w_com in the closed-loop modes (0: leave it)
 
@@ -169,22 +173,18 @@ class Agent:
     def __init__(self, robot: RobotModel, gait: GaitParams | None = None, planner: Any = None,
                  params: AgentParams | None = None, wbc_params: WbcParams | None = None,
                  mpc_params: Any = None, observer_params: Any = None):
-        from coop_control.ismpc import IsMpc, MpcParams
-        from coop_control.lip import pendulum_frequency
-        from coop_control.observer import DisturbanceObserver, ObserverParams
+        from coop_control.ismpc import MpcParams
+        from coop_control.observer import ObserverParams
 
         self.robot = robot
         self.p = params or AgentParams()
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
         self.planner = planner
         self.wbc = WholeBodyController(robot, wbc_params or WbcParams(control_period_s=self.p.control_period_s))
-        self.eta = pendulum_frequency(robot.mass_kg, robot.com_height_m, self.p.vertical_hand_force_n)
-        self.mpc = IsMpc(mpc_params or MpcParams(timestep_s=self.p.control_period_s), self.gait, self.eta)
-        mp = self.mpc.params
-        self.dcm = DcmGenerator(self.eta, self.p.control_period_s, self.p.dcm_preview_s, self.gait.double_support_s,
-                                (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
+        self._mpc_params = mpc_params or MpcParams(timestep_s=self.p.control_period_s)
+        self._observer_params = observer_params or ObserverParams()
+        self.set_vertical_hand_force(self.p.vertical_hand_force_n)
         self.generator_used = ''
-        self.observer = DisturbanceObserver(observer_params or ObserverParams(), self.eta, self.p.control_period_s)
         self.disturbance_xy = np.zeros(2)      # w_hat (m/s^2) of the last tick
         self._data = robot.model.createData()
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
@@ -245,6 +245,38 @@ class Agent:
         self.mpc.reset()
         self.observer.reset()
 
+    def load_disturbance(self, hand_forces_world: np.ndarray, yaw_rad: float) -> np.ndarray:
+        """``w = (S n_xy + z_c f_xy) / (m z_c)`` of eq. (1) for known hand forces (the L-dot term left out):
+        ``n = sum_i (p_i - p_c) x f_i`` with the hands at their standing offsets from the CoM, turned by ``yaw_rad``."""
+        f = np.asarray(hand_forces_world, dtype=float).reshape(2, 3)
+        z_c = self.robot.com_height_m
+        R = _rz(yaw_rad)
+        r = self._hand_offset0 - np.array([0.0, 0.0, z_c])         # from the CoM (at z_c above the ground)
+        n = sum(np.cross(R @ r[k], f[k]) for k in range(2))
+        s_n = np.array([n[1], -n[0]])                   # S: rotation by -pi/2
+        return (s_n + z_c * f[:, :2].sum(axis=0)) / (self.robot.mass_kg * z_c)
+
+    def set_mpc_params(self, params: Any) -> None:
+        """New IS-MPC parameters (MpcParams); the MPC is rebuilt (kept across :meth:`set_vertical_hand_force`)."""
+        self._mpc_params = params
+        self.set_vertical_hand_force(self.p.vertical_hand_force_n)
+
+    def set_vertical_hand_force(self, force_z_n: float) -> None:
+        """The nominal vertical force of a carried object on both hands (negative: hanging), f_bar_z of eq. (2):
+        it sets eta (``eta^2 = (m g - f_z) / (m z_c)``), so the IS-MPC, the fallback generator and the observer
+        are rebuilt (while standing: their state is reset at :meth:`start_walking`)."""
+        from coop_control.ismpc import IsMpc
+        from coop_control.lip import pendulum_frequency
+        from coop_control.observer import DisturbanceObserver
+
+        self.p = dataclasses.replace(self.p, vertical_hand_force_n=float(force_z_n))
+        self.eta = pendulum_frequency(self.robot.mass_kg, self.robot.com_height_m, self.p.vertical_hand_force_n)
+        self.mpc = IsMpc(self._mpc_params, self.gait, self.eta)
+        mp = self.mpc.params
+        self.dcm = DcmGenerator(self.eta, self.p.control_period_s, self.p.dcm_preview_s, self.gait.double_support_s,
+                                (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
+        self.observer = DisturbanceObserver(self._observer_params, self.eta, self.p.control_period_s)
+
     def stop_walking(self) -> None:
         """Stop at the next double support (the step in the air lands as planned) and stand there."""
         if self.plan is not None:
@@ -291,10 +323,16 @@ class Agent:
         foot_v = np.zeros((2, 6))
         foot_a = np.zeros((2, 6))
         if self.plan is None:
-            com_ref = np.array([self._stand_com[0], self._stand_com[1], z_com])
-            com_vel, com_acc = np.zeros(3), np.zeros(3)
-            zmp = com_ref[:2].copy()
             yaw_ref = _mean_yaw(float(feet_yaw[0]), float(feet_yaw[1]))
+            zmp = self._stand_com[:2].copy()
+            lean = np.zeros(2)
+            if self.p.load_feedforward and hand_forces_world is not None:
+                # static balance with the load: 0 = eta^2 (c - z) + w, so the CoM stands w / eta^2 behind the ZMP;
+                # reached gradually from the start, so walking begins from the leaning posture
+                ramp = min(1.0, t / self.p.load_feedforward_ramp_s)
+                lean = -ramp * self.load_disturbance(hand_forces_world, yaw_ref) / self.eta**2
+            com_ref = np.array([zmp[0] + lean[0], zmp[1] + lean[1], z_com])
+            com_vel, com_acc = np.zeros(3), np.zeros(3)
         else:
             if self.planner is not None:
                 self.plan = self.planner.plan(t, self.plan, *planner_args)
@@ -320,6 +358,11 @@ class Agent:
                 w_hat = self.observer.update(com[:2], vcom[:2], st[2])
                 est = self.observer.state
                 st[0], st[1] = est[0], est[1]
+                self.disturbance_xy = w_hat
+            elif self.p.load_feedforward and hand_forces_world is not None:
+                # the known part of w (eq. 1): the moment and horizontal push of the nominal object load, with
+                # the hands where the standing posture holds them (not where the admittance moved them)
+                w_hat = self.load_disturbance(hand_forces_world, plan.steps[0].theta)
                 self.disturbance_xy = w_hat
             tm = time.perf_counter()
             res = None

@@ -44,6 +44,10 @@ class RoleParams(Params):
     walk: bool = True
     nominal_object_mass_kg: float = 10.0   # the paper's nominal f_z: half the object's weight on each robot
     max_consecutive_failures: int = 3      # this many solver failures in a row: stop stepping, hold in double support
+    # weigh the object while standing (the wrist forces over [weigh_from_s, settle_s]) and use the measured share
+    # as f_bar (admittance rest force, WBC load, eta) instead of nominal_object_mass_kg
+    weigh_object: bool = True
+    weigh_from_s: float = 0.25
     resume_after_s: float = 0.3            # stepping resumes once inputs and solvers are good again this long
 
     def validate(self) -> None:
@@ -113,6 +117,8 @@ class CarrierRole:
         self.consecutive_failures = 0
         self.stops = 0                       # times stepping was stopped by a hold
         self._good_since_s = 0.0             # inputs and solvers good since then
+        self._weighed: list[np.ndarray] = []  # filtered hand forces while standing (world frame)
+        self.measured_load_n: np.ndarray | None = None   # (2,) vertical force per hand used as f_bar once weighed
         self._last_frame: SensorData | None = None
 
     def _standing_hands_local(self) -> np.ndarray:
@@ -145,6 +151,16 @@ class CarrierRole:
             out[k] = -d.oMf[h].rotation @ sensors.wrist_force_n[k] + np.array([0.0, 0.0, self._hand_mass_kg[k]
                                                                                  * GRAVITY_MPS2])
         return out
+
+    def use_measured_load(self, force_z_per_hand_n: np.ndarray) -> None:
+        """Take the weighed vertical force on each hand as f_bar: the admittance rest force, the known load
+        of the WBC and the f_z of eta (Sect. III: a nominal value of the vertical force)."""
+        fz = np.minimum(np.asarray(force_z_per_hand_n, dtype=float).reshape(2), 0.0)   # a hanging load only
+        self.measured_load_n = fz
+        self.nominal_hand_force_world = np.array([[0.0, 0.0, fz[0]], [0.0, 0.0, fz[1]]])
+        for k, h in enumerate(self.hands):
+            h.f_ref_world3 = self.nominal_hand_force_world[k].copy()
+        self.agent.set_vertical_hand_force(float(fz.sum()))
 
     def _frame_from_agent(self, t_s: float) -> LocalFrame:
         left, right = self.agent.footsteps_now(t_s)
@@ -191,9 +207,13 @@ class CarrierRole:
         self.measured_hands_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
                                               for p in self._measured_hands_world])
         settle = self.params.settle_s
+        if self.params.weigh_object and self.measured_load_n is None and self.params.weigh_from_s <= t < settle:
+            self._weighed.append(forces[:, 2].copy())
         rested = self.stops == 0 or t - self._good_since_s >= self.params.resume_after_s
         if (t >= settle and not self._walking and not self.agent.walking and self.params.walk and not hold
                 and rested):
+            if self.measured_load_n is None and self._weighed:
+                self.use_measured_load(np.mean(self._weighed, axis=0))
             self.agent.start_walking(t, Foot.RIGHT)
             self._walking = True
         if t >= settle:
