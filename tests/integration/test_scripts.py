@@ -1,0 +1,49 @@
+"""Every user-facing script: --help works, and bad arguments or input files give a message and exit 2, no traceback."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+from conftest import REPO_ROOT
+
+SCRIPTS = ('run_scenario.sh', 'run_inprocess.sh', 'run_all_scenarios.sh', 'walk.sh', 'bench.sh', 'plot_run.sh',
+           'monte_carlo.sh', 'record.sh', 'replay.sh', 'teleop.sh')
+
+
+def _run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run([str(REPO_ROOT / 'scripts' / args[0]), *args[1:]], capture_output=True, text=True,
+                          timeout=timeout, stdin=subprocess.DEVNULL)
+
+
+@pytest.mark.parametrize('script', SCRIPTS)
+def test_help(script):
+    result = _run(script, '--help')
+    assert result.returncode == 0, result.stderr[-1000:]
+    assert 'usage' in (result.stdout + result.stderr).lower() or script.removesuffix('.sh') in result.stdout
+
+
+@pytest.mark.parametrize('args', [
+    ('run_scenario.sh', 'no_such_scenario', '--out', '/tmp/coop_bad_args'),
+    ('run_scenario.sh', 's1', '--out', '/tmp/coop_bad_args', '--duration', '-3'),
+    ('run_scenario.sh', 's1'),
+    ('run_inprocess.sh', 'no_such_scenario'),
+    ('run_inprocess.sh', 's1', '--follower-params', '/nonexistent/params.yaml'),
+    ('walk.sh', '--pattern', 'moonwalk', '--out', '/tmp/coop_bad_args'),
+    ('bench.sh', '--ticks', '1'),
+    ('plot_run.sh', '/nonexistent/run.mcap', '--out', '/tmp/coop_bad_args'),
+    ('monte_carlo.sh', '--runs', '-2', '--out', '/tmp/coop_bad_args'),
+])
+def test_bad_arguments_exit_2_with_a_message(args):
+    result = _run(*args)
+    assert result.returncode == 2, (result.stdout[-500:], result.stderr[-1500:])
+    assert result.stderr.strip() and 'Traceback' not in result.stderr
+
+
+def test_a_scenario_file_with_a_wrong_key_is_named(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('name: bad\nduration: 5\nleader: {kind: robot, velocity_profile: [[0, 0.05, 0, 0]], sped: 1}\n')
+    for script in ('run_scenario.sh', 'run_inprocess.sh'):
+        extra = ('--out', str(tmp_path / 'out')) if script == 'run_scenario.sh' else ()
+        result = _run(script, str(bad), *extra)
+        assert result.returncode == 2 and 'leader.sped' in result.stderr, result.stderr[-1000:]
