@@ -28,7 +28,8 @@ def test_lift_profile_raises_the_leader_hands_and_the_object():
     for k, hand in enumerate(leader.hands):
         assert np.isclose(hand.r_ref[2], leader.r_ref_local[k][2] + 0.08)
     # the arms push: the load the WBC expects grew (the hands sag under the follower's grip otherwise)
-    assert np.all(leader.nominal_hand_force_world[:, 2] < leader._nominal_hand_force_z)
+    base = leader.measured_load_n if leader.measured_load_n is not None else leader._nominal_hand_force_z
+    assert np.all(leader.nominal_hand_force_world[:, 2] < base)
     # with the follower's default (stiff, K_z = 100) admittance the bar pivots about the follower's hands:
     # its centre rises by at least a quarter of the lift within the 2 s
     assert z[-1] - z[0] > 0.02
@@ -39,4 +40,5 @@ def test_without_a_lift_profile_the_leader_carries_the_nominal_load():
     run_inprocess(_scenario(None), 0.5, configure=roles.update)
     leader = roles['leader']
     assert leader.lift is None and leader.lift_m == 0.0
-    assert np.allclose(leader.nominal_hand_force_world[:, 2], leader._nominal_hand_force_z)
+    base = leader.measured_load_n if leader.measured_load_n is not None else leader._nominal_hand_force_z
+    assert np.allclose(leader.nominal_hand_force_world[:, 2], base)

@@ -287,7 +287,9 @@ class LeaderRole(CarrierRole):
                     e = float(hand.r[2] - measured[k][2])
                     self._lift_integral[k] = float(np.clip(self._lift_integral[k] + e * dt, -limit / ki, limit / ki))
                     extra = float(np.clip(kp * e + ki * self._lift_integral[k], -limit, limit))
-                    self.nominal_hand_force_world[k, 2] = self._nominal_hand_force_z - extra
+                    weighed = getattr(self, 'measured_load_n', None)          # the carrier's f_bar once weighed
+                    base = float(weighed[k]) if weighed is not None else self._nominal_hand_force_z
+                    self.nominal_hand_force_world[k, 2] = base - extra
         return super().hand_forces_world(sensors)
 
     def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
