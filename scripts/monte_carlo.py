@@ -28,6 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--seed', type=int, default=0, help='seed of the scenario generator (default 0)')
     p.add_argument('--ros', action='store_true', help='run each scenario with three ROS processes')
     p.add_argument('--duration', type=float, default=None, help='cut every run to this many seconds')
+    p.add_argument('--mass', type=float, nargs=2, default=(5.0, 15.0), metavar=('MIN', 'MAX'),
+                   help="object mass range, kg (default 5 15: the issue's envelope)")
     return p
 
 
@@ -38,19 +40,22 @@ def main(argv=None) -> int:
         parser.error(f'--runs must be at least 1, got {args.runs}')
     if args.duration is not None and not args.duration > 0:
         parser.error('--duration must be positive')
+    if not 0 < args.mass[0] <= args.mass[1]:
+        parser.error(f'--mass needs 0 < MIN <= MAX, got {args.mass}')
     import numpy as np
     import yaml
 
     from coop_sim.inprocess import run_inprocess
-    from coop_sim.montecarlo import random_scenario, success, summarize, summary_markdown
+    from coop_sim.montecarlo import Envelope, random_scenario, success, summarize, summary_markdown
     from coop_sim.scenario import parse_scenario
 
     args.out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(args.seed)
+    envelope = Envelope(mass_kg=tuple(args.mass))
     runs = []
     wall0 = time.monotonic()
     for i in range(args.runs):
-        data = random_scenario(rng, i)
+        data = random_scenario(rng, i, envelope)
         run_dir = args.out / f'run_{i:03d}'
         run_dir.mkdir(exist_ok=True)
         path = run_dir / 'scenario.yaml'
@@ -73,6 +78,8 @@ def main(argv=None) -> int:
     summary = summarize(runs)
     summary['seed'] = args.seed
     summary['mode'] = 'ros' if args.ros else 'inprocess'
+    summary['envelope'] = {'mass_kg': list(args.mass), 'max_speed_mps': envelope.max_speed_mps,
+                           'max_yaw_rate_rps': envelope.max_yaw_rate_rps}
     (args.out / 'summary.json').write_text(json.dumps(summary, indent=2))
     (args.out / 'summary.md').write_text(summary_markdown(summary, runs))
     print(f'monte_carlo: {summary["successes"]}/{summary["runs"]} succeeded; {args.out / "summary.md"}')
