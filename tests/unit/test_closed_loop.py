@@ -67,3 +67,33 @@ def test_closed_loop_walk_short(monkeypatch, mode):
     if mode == 'measured':
         assert max(seen['meas_err']) < 1e-9
     assert math.isfinite(m['com_tracking_rmse_m'])
+
+
+def test_skipped_ticks_restart_the_mpc_from_the_measured_com():
+    """Real-time mode on a slow host: a tick that comes a period late must not run the reference on its old
+    timeline; the MPC restarts from the measured CoM, and the robot keeps walking."""
+    import numpy as np
+
+    from coop_control.agent import Agent, AgentParams
+    from coop_control.footstep import GaitParams
+    from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
+    from coop_control.robot_model import load_robot
+    from coop_sim.world import RobotPlacement, World
+
+    robot = load_robot('g1')
+    world = World([RobotPlacement('r0', robot)])
+    gait = GaitParams(step_width_m=robot.foot_separation_m)
+    agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), AgentParams())
+    z0 = robot.q_standing[2]
+    lowest = 1.0
+    for k in range(600):
+        s = world.state('r0')
+        if k == 50:
+            agent.start_walking(s.t_s)
+        if k % 100 != 99:          # every 100th period the controller misses its tick (the servos hold)
+            out = agent.tick(s, planner_args=(np.array([0.1, 0.0, 0.0]),))
+            world.apply_command('r0', out.command)
+        world.step()
+        lowest = min(lowest, s.base_position_m[2] / z0)
+    assert agent.skipped_tick_resets == 5          # ticks 99, 199, .., 499 missed while walking (599 is last)
+    assert lowest > 0.9

@@ -209,6 +209,8 @@ class Agent:
         self._com_now: np.ndarray | None = None
         self._vcom_now: np.ndarray | None = None
         self._stop_requested = False
+        self._last_tick_s: float | None = None
+        self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
 
     # ----------------------------------------------------------------- helpers
     def _measure(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -308,6 +310,7 @@ class Agent:
         the measured force of a carried object on each hand, enters the WBC dynamics as a known load."""
         t0 = time.perf_counter()
         t = float(sensors.t_s)
+        last_tick_s, self._last_tick_s = self._last_tick_s, t
         q, v = q_from_sensors(self.robot, sensors)
         com, vcom, feet_pos, feet_yaw = self._measure(q, v)
         gait = self.gait
@@ -343,6 +346,11 @@ class Agent:
             from coop_control.ismpc import MpcState
 
             st = self._mpc_state.copy()
+            if last_tick_s is not None and t - last_tick_s > 1.5 * self.p.control_period_s:
+                # ticks were skipped (real-time mode, a slow host): the reference state lost its timeline,
+                # so the MPC starts again from the measured CoM (as at the start of walking)
+                st[0], st[1] = com[:2], vcom[:2]
+                self.skipped_tick_resets += 1
             w_hat = None
             closed_loop = self.p.mpc_state != 'reference'
             if closed_loop and self.p.closed_loop_com_weight > 0 and self.wbc.p.w_com != self.p.closed_loop_com_weight:
