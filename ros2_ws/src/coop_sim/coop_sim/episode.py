@@ -18,6 +18,7 @@ from coop_sim.coop_world import CoopWorld
 from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
 
 TIMING_NAMES = ('mpc', 'footsteps', 'wbc', 'tick')
+HAND_FORCE_FROM_S = 0.2     # max_follower_hand_force_n ignores the grasp's settling transient (about 700 N at t = 0)
 
 
 def fallen(world: CoopWorld, agent: str, nominal_base_height_m: float) -> bool:
@@ -83,7 +84,9 @@ class Episode:
             body = self._root_body[a]
             self.com[a].append(d.subtree_com[body].copy() if body >= 0 else st.base_position_m)
             self.base[a].append(st.base_position_m.copy())
-            self.hand_force[a] = max(self.hand_force[a], float(np.max(np.linalg.norm(st.wrist_force_n, axis=1))))
+            if w.time_s >= HAND_FORCE_FROM_S:      # the welds' first ticks (grasp set at reset) are not the carry
+                self.hand_force[a] = max(self.hand_force[a],
+                                         float(np.max(np.linalg.norm(st.wrist_force_n, axis=1))))
             for k in range(2):
                 if st.foot_contact[k] and not self._contact[a][k]:
                     g = w.robots[a].foot_geoms[k]
