@@ -52,6 +52,7 @@ class AgentNode(Node):
     """Thin node: messages -> :class:`SensorData` -> ``role.tick`` -> messages."""
 
     def __init__(self, node_name: str, namespace: str, role: Role, joint_names: tuple[str, ...], **kwargs):
+        kwargs.setdefault('start_parameter_services', False)     # six services less in every executor wait
         super().__init__(node_name, namespace=namespace,
                          parameter_overrides=[Parameter('use_sim_time', Parameter.Type.BOOL, True)], **kwargs)
         self.role = role
@@ -69,13 +70,18 @@ class AgentNode(Node):
         self.create_subscription(WrenchStamped, 'wrench/left', lambda m: self._on('wrench/left', m), CONTROL_QOS)
         self.create_subscription(WrenchStamped, 'wrench/right', lambda m: self._on('wrench/right', m), CONTROL_QOS)
         self._last_plan_key: tuple | None = None
-        # a dropped sensor stream: /clock keeps coming, so the agent still ticks (and holds) on it
-        from rosgraph_msgs.msg import Clock
+        # a dropped sensor stream: /clock keeps coming, so the agent still ticks (and holds) on it. The node's
+        # own sim-time subscription already reads /clock: a jump callback on every forward step of the clock
+        # costs no second subscription (nor a second callback per tick in the executor)
+        from rclpy.clock import JumpThreshold
+        from rclpy.duration import Duration
 
         self._last_sensor_stamp_ns: int | None = None
         self._held: set[int] = set()        # the stamp answered by a held tick (no sensors)
         self.held_ticks = 0
-        self.create_subscription(Clock, '/clock', self._on_clock, CONTROL_QOS)
+        self._jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
+            post_callback=lambda _jump: self._on_clock_ns(self.get_clock().now().nanoseconds))
 
     def _on(self, topic: str, msg) -> None:
         stamp = time_to_ns(msg.header.stamp)
@@ -93,9 +99,8 @@ class AgentNode(Node):
                 del self._pending[old]
             self._tick(stamp, bucket)
 
-    def _on_clock(self, msg) -> None:
+    def _on_clock_ns(self, stamp: int) -> None:
         """No complete sensor set for longer than the gate's stale limit: tick on the clock, holding."""
-        stamp = time_to_ns(msg.clock)
         last = self._last_sensor_stamp_ns
         gate = getattr(self.role, 'gate', None)
         if last is None or gate is None or stamp in self._answered:

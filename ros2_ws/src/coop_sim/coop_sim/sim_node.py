@@ -68,7 +68,7 @@ class SimNode:
         self.scenario = load_scenario(args.scenario)
         self.duration_s = args.duration if args.duration is not None else self.scenario.duration_s
         self.world = CoopWorld(self.scenario)
-        self.node = rclpy.create_node('sim')
+        self.node = rclpy.create_node('sim', start_parameter_services=False)   # a smaller wait set per tick
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         n = self.node
