@@ -240,7 +240,6 @@ def bench_stack(ticks: int) -> dict:
     from coop_sim.coop_world import CoopWorld
     from coop_sim.inprocess import build_roles, sensor_data
     from coop_sim.scenario import load_scenario
-    from coop_sim.world import JointCommand
 
     world = CoopWorld(load_scenario('s1'))
     roles = build_roles(world)
@@ -281,7 +280,7 @@ def bench_stack(ticks: int) -> dict:
             times[f'{agent} footsteps'].append(out.footstep_ms)
             times[f'{agent} wbc'].append(out.tick.wbc_ms)
             times[f'{agent} tick'].append(tick_ms)
-            world.apply_command(agent, JointCommand(names, c.position, c.velocity, c.effort, c.kp, c.kd))
+            world.apply_command(agent, c)
         t2 = time.perf_counter()
         world.step()
         times['physics'].append((time.perf_counter() - t2) * 1e3)

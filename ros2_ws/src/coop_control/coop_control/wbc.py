@@ -98,8 +98,8 @@ class WbcTargets:
 
 
 @dataclasses.dataclass
-class JointCommand:
-    """Joint servo command (names in RobotModel.joint_names order) plus QP diagnostics."""
+class ServoCommand:
+    """Per-joint servo command (SI): ``tau = effort + kp (position - q) + kd (velocity - qd)``, names in order."""
 
     names: tuple[str, ...]
     position: np.ndarray
@@ -107,6 +107,12 @@ class JointCommand:
     effort: np.ndarray
     kp: np.ndarray
     kd: np.ndarray
+
+
+@dataclasses.dataclass
+class JointCommand(ServoCommand):
+    """The whole-body QP's servo command (names in RobotModel.joint_names order) plus its diagnostics."""
+
     qdd: np.ndarray               # (nv,) QP joint accelerations
     wrenches: np.ndarray          # (2, 6) sole wrenches (sole frame)
     ok: bool

@@ -16,8 +16,9 @@ import mujoco
 import numpy as np
 
 from coop_control.robot_model import RobotModel, load_robot
+from coop_control.wbc import ServoCommand
 from coop_sim.scenario import Scenario
-from coop_sim.world import JointCommand, Obstacle, RobotPlacement, World
+from coop_sim.world import Obstacle, RobotPlacement, World
 
 AGENT_YAW_RAD = {'follower': 0.0, 'leader': math.pi}
 AGENT_SIDE = {'follower': -1.0, 'leader': 1.0}
@@ -211,7 +212,7 @@ class CoopWorld(World):
         last = self.last_commands.get(name)
         effort = last.effort if last is not None else np.zeros(len(r.joint_names))
         n = len(r.joint_names)
-        self.apply_command(name, JointCommand(r.joint_names, self.data.qpos[r.qpos_adr].copy(), np.zeros(n), effort,
+        self.apply_command(name, ServoCommand(r.joint_names, self.data.qpos[r.qpos_adr].copy(), np.zeros(n), effort,
                                               np.full(n, kp_nm_per_rad), np.full(n, kd_nms_per_rad)))
 
     def step(self) -> None:

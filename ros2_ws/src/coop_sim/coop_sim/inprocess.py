@@ -21,7 +21,6 @@ from coop_control.roles import CarrierRole, FollowerRole, LeaderRole, load_follo
 from coop_sim.coop_world import CoopWorld, stance_distance_m
 from coop_sim.episode import Episode
 from coop_sim.scenario import Scenario
-from coop_sim.world import JointCommand
 
 
 def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -> dict[str, CarrierRole]:
@@ -59,7 +58,6 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
     if configure is not None:
         configure(roles)
     episode = Episode(world)
-    names = world.robot_model.joint_names
     dt = world.control_period_s
     steps = int(round((duration_s if duration_s is not None else scenario.duration_s) / dt))
     wall0 = time.monotonic()
@@ -88,7 +86,7 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
             if out_k is None:
                 continue
             c = out_k.tick.command
-            world.apply_command(agent, JointCommand(names, c.position, c.velocity, c.effort, c.kp, c.kd))
+            world.apply_command(agent, c)
             t = out_k.tick
             status = 2 if out_k.holding else (0 if t.mpc_ok else 1)          # GaitState.STATUS_*
             episode.report(agent, world.time_s, (t.mpc_ms, out_k.footstep_ms, t.wbc_ms,

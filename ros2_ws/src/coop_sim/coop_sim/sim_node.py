@@ -190,13 +190,13 @@ class SimNode:
         return False
 
     def apply_commands(self) -> None:
-        from coop_sim.world import JointCommand
+        from coop_control.wbc import ServoCommand
 
         names = self.world.robot_model.joint_names
         for agent, (_, c) in self.commands.items():
             if agent == 'leader' and self.crashed:
                 continue                       # its servos hold the last command it sent
-            self.world.apply_command(agent, JointCommand(names, c['position'], c['velocity'], c['effort'],
+            self.world.apply_command(agent, ServoCommand(names, c['position'], c['velocity'], c['effort'],
                                                          c['kp'], c['kd']))
 
 

@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from coop_control.robot_model import RobotModel
+from coop_control.wbc import ServoCommand
 
 FLOOR_FRICTION = (1.0, 0.005, 0.0001)
 
@@ -51,18 +52,6 @@ class Obstacle:
     y_m: float
     size_m: tuple[float, ...]
     yaw_rad: float = 0.0
-
-
-@dataclasses.dataclass
-class JointCommand:
-    """Per-joint servo command (SI): names in command order, references, feed-forward effort and gains."""
-
-    names: tuple[str, ...]
-    position: np.ndarray
-    velocity: np.ndarray
-    effort: np.ndarray
-    kp: np.ndarray
-    kd: np.ndarray
 
 
 @dataclasses.dataclass
@@ -177,7 +166,7 @@ class World:
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.robots = {r.name: SimRobot(self, r) for r in robots}
-        self.last_commands: dict[str, JointCommand] = {}
+        self.last_commands: dict[str, ServoCommand] = {}
         self._state_cache: dict[str, tuple[tuple[float, int], RobotState]] = {}
         self._version = 0            # bumped whenever the state changes without the time changing
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, 'floor')
@@ -257,13 +246,13 @@ class World:
             d.qvel[r.root_qvel + 3:r.root_qvel + 6] = v[3:6]
             d.qvel[r.qvel_adr] = v[6:]
 
-    def apply_command(self, name: str, cmd: JointCommand) -> None:
+    def apply_command(self, name: str, cmd: ServoCommand) -> None:
         """Load a joint command into the robot's servos (held until the next command)."""
         r, m = self.robots[name], self.model
         if cmd.names != r.joint_names:
             order = {n: i for i, n in enumerate(cmd.names)}
             idx = np.array([order[n] for n in r.joint_names])
-            cmd = JointCommand(r.joint_names, cmd.position[idx], cmd.velocity[idx], cmd.effort[idx],
+            cmd = ServoCommand(r.joint_names, cmd.position[idx], cmd.velocity[idx], cmd.effort[idx],
                                cmd.kp[idx], cmd.kd[idx])
         self.last_commands[name] = cmd
         m.actuator_biasprm[r.actuators, 1] = -cmd.kp
