@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from coop_control.robot_model import RobotModel
+from coop_control.sensors import base_rotation
 from coop_control.wbc import ServoCommand
 
 FLOOR_FRICTION = (1.0, 0.005, 0.0001)
@@ -77,18 +78,9 @@ class RobotState:
 
     def v_pinocchio(self) -> np.ndarray:
         """Pinocchio free-flyer velocity (base linear and angular in the base frame, joints)."""
-        x, y, z, w = self.base_quat_xyzw
-        R = _quat_to_matrix(w, x, y, z)
+        R = base_rotation(self.base_quat_xyzw)
         return np.concatenate([R.T @ self.base_linear_velocity_mps, self.base_angular_velocity_rps,
                                self.joint_velocities])
-
-
-def _quat_to_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def robot_spec(robot: RobotModel) -> mujoco.MjSpec:
@@ -241,7 +233,7 @@ class World:
         d.qvel[r.root_qvel:r.root_qvel + 6] = 0.0
         d.qvel[r.qvel_adr] = 0.0
         if v is not None:
-            R = _quat_to_matrix(q[6], q[3], q[4], q[5])
+            R = base_rotation(q[3:7])          # Pinocchio's quaternion is xyzw
             d.qvel[r.root_qvel:r.root_qvel + 3] = R @ v[0:3]
             d.qvel[r.root_qvel + 3:r.root_qvel + 6] = v[3:6]
             d.qvel[r.qvel_adr] = v[6:]
