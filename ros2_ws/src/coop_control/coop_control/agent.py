@@ -106,7 +106,7 @@ class DcmGenerator:
 
 @dataclasses.dataclass
 class SensorData:
-    """What a real robot (or the sim) gives each tick; ``coop_sim.world.RobotState`` has the same fields."""
+    """What a real robot (or the sim) gives each tick (``coop_sim.world.RobotState`` extends it with ground truth)."""
 
     t_s: float
     joint_positions: np.ndarray             # RobotModel.joint_names order

@@ -8,6 +8,7 @@ fast development loops and Monte Carlo batches; ``scripts/run_scenario.sh`` is t
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 import sys
 import time
@@ -37,11 +38,9 @@ def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -
 
 def sensor_data(world: CoopWorld, agent: str, wrenches: tuple[np.ndarray, np.ndarray], t_s: float) -> SensorData:
     """What the agent node builds from the sim's messages; ``t_s`` is the stamp (k * period, in ns)."""
-    st = world.state(agent)
     left, right = wrenches
-    return SensorData(t_s, st.joint_positions, st.joint_velocities, st.base_position_m, st.base_quat_xyzw,
-                      st.base_linear_velocity_mps, st.base_angular_velocity_rps,
-                      np.array([left[:3], right[:3]]), np.array([left[3:], right[3:]]))
+    return dataclasses.replace(world.state(agent), t_s=t_s, wrist_force_n=np.array([left[:3], right[:3]]),
+                               wrist_torque_nm=np.array([left[3:], right[3:]]))
 
 
 def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: pathlib.Path | None = None,

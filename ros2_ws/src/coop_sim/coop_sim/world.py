@@ -26,6 +26,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from coop_control.agent import SensorData
 from coop_control.robot_model import RobotModel
 from coop_control.sensors import base_rotation
 from coop_control.wbc import ServoCommand
@@ -56,21 +57,13 @@ class Obstacle:
 
 
 @dataclasses.dataclass
-class RobotState:
-    """Sensor readout of one robot (see the module docstring for frames)."""
+class RobotState(SensorData):
+    """Sensor readout of one robot: what a controller gets (:class:`coop_control.agent.SensorData`; wrist wrenches
+    in the sensor frame, left then right) plus the simulator's ground truth of the feet (see the module docstring)."""
 
-    t_s: float
-    joint_names: tuple[str, ...]
-    joint_positions: np.ndarray
-    joint_velocities: np.ndarray
-    base_position_m: np.ndarray
-    base_quat_xyzw: np.ndarray
-    base_linear_velocity_mps: np.ndarray     # world frame
-    base_angular_velocity_rps: np.ndarray    # base frame
-    wrist_force_n: np.ndarray                # (2, 3) left, right, sensor frame
-    wrist_torque_nm: np.ndarray              # (2, 3)
-    foot_contact: np.ndarray                 # (2,) bool, left, right
-    foot_normal_force_n: np.ndarray          # (2,)
+    joint_names: tuple[str, ...] = ()
+    foot_contact: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2, dtype=bool))   # left, right
+    foot_normal_force_n: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))
 
     def q_pinocchio(self) -> np.ndarray:
         """Pinocchio free-flyer configuration (base xyz, quat xyzw, joints)."""
