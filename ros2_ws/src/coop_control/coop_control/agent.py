@@ -49,6 +49,7 @@ class AgentParams(Params):
     # the known object load (hand_forces_world) enters the MPC as the disturbance it causes (eq. 1), so the CoM
     # plans to lean against it; without it the whole-body QP has to find that offset within the soles alone
     load_feedforward: bool = True
+    posture_from_start: bool = True        # posture task reference: the joint angles of the first tick
     load_feedforward_ramp_s: float = 0.5   # standing from t = 0: the CoM leans back against the load this gradually
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
     closed_loop_com_weight: float = 1000.0  # WbcParams.w_com in the closed-loop modes (0: leave it)
@@ -210,6 +211,7 @@ class Agent:
         self._vcom_now: np.ndarray | None = None
         self._stop_requested = False
         self._last_tick_s: float | None = None
+        self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
 
     # ----------------------------------------------------------------- helpers
@@ -317,6 +319,8 @@ class Agent:
         if self._stand_com is None:
             self._ground_z = float(feet_pos[:, 2].mean())
             self._stand_com = com.copy()
+            if self.p.posture_from_start:        # the posture task holds the arms as they took the grasp
+                self._posture_q = q.copy()
         self._stop_if_requested(t)
         z_com = self._ground_z + self.robot.com_height_m
         mpc_ms, mpc_ok = 0.0, True
@@ -433,7 +437,7 @@ class Agent:
             com_position_m=com_ref, com_velocity_mps=com_vel, com_acceleration_mps2=com_acc, contact=contact,
             foot_position_m=foot_p, foot_rotation=foot_R, foot_velocity=foot_v, foot_acceleration=foot_a,
             torso_rotation=R_yaw, hand_position_m=hand_targets_world, hand_velocity_mps=hand_velocities_world,
-            hand_forces_world_n=hand_forces_world,
+            hand_forces_world_n=hand_forces_world, posture_q=self._posture_q,
         )
         cmd = self.wbc.solve(q, v, targets)
         return TickOutput(command=cmd, plan=self.plan, com_ref_m=com_ref, com_m=com, zmp_ref_xy=zmp,

@@ -129,8 +129,13 @@ def _mujoco_urdf_text(urdf_text: str, share: pathlib.Path) -> str:
     return re.sub(r'(<robot[^>]*>)', r'\1' + tag, text, count=1)
 
 
-def _grasp_ik(model: pin.Model, q: np.ndarray, spec: RobotSpec, soles: tuple[int, int]) -> np.ndarray:
-    """Move only the arm joints so both hands reach the grasp target (damped least squares)."""
+def _grasp_ik(model: pin.Model, q: np.ndarray, spec: RobotSpec, soles: tuple[int, int],
+              targets_m: np.ndarray | None = None) -> np.ndarray:
+    """Move only the arm joints so both hands reach the grasp targets (damped least squares). ``targets_m``
+    (2, 3): left and right hand relative to the soles' midpoint; default the spec's side-by-side grasp."""
+    if targets_m is None:
+        a, half, h = spec.hand_target_m
+        targets_m = np.array([[a, half, h], [a, -half, h]])
     data = model.createData()
     arm_v = [model.joints[j].idx_v for j in range(1, model.njoints)
              if model.names[j].startswith(spec.arm_joint_prefixes)]
@@ -140,9 +145,7 @@ def _grasp_ik(model: pin.Model, q: np.ndarray, spec: RobotSpec, soles: tuple[int
         mid = 0.5 * (data.oMf[soles[0]].translation + data.oMf[soles[1]].translation)
         err, jac = [], []
         for k, fid in enumerate(hands):
-            side = 1.0 if k == 0 else -1.0
-            target = mid + np.array([spec.hand_target_m[0], side * spec.hand_target_m[1], spec.hand_target_m[2]])
-            err.append(target - data.oMf[fid].translation)
+            err.append(mid + targets_m[k] - data.oMf[fid].translation)
             J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3, arm_v]
             jac.append(J)
         e, J = np.concatenate(err), np.vstack(jac)
@@ -153,6 +156,20 @@ def _grasp_ik(model: pin.Model, q: np.ndarray, spec: RobotSpec, soles: tuple[int
         q = pin.integrate(model, q, dq)
         q = np.clip(q, model.lowerPositionLimit, model.upperPositionLimit)
     return q
+
+
+def grasp_posture(robot: RobotModel, targets_m: np.ndarray) -> np.ndarray:
+    """The standing posture with the arms moved so the hands reach ``targets_m`` (2, 3), relative to the soles'
+    midpoint (x ahead, y left, z up), e.g. both hands one above the other on a single vertical handle."""
+    soles = (robot.frame_id(robot.sole_frames[0]), robot.frame_id(robot.sole_frames[1]))
+    return _grasp_ik(robot.model, robot.q_standing.copy(), robot.spec, soles, np.asarray(targets_m, dtype=float))
+
+
+def one_handle_grasp_targets(robot: RobotModel, vertical_gap_m: float = 0.08, reach_m: float = 0.22) -> np.ndarray:
+    """Both hands on one vertical handle straight ahead (the paper's bar): same x and y, left hand above.
+    The G1's arms reach this exactly (a 12 cm gap or 25 cm ahead leaves the lower hand 2 cm short)."""
+    h = robot.spec.hand_target_m[2]
+    return np.array([[reach_m, 0.0, h + 0.5 * vertical_gap_m], [reach_m, 0.0, h - 0.5 * vertical_gap_m]])
 
 
 @functools.cache

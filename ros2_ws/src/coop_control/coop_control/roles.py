@@ -200,9 +200,18 @@ class CarrierRole:
                 self.agent.stop_walking()
                 self._walking = False
                 self.stops += 1
-        if self.frame is None:
+        first = self.frame is None
+        if first:
             self.agent.tick(sensors)            # measure the feet once (standing command, discarded)
         frame = self._frame_from_agent(t)
+        if first:
+            # the hands' rest positions r_bar are where they hold the object now (any grasp: side by side on a
+            # table, one above the other on a bar's handle), measured in F like everything the robot knows
+            self.r_ref_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
+                                         for p in self._measured_hands_world])
+            for k, h in enumerate(self.hands):
+                h.set_reference(self.r_ref_local[k])
+                h.reset()
         self.frame = frame
         self.measured_hands_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
                                               for p in self._measured_hands_world])

@@ -15,7 +15,7 @@ import math
 import mujoco
 import numpy as np
 
-from coop_control.robot_model import RobotModel, load_robot
+from coop_control.robot_model import RobotModel, grasp_posture, load_robot, one_handle_grasp_targets
 from coop_control.wbc import ServoCommand
 from coop_sim.scenario import Scenario
 from coop_sim.world import Obstacle, RobotPlacement, World
@@ -60,8 +60,11 @@ class CoopWorld(World):
         self.agents = ('leader', 'follower') if scenario.leader.kind == 'robot' else ('follower',)
         self.object_half_length_m = OBJECT_HALF_LENGTH_M
         self.stance_distance_m = stance_distance_m(self.robot_model)
+        posture = None
+        if scenario.object.grasp == 'one_handle':    # both hands one above the other on the bar's end handle
+            posture = grasp_posture(self.robot_model, one_handle_grasp_targets(self.robot_model))
         placements = [
-            RobotPlacement(a, self.robot_model, AGENT_SIDE[a] * self.stance_distance_m, 0.0, AGENT_YAW_RAD[a])
+            RobotPlacement(a, self.robot_model, AGENT_SIDE[a] * self.stance_distance_m, 0.0, AGENT_YAW_RAD[a], posture)
             for a in self.agents
         ]
         self._rng = np.random.default_rng(scenario.seed)

@@ -22,6 +22,7 @@ from coop_control.params import ParameterError
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / 'scenarios'
 
 OBJECT_KINDS = ('table', 'bar')
+GRASPS = ('side_by_side', 'one_handle')
 LEADER_KINDS = ('robot', 'human')
 OBSTACLE_KINDS = ('cylinder', 'box')
 AGENTS = ('leader', 'follower')
@@ -36,6 +37,7 @@ class ScenarioError(ParameterError):
 class ObjectSpec:
     kind: str = 'table'
     mass_kg: float = 10.0
+    grasp: str = 'side_by_side'     # 'one_handle': both hands on one vertical handle (the degenerate axis)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -312,11 +314,14 @@ def parse_scenario(data: Any, source: str = '<mapping>') -> Scenario:
         raise ScenarioError('name', f'expected a non-empty string, got {name!r}')
 
     obj = _mapping(data.get('object', {}), 'object')
-    _check_keys(obj, ('kind', 'mass'), 'object')
+    _check_keys(obj, ('kind', 'mass', 'grasp'), 'object')
     object_spec = ObjectSpec(
         kind=_choice(obj.get('kind', 'table'), 'object.kind', OBJECT_KINDS),
         mass_kg=_number(obj.get('mass', 10.0), 'object.mass', positive=True),
+        grasp=_choice(obj.get('grasp', 'side_by_side'), 'object.grasp', GRASPS),
     )
+    if object_spec.grasp == 'one_handle' and object_spec.kind != 'bar':
+        raise ScenarioError('object.grasp', 'one_handle needs object.kind: bar (its handles are vertical)')
 
     leader = _mapping(data['leader'], 'leader')
     _check_keys(leader, ('kind', 'velocity_profile', 'lift_profile', 'human'), 'leader')

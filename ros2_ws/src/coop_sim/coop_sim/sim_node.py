@@ -71,6 +71,14 @@ class SimNode:
         self.node = rclpy.create_node('sim', start_parameter_services=False)   # a smaller wait set per tick
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
+        # the agents' gait states (telemetry for the metrics) are taken by a second node on its own thread, so
+        # the lockstep loop's executor waits on the commands alone (each callback costs about 0.7 ms here)
+        import threading
+
+        self.telemetry_node = rclpy.create_node('sim_telemetry', start_parameter_services=False)
+        self.telemetry_executor = SingleThreadedExecutor()
+        self.telemetry_executor.add_node(self.telemetry_node)
+        self._telemetry_thread = threading.Thread(target=self._spin_telemetry, daemon=True)
         n = self.node
         self.clock_pub = n.create_publisher(Clock, '/clock', CONTROL_QOS)
         self.object_pub = n.create_publisher(PoseStamped, '/object/pose', TELEMETRY_QOS)
@@ -91,8 +99,8 @@ class SimNode:
             }
             n.create_subscription(JointCommand, f'/{agent}/joint_command',
                                   lambda msg, a=agent: self._on_command(a, msg), CONTROL_QOS)
-            n.create_subscription(GaitState, f'/{agent}/gait_state',
-                                  lambda msg, a=agent: self._on_gait(a, msg), TELEMETRY_QOS)
+            self.telemetry_node.create_subscription(GaitState, f'/{agent}/gait_state',
+                                                    lambda msg, a=agent: self._on_gait(a, msg), TELEMETRY_QOS)
         self._clock_msg = Clock()
         if self.world.human is not None:       # a human leader follows its profile until a twist arrives
             from geometry_msgs.msg import Twist
@@ -100,6 +108,22 @@ class SimNode:
             n.create_subscription(Twist, '/human/cmd_vel', self._on_human_twist, CONTROL_QOS)
 
     # ----------------------------------------------------------------------------- callbacks
+
+    def _spin_telemetry(self) -> None:
+        import rclpy
+
+        while rclpy.ok() and not self._telemetry_stop:
+            self.telemetry_executor.spin_once(timeout_sec=0.05)
+
+    def start_telemetry(self) -> None:
+        self._telemetry_stop = False
+        self._telemetry_thread.start()
+
+    def stop_telemetry(self) -> None:
+        """Let the gait states still in flight arrive, then stop taking them."""
+        time.sleep(0.2)
+        self._telemetry_stop = True
+        self._telemetry_thread.join(timeout=2.0)
 
     def _on_human_twist(self, msg) -> None:
         values = (msg.linear.x, msg.linear.y, msg.angular.z)
@@ -223,6 +247,7 @@ def run(args: argparse.Namespace) -> int:
     dt = world.control_period_s
     steps = int(round(sim.duration_s / dt))
     next_progress = args.progress
+    sim.start_telemetry()
     try:
         if args.wait_for_subscriber:
             sim.wait_for_subscriber(args.wait_for_subscriber, args.startup_timeout)
@@ -288,6 +313,7 @@ def run(args: argparse.Namespace) -> int:
         episode.record()
     finally:
         wall_time = time.monotonic() - (sim_wall_start or wall_start)
+        sim.stop_telemetry()
         metrics = episode.metrics(wall_time, unresponsive_agents=sorted(unresponsive),
                                   rejected_commands=sim.rejected_commands)
         if args.out is not None:
@@ -295,6 +321,7 @@ def run(args: argparse.Namespace) -> int:
         print(f'sim_node: {episode.end_reason}; sim {world.time_s:.2f} s in {wall_time:.1f} s wall '
               f'(realtime factor {metrics["realtime_factor"]:.2f})', file=sys.stderr)
         sim.node.destroy_node()
+        sim.telemetry_node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

@@ -43,6 +43,7 @@ class RobotPlacement:
     x_m: float = 0.0
     y_m: float = 0.0
     yaw_rad: float = 0.0
+    posture: np.ndarray | None = None      # Pinocchio q in the robot's own frame; None: robot.q_standing
 
 
 @dataclasses.dataclass(frozen=True)
@@ -208,7 +209,7 @@ class World:
     def initial_q(self, name: str) -> np.ndarray:
         """Pinocchio configuration of a robot's standing posture at its placement (world frame)."""
         pl = next(p for p in self.placements if p.name == name)
-        q = pl.robot.q_standing.copy()
+        q = (pl.robot.q_standing if pl.posture is None else np.asarray(pl.posture, dtype=float)).copy()
         c, s = math.cos(pl.yaw_rad), math.sin(pl.yaw_rad)
         q[0:2] = [pl.x_m + c * q[0] - s * q[1], pl.y_m + s * q[0] + c * q[1]]
         x, y, z, w = q[3:7]     # rotate the base quaternion by yaw

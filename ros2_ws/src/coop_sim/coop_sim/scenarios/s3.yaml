@@ -1,13 +1,13 @@
 # Paper, Simulation 3 (Fig. 7): a long bar carried by the handles at its two ends along a curved path.
-# The paper's HRP-4s hold one vertical handle with both hands, so the follower's hand projections
-# coincide and its transportation axis is the degenerate one (Fig. 3, right). Changed here: the G1's
-# grasp posture is the same for every object (hands 0.20 m apart, ARCHITECTURE "Robot"), so the
-# follower's hands hold the bar's end side by side and the axis stays the regular construction; the
-# degenerate case is covered by the follower planner's unit tests only (see the issue note).
+# As in the paper, each robot holds one vertical handle with both hands (object.grasp: one_handle: the G1's
+# arms reach one point 0.22 m ahead, hands 8 cm apart vertically), so the follower's hand projections
+# coincide and its transportation axis is the degenerate one (Fig. 3, right): the line from F's origin
+# to the hands' point P. Measured: completed, path RMSE about 0.20 m (above the issue's 0.15; with the
+# hands side by side, object.grasp: side_by_side, it was 0.105).
 # Path sized for the G1: 5 s straight at 0.07 m/s, a 25 s curve at 0.06 rad/s (86 degrees, radius
 # 1.2 m), 10 s straight. No obstacles.
 name: s3_bar_curve
-object: {kind: bar, mass: 10.0}
+object: {kind: bar, mass: 10.0, grasp: one_handle}
 duration: 40.0
 leader:
   kind: robot
