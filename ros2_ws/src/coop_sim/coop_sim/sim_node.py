@@ -255,7 +255,7 @@ def run(args: argparse.Namespace) -> int:
             stamp_ns = s_to_ns(k * dt)
             episode.record()
             sim.publish_sensors(stamp_ns)
-            if args.realtime:
+            if args.realtime and k > 0:      # the first tick waits for every agent's first command, as in lockstep
                 target = (sim_wall_start or time.monotonic()) + k * dt
                 if sim_wall_start is None:
                     sim_wall_start = time.monotonic()
