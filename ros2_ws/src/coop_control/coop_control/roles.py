@@ -119,6 +119,7 @@ class CarrierRole:
         self._good_since_s = 0.0             # inputs and solvers good since then
         self._weighed: list[np.ndarray] = []  # filtered hand forces while standing (world frame)
         self.measured_load_n: np.ndarray | None = None   # (2,) vertical force per hand used as f_bar once weighed
+        self.measured_hands_local: np.ndarray | None = None   # (2, 3) the hands in F above the ground, last tick
         self._last_frame: SensorData | None = None
 
     def _standing_hands_local(self) -> np.ndarray:
@@ -204,17 +205,16 @@ class CarrierRole:
         if first:
             self.agent.tick(sensors)            # measure the feet once (standing command, discarded)
         frame = self._frame_from_agent(t)
-        if first:
-            # the hands' rest positions r_bar are where they hold the object now (any grasp: side by side on a
-            # table, one above the other on a bar's handle), measured in F like everything the robot knows
-            self.r_ref_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
-                                         for p in self._measured_hands_world])
-            for k, h in enumerate(self.hands):
-                h.set_reference(self.r_ref_local[k])
-                h.reset()
         self.frame = frame
         self.measured_hands_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
                                               for p in self._measured_hands_world])
+        if first:
+            # the hands' rest positions r_bar are where they hold the object now (any grasp: side by side on a
+            # table, one above the other on a bar's handle), measured in F like everything the robot knows
+            self.r_ref_local = self.measured_hands_local.copy()
+            for k, h in enumerate(self.hands):
+                h.set_reference(self.r_ref_local[k])
+                h.reset()
         settle = self.params.settle_s
         if self.params.weigh_object and self.measured_load_n is None and self.params.weigh_from_s <= t < settle:
             self._weighed.append(forces[:, 2].copy())
@@ -288,7 +288,7 @@ class LeaderRole(CarrierRole):
             self.lift_m = float(self.lift(float(sensors.t_s)))
             for k, hand in enumerate(self.hands):
                 hand.set_reference(self.r_ref_local[k] + np.array([0.0, 0.0, self.lift_m]))
-            measured = getattr(self, 'measured_hands_local', None)      # last tick's, in F above the ground
+            measured = self.measured_hands_local        # last tick's, in F above the ground
             if measured is not None:
                 kp, ki, limit = self.lift_gains
                 dt = self.params.control_period_s
@@ -296,7 +296,7 @@ class LeaderRole(CarrierRole):
                     e = float(hand.r[2] - measured[k][2])
                     self._lift_integral[k] = float(np.clip(self._lift_integral[k] + e * dt, -limit / ki, limit / ki))
                     extra = float(np.clip(kp * e + ki * self._lift_integral[k], -limit, limit))
-                    weighed = getattr(self, 'measured_load_n', None)          # the carrier's f_bar once weighed
+                    weighed = self.measured_load_n              # the carrier's f_bar once weighed
                     base = float(weighed[k]) if weighed is not None else self._nominal_hand_force_z
                     self.nominal_hand_force_world[k, 2] = base - extra
         return super().hand_forces_world(sensors)
