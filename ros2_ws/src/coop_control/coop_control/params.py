@@ -27,6 +27,17 @@ class ParameterError(ValueError):
         self.key = key
 
 
+def read_yaml(path: str | pathlib.Path, error: type[ParameterError] = ParameterError) -> Any:
+    """The parsed content of a YAML file; a missing or malformed file raises ``error`` naming the path."""
+    path = pathlib.Path(path)
+    try:
+        return yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise error('', f'{path}: no such file') from None
+    except yaml.YAMLError as exc:
+        raise error('', f'{path}: not valid YAML ({exc})') from None
+
+
 def _coerce(value: Any, annotation: Any, key: str) -> Any:
     """Check ``value`` against a dataclass field annotation; convert lists to tuples and ints to floats."""
     origin = typing.get_origin(annotation)
@@ -109,13 +120,7 @@ class Params:
     @classmethod
     def from_yaml(cls, path: str | pathlib.Path, section: str | None = None) -> Self:
         """Load from a YAML file, optionally from one top-level ``section`` of it."""
-        path = pathlib.Path(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError('', f'{path}: no such file') from None
-        except yaml.YAMLError as exc:
-            raise ParameterError('', f'{path}: not valid YAML ({exc})') from None
+        data = read_yaml(path)
         if section is not None:
             data = (data or {}).get(section, {})
         return cls.from_dict(data, prefix=section or '')

@@ -346,18 +346,9 @@ def load_follower_config(path) -> tuple[AdmittanceParams, FollowerPlannerParams,
     Keys, all optional: ``admittance`` (AdmittanceParams), ``planner`` (FollowerPlannerParams),
     ``obstacles`` (list of ``{x, y, radius_m}`` in the follower's own map).
     """
-    import pathlib
+    from coop_control.params import ParameterError, read_yaml
 
-    import yaml
-
-    from coop_control.params import ParameterError
-
-    data = {}
-    if path is not None:
-        try:
-            data = yaml.safe_load(pathlib.Path(path).read_text()) or {}
-        except FileNotFoundError:
-            raise ParameterError('', f'{path}: no such file') from None
+    data = (read_yaml(path) or {}) if path is not None else {}
     if not isinstance(data, dict):
         raise ParameterError('', f'{path}: expected a mapping at the top level')
     unknown = set(data) - {'admittance', 'planner', 'obstacles'}

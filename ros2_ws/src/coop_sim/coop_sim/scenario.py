@@ -15,9 +15,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-import yaml
 
-from coop_control.params import ParameterError
+from coop_control.params import ParameterError, read_yaml
 
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / 'scenarios'
 
@@ -399,12 +398,7 @@ def scenario_path(name_or_path: str | pathlib.Path) -> pathlib.Path:
 
 def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
     path = scenario_path(name_or_path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError('', f'{path}: no such file') from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError('', f'{path}: not valid YAML ({exc})') from None
+    data = read_yaml(path, ScenarioError)
     try:
         return parse_scenario(data, source=str(path))
     except ScenarioError as exc:
