@@ -77,7 +77,7 @@ class AgentNode(Node):
         from rclpy.duration import Duration
 
         self._last_sensor_stamp_ns: int | None = None
-        self._held: set[int] = set()        # the stamp answered by a held tick (no sensors)
+        self._held_stamp: int | None = None   # the stamp last answered by a held tick (no sensors)
         self.held_ticks = 0
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
@@ -86,7 +86,7 @@ class AgentNode(Node):
     def _on(self, topic: str, msg) -> None:
         stamp = time_to_ns(msg.header.stamp)
         if stamp in self._answered:
-            if stamp in self._held:         # sensors are back: the next /clock must not hold again
+            if stamp == self._held_stamp:   # sensors are back: the next /clock must not hold again
                 self._last_sensor_stamp_ns = stamp
             elif topic == 'joint_states':   # the sim resent this tick's sensors: repeat the answer
                 self.command_pub.publish(self._answered[stamp])
@@ -111,7 +111,7 @@ class AgentNode(Node):
             if out is not None:
                 self.held_ticks += 1
                 self._publish(stamp, out, time.perf_counter())
-                self._held = {stamp}      # answered without sensors (see _on)
+                self._held_stamp = stamp  # answered without sensors (see _on)
 
     def _sensor_data(self, stamp_ns: int, msgs: dict[str, object]) -> SensorData:
         nan3 = np.full(3, np.nan)
@@ -134,7 +134,7 @@ class AgentNode(Node):
     def _tick(self, stamp_ns: int, msgs: dict[str, object]) -> None:
         t0 = time.perf_counter()
         self._last_sensor_stamp_ns = stamp_ns
-        self._held = set()
+        self._held_stamp = None
         out = self.role.tick(self._sensor_data(stamp_ns, msgs))
         if out is None:     # no valid state yet: nothing safe to command
             self.malformed += 1

@@ -164,10 +164,10 @@ class CoopWorld(World):
         Sensor faults (``wrench_nan``, ``sensor_dropout``) and ``leader_crash`` act where sensors are
         published and commands applied (see :meth:`sensor_fault`, ``sim_node``, :mod:`coop_sim.inprocess`).
         """
-        t = self.time_s + 1e-9          # MuJoCo's time is a sum of steps: 3.9999999 means 4.0
+        t = self.time_s
         started = []
         for i, f in enumerate(self.scenario.faults):
-            if i not in self._faults_started and t >= f.t_s:
+            if i not in self._faults_started and f.started(t):
                 self._faults_started.add(i)
                 started.append(f'{f.kind} {f.agent}'.strip())
         d, m = self.data, self.model

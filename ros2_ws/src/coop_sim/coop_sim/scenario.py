@@ -74,12 +74,15 @@ class FaultSpec:
     force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mass_kg: float = 0.0
 
+    def started(self, t_s: float) -> bool:
+        """``t_s`` is at or past the fault's time (summed simulator time: 3.9999999 means 4.0)."""
+        return t_s + 1e-9 >= self.t_s
+
     def active(self, t_s: float) -> bool:
         """Within [t, t + duration) (instantaneous kinds: from t on)."""
-        t_s += 1e-9          # summed simulator time: 3.9999999 means 4.0
         if self.kind in ('leader_crash', 'object_mass'):
-            return t_s >= self.t_s
-        return self.t_s <= t_s < self.t_s + self.duration_s
+            return self.started(t_s)
+        return self.started(t_s) and t_s + 1e-9 < self.t_s + self.duration_s
 
 
 @dataclasses.dataclass(frozen=True)
