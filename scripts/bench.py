@@ -25,7 +25,7 @@ import time
 import numpy as np
 import proxsuite
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, scripted_walk
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
 from coop_control.lip import ExtendedLip, pendulum_frequency
 from coop_control.observer import DisturbanceObserver, ObserverParams
@@ -40,24 +40,6 @@ def stats(values_ms: list[float]) -> dict[str, float]:
 def progress(label: str, k: int, total: int) -> None:
     if total >= 10 and k % max(1, total // 10) == 0:
         print(f'  {label}: {k}/{total}', file=sys.stderr, flush=True)
-
-
-def walking_steps(gait: GaitParams, duration_s: float, speed_mps: float = 0.1, yaw_rate_radps: float = 0.0,
-                  stand_s: float = 1.0) -> list[Footstep]:
-    """Standing support at the feet midpoint for ``stand_s``, then alternating steps forward (and turning)."""
-    steps = [Footstep(0.0, 0.0, 0.0, Foot.RIGHT, 0.0, stand_s)]
-    t, x, y, yaw, foot = stand_s, 0.0, 0.0, 0.0, Foot.LEFT
-    for j in range(int(duration_s / gait.step_duration_s) + gait.planned_steps + 2):
-        c, s = math.cos(yaw), math.sin(yaw)
-        half = foot.lateral_sign * gait.step_width_m / 2
-        steps.append(Footstep(x - s * half, y + c * half, yaw, foot, t, gait.step_duration_s))
-        t += gait.step_duration_s
-        if j >= 1:
-            x += c * speed_mps * gait.step_duration_s
-            y += s * speed_mps * gait.step_duration_s
-            yaw += yaw_rate_radps * gait.step_duration_s
-        foot = foot.other
-    return steps
 
 
 class PlanWindow:
@@ -160,7 +142,7 @@ def bench_mpc(ticks: int, with_baseline: bool, yaw_rate_radps: float, label: str
     gait, params = GaitParams(), MpcParams()
     delta = params.timestep_s
     eta = pendulum_frequency(38.0, 0.75, -49.05)
-    window = PlanWindow(walking_steps(gait, ticks * delta + 1.0, yaw_rate_radps=yaw_rate_radps), gait)
+    window = PlanWindow(scripted_walk(gait, ticks * delta + 1.0, yaw_rate_radps=yaw_rate_radps), gait)
     mpc = IsMpc(params, gait, eta)
     observer = DisturbanceObserver(ObserverParams(), eta, delta)
     baseline = DenseBaseline(params, gait, eta) if with_baseline else None
@@ -212,7 +194,7 @@ def bench_footsteps(ticks: int, obstacles: bool, label: str) -> dict[str, float]
     delta = 0.01
     obs = [Obstacle(0.45, 0.05, 0.08), Obstacle(0.9, -0.15, 0.08), Obstacle(1.4, 0.12, 0.1)] if obstacles else []
     planner = FollowerFootstepPlanner(FollowerPlannerParams(), gait, obs)
-    window = PlanWindow(walking_steps(gait, ticks * delta + 1.0), gait)
+    window = PlanWindow(scripted_walk(gait, ticks * delta + 1.0), gait)
     plan = window.at(0.0)
     ref_l, ref_r = np.array([0.3, 0.15, 0.0]), np.array([0.3, -0.15, 0.0])
     times = []

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, scripted_walk
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
 from coop_control.lip import ExtendedLip, pendulum_frequency
 from coop_control.observer import DisturbanceObserver, ObserverParams
@@ -21,19 +21,8 @@ HALF_BOX = 0.035
 
 def walking_steps(speed_mps: float = 0.1, duration_s: float = 10.0, yaw_rate_radps: float = 0.0,
                   stand_s: float = 1.0) -> tuple[list[Footstep], Footstep]:
-    """A forward walk: a standing support at the feet midpoint for ``stand_s``, then alternating steps."""
-    steps = [Footstep(0.0, 0.0, 0.0, Foot.RIGHT, 0.0, stand_s)]
-    t, x, y, yaw, foot = stand_s, 0.0, 0.0, 0.0, Foot.LEFT
-    for j in range(int(duration_s / GAIT.step_duration_s) + GAIT.planned_steps + 2):
-        c, s = math.cos(yaw), math.sin(yaw)
-        half = foot.lateral_sign * GAIT.step_width_m / 2
-        steps.append(Footstep(x - s * half, y + c * half, yaw, foot, t, GAIT.step_duration_s))
-        t += GAIT.step_duration_s
-        if j >= 1:
-            x += c * speed_mps * GAIT.step_duration_s
-            y += s * speed_mps * GAIT.step_duration_s
-            yaw += yaw_rate_radps * GAIT.step_duration_s
-        foot = foot.other
+    """A forward walk (``scripted_walk``) and the support before its first step."""
+    steps = scripted_walk(GAIT, duration_s, speed_mps, yaw_rate_radps, stand_s)
     return steps, Footstep(0.0, 0.0, 0.0, Foot.LEFT, -GAIT.step_duration_s, GAIT.step_duration_s)
 
 

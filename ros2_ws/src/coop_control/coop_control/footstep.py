@@ -140,3 +140,23 @@ def gait_phase(plan: FootstepPlan, t_s: float, double_support_s: float) -> GaitP
         return GaitPhase(j, True, max(0.0, elapsed / double_support_s))
     ss_len = max(step.duration_s - double_support_s, 1e-9)
     return GaitPhase(j, False, min(1.0, (elapsed - double_support_s) / ss_len))
+
+
+def scripted_walk(gait: GaitParams, duration_s: float, speed_mps: float = 0.1, yaw_rate_radps: float = 0.0,
+                  stand_s: float = 1.0) -> list[Footstep]:
+    """A fixed footstep sequence (benches and tests): a standing support at the feet midpoint for ``stand_s``,
+    then alternating steps at ``speed_mps`` forward, turning at ``yaw_rate_radps``, with ``planned_steps``
+    more than ``duration_s`` needs."""
+    steps = [Footstep(0.0, 0.0, 0.0, Foot.RIGHT, 0.0, stand_s)]
+    t, x, y, yaw, foot = stand_s, 0.0, 0.0, 0.0, Foot.LEFT
+    for j in range(int(duration_s / gait.step_duration_s) + gait.planned_steps + 2):
+        c, s = math.cos(yaw), math.sin(yaw)
+        half = foot.lateral_sign * gait.step_width_m / 2
+        steps.append(Footstep(x - s * half, y + c * half, yaw, foot, t, gait.step_duration_s))
+        t += gait.step_duration_s
+        if j >= 1:
+            x += c * speed_mps * gait.step_duration_s
+            y += s * speed_mps * gait.step_duration_s
+            yaw += yaw_rate_radps * gait.step_duration_s
+        foot = foot.other
+    return steps
