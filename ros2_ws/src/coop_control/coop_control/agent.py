@@ -297,8 +297,7 @@ class Agent:
             # stand centred over the feet where they are, as in the standing posture
             pos, yaw = self._feet_now
             mid = 0.5 * (pos[0, :2] + pos[1, :2])
-            c, s = math.cos(_mean_yaw(float(yaw[0]), float(yaw[1]))), math.sin(_mean_yaw(float(yaw[0]), float(yaw[1])))
-            offset = np.array([[c, -s], [s, c]]) @ self._com_offset0[:2]
+            offset = _rz(_mean_yaw(float(yaw[0]), float(yaw[1])))[:2, :2] @ self._com_offset0[:2]
             self._stand_com = np.array([mid[0] + offset[0], mid[1] + offset[1], self._stand_com[2]])
             self.plan = None
             self._stop_requested = False
