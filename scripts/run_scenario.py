@@ -1,6 +1,6 @@
 """Run a scenario headless: sim, leader and follower as separate processes, then metrics and plots.
 
-Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime]
+Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime | --free-run]
 
 SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
 and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
@@ -33,7 +33,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('scenario', help='bundled scenario name (s1, ...) or YAML path')
     p.add_argument('--out', type=pathlib.Path, required=True, help='output directory')
     p.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
-    p.add_argument('--realtime', action='store_true', help='sim advances on the wall clock')
+    p.add_argument('--realtime', action='store_true',
+                   help='lockstep paced to the wall clock (never faster than real time; slips when the agents lag)')
+    p.add_argument('--free-run', action='store_true',
+                   help='sim advances on the wall clock without waiting for commands (timing stress test)')
     p.add_argument('--no-record', action='store_true', help='do not record run.mcap')
     p.add_argument('--no-snapshots', action='store_true', help='skip snapshots.png (the offscreen render)')
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID (default: from the process id)')
@@ -53,6 +56,9 @@ def main(argv=None) -> int:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
         print(f'run_scenario: {exc}', file=sys.stderr)
+        return 2
+    if args.realtime and args.free_run:
+        print('run_scenario: --realtime and --free-run exclude each other', file=sys.stderr)
         return 2
     if args.duration is not None and not args.duration > 0:
         print('run_scenario: --duration must be positive', file=sys.stderr)
@@ -96,6 +102,8 @@ def main(argv=None) -> int:
         sim_cmd += ['--duration', str(args.duration)]
     if args.realtime:
         sim_cmd.append('--realtime')
+    if args.free_run:
+        sim_cmd.append('--free-run')
     rc = 1
     wall0 = time.monotonic()
     try:

@@ -45,6 +45,7 @@ run=(python "$ROOT/scripts/run_scenario.py" "$scenario" --out "$out" --realtime 
 mkdir -p "$out"
 "${run[@]}" > "$out/run_scenario.log" 2>&1 &
 run_pid=$!
-trap 'kill -INT $run_pid 2>/dev/null; wait $run_pid 2>/dev/null || true' EXIT
+# a background job of a script ignores SIGINT: stop the run with SIGTERM (run_scenario stops every process)
+trap 'kill -TERM $run_pid 2>/dev/null; wait $run_pid 2>/dev/null || true' EXIT
 echo "teleop.sh: $mode run of $scenario in real time (domain $ROS_DOMAIN_ID), files in $out; keys drive $topic" >&2
 "${teleop[@]}"

@@ -1,4 +1,4 @@
-"""scripts/teleop.sh human: a real-time run driven from the keyboard (through a pseudo-terminal)."""
+"""scripts/teleop.sh {human|leader}: a real-time run driven from the keyboard (through a pseudo-terminal)."""
 
 from __future__ import annotations
 
@@ -27,15 +27,13 @@ def _read_available(fd: int, seconds: float) -> bytes:
     return out
 
 
-@pytest.mark.slow     # real time: needs the CPU to itself (a loaded machine skips control ticks)
-@pytest.mark.xfail(strict=False, reason='in real time each command reaches the servos up to a period late; once '
-                                        'the hands move, the follower lurches and falls within about 3 s '
-                                        '(lockstep runs of the same motion complete; see the issue note)')
-def test_keyboard_drives_the_human_hands_and_the_follower_comes_along(tmp_path):
+@pytest.mark.slow     # real time: about 20 s of wall clock each
+@pytest.mark.parametrize('mode', ['human', 'leader'])
+def test_keyboard_drives_the_leader_side_and_the_follower_comes_along(tmp_path, mode):
     out = tmp_path / 'run'
     env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
     primary, secondary = pty.openpty()
-    proc = subprocess.Popen([str(REPO_ROOT / 'scripts' / 'teleop.sh'), 'human', '--out', str(out), '--speed', '0.05',
+    proc = subprocess.Popen([str(REPO_ROOT / 'scripts' / 'teleop.sh'), mode, '--out', str(out), '--speed', '0.05',
                              '--key-timeout', '0.6'], stdin=secondary, stdout=secondary, stderr=secondary, env=env,
                             start_new_session=True)
     os.close(secondary)
@@ -58,10 +56,12 @@ def test_keyboard_drives_the_human_hands_and_the_follower_comes_along(tmp_path):
     while not (out / 'metrics.json').exists() and time.monotonic() < deadline:
         time.sleep(0.2)
     m = json.loads((out / 'metrics.json').read_text())
-    assert m['fallen'] == {'follower': False}, m['end_reason']
+    assert not any(m['fallen'].values()) and m['grasp_kept'], m['end_reason']
     series = np.load(out / 'timeseries.npz')
     moved = series['object'][-1, 0] - series['object'][0, 0]
     assert 0.05 < moved < 0.4, moved                  # about 0.05 m/s for 4 s of keys, nothing before
     assert series['base_follower'][-1, 0] - series['base_follower'][0, 0] > 0.03
     procs = json.loads((out / 'processes.json').read_text())
-    assert '--realtime' in procs['sim'] and set(procs) == {'sim', 'follower', 'record'}
+    leader_side = set() if mode == 'human' else {'leader'}
+    assert '--realtime' in procs['sim'] and set(procs) == {'sim', 'follower', 'record'} | leader_side
+    assert m['realtime_factor'] <= 1.05, m['realtime_factor']     # paced: never ahead of the wall clock

@@ -5,9 +5,12 @@ ground-truth ``/object/pose``; applies each agent's ``joint_command`` as joint s
 step. With a human leader (``leader.kind: human``) the sim moves the human's compliant hands itself,
 from the scenario's profile or from ``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives.
 Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every agent,
-then advances one control period. ``--realtime``: advances on the wall clock, holding the
-last command. Ends at the scenario's duration, on a fall or on a lost grasp, and writes
-``metrics.json`` (and ``timeseries.npz`` for the plots) into ``--out``.
+then advances one control period, as fast as the agents answer. ``--realtime``: the same lockstep, paced
+so that sim time never runs ahead of the wall clock (what a person at the keyboard needs); when the agents
+are slower than real time the sim slips behind instead of stepping on stale commands, and the slip is
+reported. ``--free-run``: advances on the wall clock whatever the agents do, a late command misses its
+period and the servos hold the previous one (a timing stress test). Ends at the scenario's duration, on a
+fall or on a lost grasp, and writes ``metrics.json`` (and ``timeseries.npz`` for the plots) into ``--out``.
 """
 
 from __future__ import annotations
@@ -25,6 +28,32 @@ from coop_sim.episode import Episode
 from coop_sim.scenario import ScenarioError, load_scenario
 
 DROPOUT_GRACE_S = 0.15      # a dropped agent answers on /clock after its 100 ms stale limit; wait for it after this
+SLIP_RESET_S = 0.1          # --realtime: behind the wall clock by more than this, re-anchor instead of catching up
+
+
+class WallPacer:
+    """Paces lockstep ticks to the wall clock: tick k is released no earlier than ``anchor + k * period``.
+
+    A run that falls behind by more than ``slip_reset_s`` moves its anchor (the lost time is counted in
+    ``slip_s``) rather than racing ahead to catch up, so the motion a person sees stays smooth.
+    """
+
+    def __init__(self, period_s: float, slip_reset_s: float = SLIP_RESET_S, clock=time.monotonic):
+        self.period_s, self.slip_reset_s, self.clock = period_s, slip_reset_s, clock
+        self.anchor_s: float | None = None
+        self.slip_s = 0.0
+
+    def release_time(self, k: int) -> float:
+        """Wall time at which tick ``k`` may run; the first call anchors tick ``k`` at now."""
+        now = self.clock()
+        if self.anchor_s is None:
+            self.anchor_s = now - k * self.period_s
+        target = self.anchor_s + k * self.period_s
+        if now - target > self.slip_reset_s:
+            self.slip_s += now - target
+            self.anchor_s += now - target
+            target = now
+        return target
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,7 +64,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--scenario', default='s1', help='bundled scenario name (s1, ...) or a YAML path')
     p.add_argument('--out', type=pathlib.Path, default=None, help='directory for metrics.json and timeseries.npz')
     p.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
-    p.add_argument('--realtime', action='store_true', help='advance on the wall clock, holding the last command')
+    p.add_argument('--realtime', action='store_true',
+                   help='lockstep paced to the wall clock: never ahead of real time, slips behind when the agents '
+                        'are slower (a person at the keyboard drives it)')
+    p.add_argument('--free-run', action='store_true',
+                   help='advance on the wall clock without waiting: a command that misses its period is lost and '
+                        'the servos hold the previous one (timing stress test)')
     p.add_argument('--startup-timeout', type=float, default=120.0,
                    help='wall seconds to wait for the first command of every agent (default 120)')
     p.add_argument('--command-timeout', type=float, default=2.0,
@@ -247,15 +281,20 @@ def run(args: argparse.Namespace) -> int:
     dt = world.control_period_s
     steps = int(round(sim.duration_s / dt))
     next_progress = args.progress
+    pacer = WallPacer(dt) if args.realtime else None
     sim.start_telemetry()
     try:
         if args.wait_for_subscriber:
             sim.wait_for_subscriber(args.wait_for_subscriber, args.startup_timeout)
         for k in range(steps):
+            if pacer is not None and k > 0:   # --realtime: tick k no earlier than its wall time (k = 0 waits below)
+                release = pacer.release_time(k)
+                while (now := time.monotonic()) < release and not stop['now']:
+                    sim.executor.spin_once(timeout_sec=release - now)
             stamp_ns = s_to_ns(k * dt)
             episode.record()
             sim.publish_sensors(stamp_ns)
-            if args.realtime and k > 0:      # the first tick waits for every agent's first command, as in lockstep
+            if args.free_run and k > 0:      # the first tick waits for every agent's first command, as in lockstep
                 target = (sim_wall_start or time.monotonic()) + k * dt
                 if sim_wall_start is None:
                     sim_wall_start = time.monotonic()
@@ -314,8 +353,9 @@ def run(args: argparse.Namespace) -> int:
     finally:
         wall_time = time.monotonic() - (sim_wall_start or wall_start)
         sim.stop_telemetry()
+        extra = {'realtime_slip_s': pacer.slip_s} if pacer is not None else {}
         metrics = episode.metrics(wall_time, unresponsive_agents=sorted(unresponsive),
-                                  rejected_commands=sim.rejected_commands)
+                                  rejected_commands=sim.rejected_commands, **extra)
         if args.out is not None:
             episode.save(args.out, metrics)
         print(f'sim_node: {episode.end_reason}; sim {world.time_s:.2f} s in {wall_time:.1f} s wall '
@@ -332,6 +372,9 @@ def main(argv=None) -> int:
         load_scenario(args.scenario)
     except ScenarioError as exc:
         print(f'sim_node: {exc}', file=sys.stderr)
+        return 2
+    if args.realtime and args.free_run:
+        print('sim_node: --realtime and --free-run exclude each other', file=sys.stderr)
         return 2
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         print('sim_node: --duration must be a positive number of seconds', file=sys.stderr)
