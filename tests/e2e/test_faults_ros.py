@@ -58,9 +58,9 @@ def test_leader_crash_kills_the_leader_process_and_the_run_goes_on(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason='the crashed leader, frozen mid-step, topples within ~1 s and pulls the '
-                                       'follower down through the rigid grasp (see the issue note)')
-def test_after_a_leader_crash_the_follower_stops_within_2_s_and_stays_up(tmp_path):
+def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up(tmp_path):
     m, _ = _run(tmp_path, {'kind': 'leader_crash'}, 'robot', 6.0)
+    assert m['completed'], m['end_reason']
     assert not m['fallen']['follower']
-    assert m['completed']
+    assert T < m['hands_opened_s']['follower'] < T + 2.0     # the follower's own decision, from its wrists
+    assert m['hold_s']['follower'] >= 6.0 - (T + 2.0)        # standing from then on

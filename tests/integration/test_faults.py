@@ -31,7 +31,8 @@ def _run(scenario, configure=None) -> tuple[dict, np.ndarray]:
     def on_tick(world, outputs):
         o = outputs.get('follower')
         rows.append((world.time_s, o is not None, o is not None and o.holding, o is not None and o.stepping,
-                     o.rejected_inputs if o is not None else -1, o.solver_failures if o is not None else -1))
+                     o.rejected_inputs if o is not None else -1, o.solver_failures if o is not None else -1,
+                     o.support_foot if o is not None else -1))
 
     metrics = run_inprocess(scenario, configure=configure, on_tick=on_tick)
     return metrics, np.array(rows, dtype=float)
@@ -98,10 +99,24 @@ def test_a_lateral_push_on_the_follower_torso_is_survived():
     m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'push', 'agent': 'follower', 'force': [0.0, 40.0, 0.0],
                            'duration': 0.2}))
     assert m['completed'], m['end_reason']
+    assert m['hands_opened_s'] == {}         # a push is not the partner going down: the hands hold on
 
 
 def test_a_heavier_object_is_carried_on():
     # +20 %: the follower's share grows by 10 N over the nominal load its controllers assume (14 kg: it falls)
     m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'object_mass', 'mass': 12.0}, duration=5.0))
     assert m['completed'], m['end_reason']
-    assert m['grasp_kept']
+    assert m['grasp_kept'] and m['hands_opened_s'] == {}
+
+
+def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up():
+    # the crashed leader's drives hold its joints mid-step: it topples about 1.3 s later and would drag the
+    # follower down through the grasp; the follower feels the abnormal pull on its hands, lets go and stands
+    m, r = _run(_scenario({'t': FAULT_T, 'kind': 'leader_crash'}, leader='robot', duration=6.0))
+    assert m['completed'], m['end_reason']
+    assert not m['fallen']['follower'] and m['fallen']['leader']
+    opened = m['hands_opened_s']['follower']
+    assert FAULT_T < opened < FAULT_T + 2.0
+    t, holding, support = r[:, 0], r[:, 2] > 0, r[:, 6]
+    assert holding[t > opened + HALF_TICK].all()          # and it stays put: no stepping after letting go
+    assert (support[t > FAULT_T + 2.0] == 2).all()        # both feet down within 2 s of the crash, ever after

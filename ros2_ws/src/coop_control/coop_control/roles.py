@@ -25,6 +25,7 @@ from coop_control.agent import Agent, AgentParams, SensorData, TickOutput
 from coop_control.filters import LowPassFilter
 from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
 from coop_control.footstep import Foot, FootstepPlan, GaitParams
+from coop_control.grasp_guard import GraspGuard, GraspGuardParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams, rigid_point_velocity
 from coop_control.local_frame import LocalFrame, local_frame
 from coop_control.params import Params, require_positive
@@ -74,6 +75,7 @@ class RoleOutput:
     support_foot: int                    # Foot value, or 2 in double support
     solver_failures: int = 0             # MPC or WBC failures so far (each fell back)
     holding: bool = False                # stepping stopped: stale input or repeated solver failures
+    open_hands: bool = False             # the hands let go of the object (an abnormal pull, GraspGuard)
 
 
 def link_mass_kg(robot: RobotModel, link: str) -> float:
@@ -89,11 +91,13 @@ class CarrierRole:
     """Shared machinery: sensor gate, wrist force, filter, admittance in F, agent tick."""
 
     def __init__(self, robot: RobotModel, admittance: AdmittanceParams, params: RoleParams | None = None,
-                 gait: GaitParams | None = None, gate: InputGateParams | None = None):
+                 gait: GaitParams | None = None, gate: InputGateParams | None = None,
+                 grasp_guard: GraspGuardParams | None = None):
         self.robot = robot
         self.params = params or RoleParams()
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
         self.gate = InputGate(gate)
+        self.grasp_guard = GraspGuard(grasp_guard)
         dt = self.params.control_period_s
         f_z = -0.5 * self.params.nominal_object_mass_kg * GRAVITY_MPS2          # on both hands of this robot (eta)
         self.agent = Agent(robot, self.gait, planner=None,
@@ -163,6 +167,13 @@ class CarrierRole:
             h.f_ref_world3 = self.nominal_hand_force_world[k].copy()
         self.agent.set_vertical_hand_force(float(fz.sum()))
 
+    def _let_go(self) -> None:
+        """The hands open: nothing is carried any more (the hold that follows stops stepping at the next
+        double support, for good: the robot stands where it is)."""
+        self.nominal_hand_force_world = np.zeros((2, 3))
+        for h in self.hands:
+            h.f_ref_world3 = np.zeros(3)
+
     def _frame_from_agent(self, t_s: float) -> LocalFrame:
         left, right = self.agent.footsteps_now(t_s)
         plan = self.agent.plan
@@ -194,7 +205,15 @@ class CarrierRole:
         t = float(sensors.t_s)
         forces = self.force_filter.update(self.hand_forces_world(sensors))
         stale = self.gate.stale(t)
-        hold = stale or self.consecutive_failures >= self.params.max_consecutive_failures
+        # the guard judges trusted, continuous force readings only: not on held values, nor while the force filter
+        # settles after a gap (a returning stream shows the force that built up meanwhile, for about 0.1 s)
+        trusted = not stale and t - self._good_since_s >= self.params.resume_after_s
+        was_released = self.grasp_guard.released
+        if t >= self.params.settle_s and trusted and self.grasp_guard.update(t, forces, self.nominal_hand_force_world):
+            if not was_released:
+                self._let_go()
+        released = self.grasp_guard.released
+        hold = stale or released or self.consecutive_failures >= self.params.max_consecutive_failures
         if hold:
             self._good_since_s = t
             if self._walking:                   # the step in the air lands, then the robot stands
@@ -254,7 +273,7 @@ class CarrierRole:
         elif out.contact == (False, True):
             support = int(Foot.RIGHT)
         return RoleOutput(out, delta_p, delta_theta, err, forces, hand_pos, footstep_ms, self.gate.rejected,
-                          self._walking and not hold, support, self.solver_failures, hold)
+                          self._walking and not hold, support, self.solver_failures, hold, released)
 
 
 class LeaderRole(CarrierRole):
@@ -340,26 +359,42 @@ class FollowerRole(CarrierRole):
         return p.delta_p.copy(), float(p.delta_theta), p.hand_error.copy()
 
 
-def load_follower_config(path) -> tuple[AdmittanceParams, FollowerPlannerParams, list[Obstacle]]:
-    """(admittance, planner, obstacles) from the follower's own YAML file (None: the paper's defaults).
+@dataclasses.dataclass(frozen=True)
+class FollowerConfig:
+    """Everything the follower is told, from its own YAML file: no task, no partner, no object pose."""
+
+    admittance: AdmittanceParams = FOLLOWER_ADMITTANCE
+    planner: FollowerPlannerParams = dataclasses.field(default_factory=FollowerPlannerParams)
+    obstacles: tuple[Obstacle, ...] = ()
+    grasp_guard: GraspGuardParams = dataclasses.field(default_factory=GraspGuardParams)
+
+    def role(self, robot: RobotModel) -> FollowerRole:
+        return FollowerRole(robot, admittance=self.admittance, planner=self.planner, obstacles=self.obstacles,
+                            grasp_guard=self.grasp_guard)
+
+
+def load_follower_config(path) -> FollowerConfig:
+    """The follower's own YAML file (None: the paper's defaults).
 
     Keys, all optional: ``admittance`` (AdmittanceParams), ``planner`` (FollowerPlannerParams),
-    ``obstacles`` (list of ``{x, y, radius_m}`` in the follower's own map).
+    ``grasp_guard`` (GraspGuardParams), ``obstacles`` (list of ``{x, y, radius_m}`` in the follower's own map).
     """
     from coop_control.params import ParameterError, read_yaml
 
     data = (read_yaml(path) or {}) if path is not None else {}
     if not isinstance(data, dict):
         raise ParameterError('', f'{path}: expected a mapping at the top level')
-    unknown = set(data) - {'admittance', 'planner', 'obstacles'}
+    known = ('admittance', 'planner', 'grasp_guard', 'obstacles')
+    unknown = set(data) - set(known)
     if unknown:
-        raise ParameterError(sorted(unknown)[0], 'unknown key (known keys: admittance, planner, obstacles)')
+        raise ParameterError(sorted(unknown)[0], f'unknown key (known keys: {", ".join(known)})')
     admittance = AdmittanceParams.from_dict(data.get('admittance'), prefix='admittance')
     planner = FollowerPlannerParams.from_dict(data.get('planner'), prefix='planner')
+    guard = GraspGuardParams.from_dict(data.get('grasp_guard'), prefix='grasp_guard')
     obstacles = []
     for i, o in enumerate(data.get('obstacles') or []):
         try:
             obstacles.append(Obstacle(float(o['x']), float(o['y']), float(o['radius_m'])))
         except (KeyError, TypeError, ValueError) as exc:
             raise ParameterError(f'obstacles[{i}]', f'expected {{x, y, radius_m}}, got {o!r} ({exc})') from None
-    return admittance, planner, obstacles
+    return FollowerConfig(admittance, planner, tuple(obstacles), guard)

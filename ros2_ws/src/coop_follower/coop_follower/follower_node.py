@@ -35,21 +35,20 @@ def main(argv=None) -> int:
     from coop_control.roles import load_follower_config
 
     try:
-        admittance, planner, obstacles = load_follower_config(args.params)
+        config = load_follower_config(args.params)
     except ParameterError as exc:
         print(f'follower_node: {exc}', file=sys.stderr)
         return 2
     import rclpy
 
     from coop_control.robot_model import load_robot
-    from coop_control.roles import FollowerRole
     from coop_ros.agent_node import AgentNode, spin_agent
 
     rclpy.init()
     robot = load_robot(args.robot)
-    role = FollowerRole(robot, admittance=admittance, planner=planner, obstacles=obstacles)
+    role = config.role(robot)
     node = AgentNode('follower', args.namespace, role, robot.joint_names)
-    node.get_logger().info(f'follower ready ({robot.name}, {len(obstacles)} obstacles in its own map)')
+    node.get_logger().info(f'follower ready ({robot.name}, {len(config.obstacles)} obstacles in its own map)')
     return spin_agent(node)
 
 

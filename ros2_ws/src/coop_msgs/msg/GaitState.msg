@@ -7,6 +7,7 @@ uint8 SUPPORT_DOUBLE=2
 uint8 STATUS_OK=0          # every solver succeeded
 uint8 STATUS_FALLBACK=1    # a solver failed; the shifted previous solution was used
 uint8 STATUS_HOLD=2        # stepping stopped (stale input or repeated failures); balancing in place
+uint8 STATUS_LET_GO=3      # the hands let go of the object after an abnormal pull; standing in place
 
 std_msgs/Header header
 geometry_msgs/Point com                    # m

@@ -8,3 +8,4 @@ float64[] velocity   # rad/s, reference joint velocity qd*
 float64[] effort     # N m, feed-forward torque
 float64[] kp         # N m / rad, position gain
 float64[] kd         # N m s / rad, velocity gain
+bool open_hands     # the hands let go of the object (an abnormal pull on them); stays set once sent

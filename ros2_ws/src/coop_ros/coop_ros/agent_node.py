@@ -143,7 +143,7 @@ class AgentNode(Node):
 
     def _publish(self, stamp_ns: int, out: RoleOutput, t0: float) -> None:
         c = out.tick.command
-        cmd = joint_command_msg(stamp_ns, c.names, c.position, c.velocity, c.effort, c.kp, c.kd)
+        cmd = joint_command_msg(stamp_ns, c.names, c.position, c.velocity, c.effort, c.kp, c.kd, out.open_hands)
         self.command_pub.publish(cmd)
         self._answered = {stamp_ns: cmd}
         self.ticks += 1
@@ -172,6 +172,8 @@ class AgentNode(Node):
         g.status = GaitState.STATUS_OK if t.mpc_ok else GaitState.STATUS_FALLBACK
         if out.holding:
             g.status = GaitState.STATUS_HOLD
+        if out.open_hands:
+            g.status = GaitState.STATUS_LET_GO
         g.mpc_solve_ms = float(t.mpc_ms)
         g.footstep_solve_ms = float(out.footstep_ms)
         g.wbc_solve_ms = float(t.wbc_ms)

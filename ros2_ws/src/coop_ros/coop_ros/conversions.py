@@ -89,8 +89,9 @@ class JointOrder:
 
 
 def joint_command_msg(stamp_ns: int, names: Sequence[str], position: np.ndarray, velocity: np.ndarray,
-                      effort: np.ndarray, kp: np.ndarray, kd: np.ndarray) -> JointCommandMsg:
+                      effort: np.ndarray, kp: np.ndarray, kd: np.ndarray, open_hands: bool = False) -> JointCommandMsg:
     msg = JointCommandMsg()
+    msg.open_hands = bool(open_hands)
     msg.header.stamp = ns_to_time(stamp_ns)
     msg.name = list(names)
     msg.position = np.asarray(position, dtype=float).tolist()

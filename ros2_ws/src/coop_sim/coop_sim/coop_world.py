@@ -132,7 +132,7 @@ class CoopWorld(World):
         if not hasattr(self, '_welds'):
             return
         self._faults_started: set[int] = set()
-        self._released: set[str] = set()
+        self.hands_opened_s: dict[str, float] = {}   # agent -> sim time its hands let go of the object
         self.data.eq_active[:] = 1
         if hasattr(self, '_nominal_object_mass'):        # undo an object_mass fault
             self.model.body_mass[self.object_body] = self._nominal_object_mass[0]
@@ -202,11 +202,13 @@ class CoopWorld(World):
         return bool(self.scenario.active_faults(self.time_s, 'leader_crash'))
 
     def release_grasp(self, agent: str) -> None:
-        """``agent``'s hands let go of the object (its welds are deactivated)."""
+        """``agent``'s hands let go of the object (its welds are deactivated); a second call changes nothing."""
+        if agent in self.hands_opened_s:
+            return
         for a, _, eq, _ in self._welds:
             if a == agent:
                 self.data.eq_active[eq] = 0
-        self._released.add(agent)
+        self.hands_opened_s[agent] = float(self.time_s)
 
     def hold_servos(self, name: str, kp_nm_per_rad: float = 300.0, kd_nms_per_rad: float = 10.0) -> None:
         """What a servo drive does when its command stream dies (``leader_crash``): hold the present joint
@@ -249,7 +251,7 @@ class CoopWorld(World):
         obj_rot = d.xmat[self.object_body].reshape(3, 3)
         worst = 0.0
         for a, _, eq, hand in self._welds:
-            if a in self._released:
+            if a in self.hands_opened_s:
                 continue
             target = obj_pos + obj_rot @ m.eq_data[eq, 3:6]
             worst = max(worst, float(np.linalg.norm(d.xpos[hand] - target)))

@@ -184,9 +184,11 @@ class Episode:
                 timing[a] = {name: {k: v for k, v in percentiles_ms(arr[:, i]).items() if k in ('p50', 'p99')}
                              for i, name in enumerate(TIMING_NAMES)}
         m['timing_ms'] = timing
-        # what the agents reported of themselves: time spent holding (GaitState.STATUS_HOLD = 2), bad inputs
-        m['hold_s'] = {a: float(sum(1 for r in rows if r[1] == 2) * world.control_period_s)
+        # what the agents reported of themselves: time spent holding (GaitState.STATUS_HOLD = 2, or standing after
+        # letting go, STATUS_LET_GO = 3), bad inputs, solver failures; and when a robot's hands let go
+        m['hold_s'] = {a: float(sum(1 for r in rows if r[1] in (2, 3)) * world.control_period_s)
                        for a, rows in self.status.items() if rows}
+        m['hands_opened_s'] = dict(world.hands_opened_s)
         m['rejected_inputs'] = {a: rows[-1][2] for a, rows in self.status.items() if rows}
         m['solver_failures'] = {a: rows[-1][3] for a, rows in self.status.items() if rows}
         m['landed_footsteps'] = {a: len(v) for a, v in self.landed.items()}

@@ -18,7 +18,7 @@ import numpy as np
 
 from coop_control.agent import SensorData
 from coop_control.robot_model import RobotModel
-from coop_control.roles import CarrierRole, FollowerRole, LeaderRole, load_follower_config
+from coop_control.roles import CarrierRole, LeaderRole, load_follower_config
 from coop_sim.coop_world import CoopWorld, stance_distance_m
 from coop_sim.episode import Episode
 from coop_sim.scenario import Scenario
@@ -31,8 +31,7 @@ def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -
     if 'leader' in world.agents:
         roles['leader'] = LeaderRole(robot, world.scenario.velocity_at, np.array([stance_distance_m(robot), 0.0]),
                                      lift=world.scenario.lift_at if world.scenario.leader.lift_profile else None)
-    admittance, planner, obstacles = load_follower_config(follower_params)
-    roles['follower'] = FollowerRole(robot, admittance=admittance, planner=planner, obstacles=obstacles)
+    roles['follower'] = load_follower_config(follower_params).role(robot)
     return roles
 
 
@@ -86,8 +85,10 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
                 continue
             c = out_k.tick.command
             world.apply_command(agent, c)
+            if out_k.open_hands:
+                world.release_grasp(agent)
             t = out_k.tick
-            status = 2 if out_k.holding else (0 if t.mpc_ok else 1)          # GaitState.STATUS_*
+            status = 3 if out_k.open_hands else 2 if out_k.holding else (0 if t.mpc_ok else 1)   # GaitState.STATUS_*
             episode.report(agent, world.time_s, (t.mpc_ms, out_k.footstep_ms, t.wbc_ms,
                                                  (time.perf_counter() - t0) * 1e3), out_k.delta_p_xy,
                            status, out_k.rejected_inputs, out_k.solver_failures)

@@ -124,6 +124,7 @@ class SimNode:
         self._wrenches: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.order = JointOrder(self.world.robot_model.joint_names)
         self.rejected_commands = 0
+        self.open_hands: set[str] = set()       # agents whose commands asked their hands to let go
         for agent in self.world.agents:
             self.pubs[agent] = {
                 'joint_states': n.create_publisher(JointState, f'/{agent}/joint_states', CONTROL_QOS),
@@ -177,6 +178,8 @@ class SimNode:
                                         throttle_duration_sec=1.0)
             return
         self.commands[agent] = (time_to_ns(msg.header.stamp), arrays)
+        if msg.open_hands:
+            self.open_hands.add(agent)          # let go when this command is applied
 
     def _on_gait(self, agent: str, msg) -> None:
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -256,6 +259,8 @@ class SimNode:
                 continue                       # its servos hold the last command it sent
             self.world.apply_command(agent, ServoCommand(names, c['position'], c['velocity'], c['effort'],
                                                          c['kp'], c['kd']))
+            if agent in self.open_hands:
+                self.world.release_grasp(agent)
 
 
 def _quat_matrix_wxyz(w: float, x: float, y: float, z: float) -> np.ndarray:

@@ -1,0 +1,55 @@
+"""Letting go of the object when it pulls harder than carrying it ever should.
+
+A carrier feels the object only through its wrists. While the partner carries its share, the force on
+each hand stays near its rest force f_bar (the weighed share of the weight, Sect. III) plus what the
+admittance exchanges to coordinate, a few tens of newtons. When the partner goes down (a crashed or
+fallen robot, a human who drops the object) the force on the hands departs from f_bar by far more than
+that, and holding on would pull this robot down too. :class:`GraspGuard` watches that deviation and
+latches a release once it has lasted ``release_after_s``; the role then opens its hands and stands.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from coop_control.params import Params, require_positive
+
+
+@dataclasses.dataclass(frozen=True)
+class GraspGuardParams(Params):
+    """When a hand force counts as an abnormal pull."""
+
+    enabled: bool = True
+    release_force_n: float = 20.0      # |f_i - f_bar_i| on either hand (filtered, world frame) beyond this ...
+    release_after_s: float = 0.05      # ... for this long: let go
+
+    def validate(self) -> None:
+        require_positive(self, 'release_force_n', 'release_after_s')
+
+
+class GraspGuard:
+    """Latches ``released`` once a hand force has deviated from its rest force for long enough."""
+
+    def __init__(self, params: GraspGuardParams | None = None):
+        self.params = params or GraspGuardParams()
+        self.released = False
+        self.released_at_s: float | None = None
+        self.max_deviation_n = 0.0            # the largest deviation seen so far (a margin to report)
+        self._over_since_s: float | None = None
+
+    def update(self, t_s: float, hand_forces_world: np.ndarray, rest_forces_world: np.ndarray) -> bool:
+        """One tick; True from the tick the release is decided on (and ever after)."""
+        if self.released:
+            return True
+        deviation = float(np.max(np.linalg.norm(np.asarray(hand_forces_world) - rest_forces_world, axis=1)))
+        self.max_deviation_n = max(self.max_deviation_n, deviation)
+        if not self.params.enabled or deviation <= self.params.release_force_n:
+            self._over_since_s = None
+            return False
+        if self._over_since_s is None:
+            self._over_since_s = t_s
+        if t_s - self._over_since_s + 1e-9 >= self.params.release_after_s:
+            self.released, self.released_at_s = True, t_s
+        return self.released

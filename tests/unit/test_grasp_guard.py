@@ -1,0 +1,50 @@
+"""GraspGuard: a carrier lets go when the object pulls far from its rest force for long enough."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coop_control.grasp_guard import GraspGuard, GraspGuardParams
+from coop_control.params import ParameterError
+
+REST = np.array([[0.0, 0.0, -24.5], [0.0, 0.0, -24.5]])     # a quarter of a 10 kg object's weight per hand
+
+
+def _feed(guard: GraspGuard, forces: np.ndarray, ticks: int, t0_s: float = 0.0, dt_s: float = 0.01) -> list[bool]:
+    return [guard.update(t0_s + k * dt_s, forces, REST) for k in range(ticks)]
+
+
+def test_carrying_forces_never_release():
+    guard = GraspGuard()
+    rng = np.random.default_rng(0)
+    for k in range(1000):                     # +-12 N of coordination force, what s1-s4 measure at most
+        assert not guard.update(0.01 * k, REST + rng.uniform(-7.0, 7.0, (2, 3)), REST)
+    assert 0.0 < guard.max_deviation_n < GraspGuardParams().release_force_n
+
+
+def test_a_sustained_pull_releases_after_release_after_s_and_stays_released():
+    guard = GraspGuard(GraspGuardParams(release_force_n=20.0, release_after_s=0.05))
+    pulled = REST + np.array([[0.0, 0.0, 0.0], [-25.0, 0.0, -10.0]])     # one hand dragged down and back
+    flags = _feed(guard, pulled, 10)
+    assert flags == [False] * 5 + [True] * 5              # released on the 6th tick, 50 ms after the first
+    assert guard.released_at_s == pytest.approx(0.05)
+    assert guard.update(1.0, REST, REST)                  # latched: normal forces afterwards change nothing
+
+
+def test_a_short_jolt_does_not_release():
+    guard = GraspGuard()
+    jolt = REST + np.array([[0.0, 40.0, 0.0], [0.0, 40.0, 0.0]])
+    assert not any(_feed(guard, jolt, 3) + _feed(guard, REST, 3, 0.03) + _feed(guard, jolt, 3, 0.06))
+
+
+def test_partner_dropping_its_share_doubles_the_load_and_releases():
+    guard = GraspGuard()
+    assert _feed(guard, 2.0 * REST, 10)[-1]               # the whole weight on this robot's hands
+
+
+def test_disabled_guard_never_releases_and_bad_params_name_the_key():
+    guard = GraspGuard(GraspGuardParams(enabled=False))
+    assert not any(_feed(guard, 3.0 * REST, 50))
+    with pytest.raises(ParameterError, match='release_force_n'):
+        GraspGuardParams.from_dict({'release_force_n': 0.0})
