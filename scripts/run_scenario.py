@@ -176,7 +176,7 @@ def write_follower_params(scenario, path: pathlib.Path) -> None:
     if scenario.follower_admittance:
         data['admittance'] = {k: list(v) if isinstance(v, list | tuple) else v
                               for k, v in scenario.follower_admittance.items()}
-    obstacles = [{'x': o.x, 'y': o.y, 'radius_m': o.footprint_radius_m} for o in scenario.obstacles_for('follower')]
+    obstacles = scenario.planner_map('follower')
     if obstacles:
         data['obstacles'] = obstacles
     path.write_text(yaml.safe_dump(data))

@@ -116,3 +116,21 @@ def test_params():
         LeaderPlannerParams.from_dict({'freeze_swing_fraction': 1.5})
     with pytest.raises(ParameterError, match='^step_region_m'):
         LeaderPlannerParams.from_dict({'step_region_m': [0.4, -0.1]})
+
+
+def test_steps_are_pushed_out_of_the_obstacles_of_its_own_map():
+    from coop_control.follower_planner import Obstacle
+
+    params = LeaderPlannerParams()
+    obstacle = Obstacle(0.8, 0.22, 0.05)          # beside the path, over the left foot's line
+    keep_out = obstacle.radius_m + params.obstacle_margin_m
+
+    def inside(steps):
+        return [s for s in steps if math.hypot(s.x - obstacle.x, s.y - obstacle.y) < keep_out - 1e-9]
+
+    blind = _executed_supports(LeaderFootstepPlanner(params, GAIT), (0.1, 0.0, 0.0), 15.0)
+    assert inside(blind)                          # without the map its left foot lands on the obstacle
+    mapped = _executed_supports(LeaderFootstepPlanner(params, GAIT, [obstacle]), (0.1, 0.0, 0.0), 15.0)
+    assert not inside(mapped)
+    _check_limits(mapped, params)
+    assert mapped[-1].x == pytest.approx(blind[-1].x, abs=0.05)      # and it still goes where it was told

@@ -5,6 +5,9 @@ sits at ``c_j + R(theta_j) (0, +-ell/2)``, with ``c_j = c_{j-1} + R(omega tau_j)
 ``theta_j = theta_{j-1} + omega T_step`` (the world velocity is taken to rotate with the yaw rate over
 the horizon: a constant twist in the body frame). Each step is then clipped to the kinematic region
 ``R(theta_{j-1})^T (p_j - p_{j-1}) in (0, +-ell) +- d_a / 2`` and ``|theta_j - theta_{j-1}| <= max``.
+Obstacles of the leader's own map (circles ``||p_j - p_o|| >= rho + margin``, the follower planner's
+constraint) push a step that lands inside one radially out to its boundary, within the kinematic region;
+the task itself is laid out around them, so this only guards the feet near an obstacle.
 
 Timeline (see ``footstep``): ``steps[0]`` is the current support; when ``t`` passes
 ``steps[1].t_start_s`` the plan is shifted (``previous = old steps[0]``). ``steps[1]`` stays fixed once
@@ -32,9 +35,12 @@ class LeaderPlannerParams(Params):
     step_region_m: tuple[float, float] = (0.4, 0.1)      # d_a: admissible rectangle around (0, +-ell)
     max_step_rotation_rad: float = 0.3                   # |theta_j - theta_{j-1}|
     freeze_swing_fraction: float = 0.3                   # steps[1] fixed once its swing is this far
+    obstacle_margin_m: float = 0.12                      # added to every obstacle radius (the follower's margin)
 
     def validate(self) -> None:
         require_positive(self, 'step_region_m', 'max_step_rotation_rad')
+        if self.obstacle_margin_m < 0:
+            raise ParameterError('obstacle_margin_m', f'must not be negative, got {self.obstacle_margin_m!r}')
         if not 0.0 <= self.freeze_swing_fraction <= 1.0:
             raise ParameterError('freeze_swing_fraction', f'must be in [0, 1], got {self.freeze_swing_fraction!r}')
 
@@ -111,14 +117,37 @@ def clip_step(prev: Footstep, target_xy: np.ndarray, foot: Foot, step_width_m: f
     return prev.position + rot @ local
 
 
+def push_out_of_circles(prev: Footstep, target_xy: np.ndarray, foot: Foot, step_width_m: float,
+                        step_region_m: tuple[float, float], circles: np.ndarray, iterations: int = 3) -> np.ndarray:
+    """``target_xy`` moved radially out of every circle ``(x, y, R)`` it lies in, then clipped into the
+    kinematic region (repeated: a clip can move it back in; what remains inside after that is the closest
+    admissible step, the caller's plan then walks around on the next steps)."""
+    pos = clip_step(prev, target_xy, foot, step_width_m, step_region_m)
+    for _ in range(iterations):
+        moved = False
+        for cx, cy, radius in circles:
+            d = pos - (cx, cy)
+            dist = float(np.hypot(*d))
+            if dist < radius:
+                direction = d / dist if dist > 1e-9 else rotation_2d(prev.theta) @ (0.0, foot.lateral_sign)
+                pos = np.array([cx, cy]) + radius * direction
+                moved = True
+        if not moved:
+            break
+        pos = clip_step(prev, pos, foot, step_width_m, step_region_m)
+    return pos
+
+
 class LeaderFootstepPlanner:
     """Velocity-driven footstep planner for the leader (module doc). Stateless between calls."""
 
-    def __init__(self, params: LeaderPlannerParams, gait: GaitParams):
+    def __init__(self, params: LeaderPlannerParams, gait: GaitParams, obstacles=()):
         params.validate()
         gait.validate()
         self.params = params
         self.gait = gait
+        self.obstacles = tuple(obstacles)     # follower_planner.Obstacle: the leader's own map
+        self._circles = np.array([[o.x, o.y, o.radius_m + params.obstacle_margin_m] for o in self.obstacles])
 
     def plan(self, t_s: float, current: FootstepPlan, velocity_xy_yaw_world: np.ndarray) -> FootstepPlan:
         """Replan the future steps for the commanded stance-centre velocity ``(vx, vy, yaw_rate)`` (world)."""
@@ -138,7 +167,10 @@ class LeaderFootstepPlanner:
             centre = centre + rotation_2d(horizon_yaw + 0.5 * vel[2] * t_step) @ vel[:2] * t_step
             horizon_yaw += vel[2] * t_step
             target = centre + rotation_2d(theta) @ np.array([0.0, foot.lateral_sign * 0.5 * gait.step_width_m])
-            pos = clip_step(last, target, foot, gait.step_width_m, prm.step_region_m)
+            if len(self._circles):
+                pos = push_out_of_circles(last, target, foot, gait.step_width_m, prm.step_region_m, self._circles)
+            else:
+                pos = clip_step(last, target, foot, gait.step_width_m, prm.step_region_m)
             step = Footstep(float(pos[0]), float(pos[1]), theta, foot, last.t_end_s, t_step)
             centre = stance_centre(step, gait.step_width_m)     # clipped steps do not accumulate a lead
             steps.append(step)

@@ -284,7 +284,7 @@ class LeaderRole(CarrierRole):
     def __init__(self, robot: RobotModel, task: Callable[[float], Sequence[float]],
                  stance_in_object_xy: np.ndarray, admittance: AdmittanceParams = LEADER_ADMITTANCE,
                  planner: LeaderPlannerParams | None = None, lift: Callable[[float], float] | None = None,
-                 **kwargs):
+                 obstacles: Sequence[Obstacle] = (), **kwargs):
         super().__init__(robot, admittance, **kwargs)
         self.task = task
         self.lift = lift
@@ -295,7 +295,7 @@ class LeaderRole(CarrierRole):
         self.lift_gains = (150.0, 150.0, 20.0)          # kp N/m, ki N/(m s), |extra force| <= N, per hand
         self._lift_integral = np.zeros(2)
         self._nominal_hand_force_z = float(self.nominal_hand_force_world[0, 2])
-        self.planner = LeaderFootstepPlanner(planner or LeaderPlannerParams(), self.gait)
+        self.planner = LeaderFootstepPlanner(planner or LeaderPlannerParams(), self.gait, obstacles)
         self.stance_in_object_xy = np.asarray(stance_in_object_xy, dtype=float)
         self._object_pose = np.zeros(3)       # integrated from the task: the leader's own belief
         self._last_t: float | None = None

@@ -35,6 +35,7 @@ def main(argv=None) -> int:
     import rclpy
     from geometry_msgs.msg import Twist
 
+    from coop_control.follower_planner import Obstacle
     from coop_control.robot_model import load_robot
     from coop_control.roles import LeaderRole
     from coop_ros.agent_node import AgentNode, spin_agent
@@ -46,7 +47,8 @@ def main(argv=None) -> int:
     latest = {'twist': (0.0, 0.0, 0.0)}
     task = (lambda t: latest['twist']) if args.task_topic else scenario.velocity_at
     lift = scenario.lift_at if scenario.leader.lift_profile and not args.task_topic else None
-    role = LeaderRole(robot, task, np.array([stance_distance_m(robot), 0.0]), lift=lift)
+    obstacles = [Obstacle(**o) for o in scenario.planner_map('leader')]      # the leader's own map
+    role = LeaderRole(robot, task, np.array([stance_distance_m(robot), 0.0]), lift=lift, obstacles=obstacles)
     node = AgentNode('leader', 'leader', role, robot.joint_names)
     if args.task_topic:
         def on_twist(msg: Twist) -> None:

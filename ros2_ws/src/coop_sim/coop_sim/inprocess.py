@@ -17,6 +17,7 @@ from collections.abc import Callable
 import numpy as np
 
 from coop_control.agent import SensorData
+from coop_control.follower_planner import Obstacle
 from coop_control.robot_model import RobotModel
 from coop_control.roles import CarrierRole, LeaderRole, load_follower_config
 from coop_sim.coop_world import CoopWorld, stance_distance_m
@@ -30,7 +31,8 @@ def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -
     roles: dict[str, CarrierRole] = {}
     if 'leader' in world.agents:
         roles['leader'] = LeaderRole(robot, world.scenario.velocity_at, np.array([stance_distance_m(robot), 0.0]),
-                                     lift=world.scenario.lift_at if world.scenario.leader.lift_profile else None)
+                                     lift=world.scenario.lift_at if world.scenario.leader.lift_profile else None,
+                                     obstacles=[Obstacle(**o) for o in world.scenario.planner_map('leader')])
     roles['follower'] = load_follower_config(follower_params).role(robot)
     return roles
 

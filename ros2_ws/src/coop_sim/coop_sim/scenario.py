@@ -148,6 +148,11 @@ class Scenario:
         """The obstacles in ``agent``'s own map (its footstep planner's parameter)."""
         return tuple(o for o in self.obstacles if agent in o.known_to)
 
+    def planner_map(self, agent: str) -> list[dict[str, float]]:
+        """``agent``'s own map as its footstep planner takes it: ``{x, y, radius_m}`` circles around each
+        footprint (the follower's parameter file holds exactly this list)."""
+        return [{'x': o.x, 'y': o.y, 'radius_m': o.footprint_radius_m} for o in self.obstacles_for(agent)]
+
 
 def velocity_at(profile: Sequence[Sequence[float]], t_s: float) -> tuple[float, float, float]:
     current = (0.0, 0.0, 0.0)
