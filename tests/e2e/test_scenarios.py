@@ -52,13 +52,7 @@ def test_paper_scenario_completes(name, runs):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('name', [
-    's2',
-    pytest.param('s3', marks=pytest.mark.xfail(strict=True, reason=(
-        'both hands on one handle (the degenerate axis): the follower heading zigzags by the step-rotation '
-        'limit and the object cuts inside the curve, path RMSE about 0.20 m (see the issue note)'))),
-    's4',
-])
+@pytest.mark.parametrize('name', ['s2', 's3', 's4'])
 def test_paper_scenario_object_path_within_15_cm(name, runs):
     m, _ = runs(name)
     assert m['object_path_rmse_m'] <= 0.15, m['object_path_rmse_m']

@@ -36,3 +36,22 @@ def test_the_follower_measures_its_grasp_and_uses_the_degenerate_axis():
     assert np.linalg.norm(r_ref[0, :2] - r_ref[1, :2]) < FollowerPlannerParams().degenerate_epsilon_m
     assert r_ref[0, 0] == pytest.approx(0.22, abs=0.01) and abs(r_ref[0, 1]) < 0.01
     assert m['follower_base_displacement_m'][0] > 0.05
+
+
+def test_the_follower_turns_smoothly_into_the_curve():
+    """5 s straight and 7 s of the 0.06 rad/s curve: the step rotation stays well inside its limit (the
+    two admittances on one handle drift apart, which must not switch the axis to the regular case) and
+    the follower turns left with the leader."""
+    limit = FollowerPlannerParams().max_step_rotation_rad
+    rotations = []
+
+    def on_tick(world, outputs):
+        if 'follower' in outputs and outputs['follower'].stepping:
+            rotations.append(outputs['follower'].delta_theta)
+
+    m = run_inprocess(load_scenario('s3'), 12.0, on_tick=on_tick)
+    assert m['completed'], m['end_reason']
+    rotations = np.array(rotations)
+    assert len(rotations) > 500
+    assert np.max(np.abs(rotations)) < 0.5 * limit, np.max(np.abs(rotations))
+    assert np.mean(rotations[-300:]) > 0.01          # the last 3 s: turning left, a few centiradians a step

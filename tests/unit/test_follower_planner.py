@@ -10,6 +10,7 @@ from coop_control.follower_planner import (
     FollowerPlannerParams,
     HandErrorPid,
     Obstacle,
+    pivot_shift,
     transportation_angle,
 )
 from coop_control.footstep import Foot, Footstep, GaitParams, rotation_2d
@@ -63,6 +64,69 @@ def test_transportation_angle_degenerate_case():
     p = np.array([0.3, 0.1])
     assert transportation_angle(p, p + 1e-3) == pytest.approx(math.atan2(0.1 + 5e-4, 0.3 + 5e-4))
     assert transportation_angle(np.array([0.4, -0.2]), np.array([0.4, -0.2])) == pytest.approx(math.atan2(-0.2, 0.4))
+
+
+def test_transportation_angle_case_can_be_forced():
+    left, right = np.array([0.25, 0.03]), np.array([0.2, -0.03])          # 7.8 cm apart: regular by distance
+    assert transportation_angle(left, right) == pytest.approx(math.atan2(-0.05, 0.06))
+    assert transportation_angle(left, right, degenerate=True) == pytest.approx(math.atan2(0.0, 0.225))
+    assert transportation_angle(left, left + 1e-3, degenerate=False) == pytest.approx(math.atan2(1e-3, -1e-3))
+
+
+# one vertical handle (paper Sim. 3): both reference hands at P, one above the other
+ONE_L = np.array([0.22, 0.0, 0.84])
+ONE_R = np.array([0.22, 0.0, 0.76])
+
+
+def test_one_point_grasp_stays_degenerate_when_the_two_admittances_drift_apart():
+    """The internal (squeeze) force on one handle moves the two admittance positions apart by cm; the axis
+    must stay the line F -> P (the midpoint), not the normal to that short segment (+-pi/2 here)."""
+    planner = FollowerFootstepPlanner(FollowerPlannerParams(), GAIT)
+    common = np.array([0.0, 0.011, 0.0])                 # P pulled 1.1 cm to the left: turn left by 0.05 rad
+    squeeze = np.array([0.03, -0.04, 0.0])               # 10 cm apart in xy, opposite on the two hands
+    planner.update(0.0, _standing(), ONE_L + common + squeeze, ONE_R + common - squeeze, ONE_L, ONE_R, FRAME, 0.01)
+    assert planner.delta_theta == pytest.approx(math.atan2(0.011, 0.22), abs=1e-9)
+    planner.update(0.0, _standing(), ONE_L + common - squeeze, ONE_R + common + squeeze, ONE_L, ONE_R, FRAME, 0.01)
+    assert planner.delta_theta == pytest.approx(math.atan2(0.011, 0.22), abs=1e-9)   # same sign, same value
+
+
+@pytest.mark.parametrize('delta_theta', [-0.3, -0.05, 0.1, 0.3])
+def test_pivot_shift_is_a_rotation_about_the_pivot(delta_theta):
+    p_ref = np.array([0.22, 0.0])
+    # beyond 0: the hands' point P does not move when the body turns about it
+    shift = pivot_shift(p_ref, delta_theta, 0.0)
+    np.testing.assert_allclose(shift + rotation_2d(delta_theta) @ p_ref, p_ref, atol=1e-12)
+    # the pivot 0.5 m beyond P: that point stays, and F's origin swings out of the turn (y against delta_theta)
+    shift = pivot_shift(p_ref, delta_theta, 0.5)
+    np.testing.assert_allclose(shift + rotation_2d(delta_theta) @ [0.72, 0.0], [0.72, 0.0], atol=1e-12)
+    assert shift[1] * delta_theta < 0 and abs(shift[1]) == pytest.approx(0.72 * abs(math.sin(delta_theta)))
+    np.testing.assert_allclose(pivot_shift(p_ref, 0.0, 0.5), 0.0, atol=1e-15)
+
+
+def test_degenerate_turn_steps_out_of_the_curve_regular_does_not():
+    params = FollowerPlannerParams(pivot_beyond_grasp_m=0.5)
+    planner = FollowerFootstepPlanner(params, GAIT)
+    left_pull = np.array([0.0, 0.011, 0.0])
+    plan = planner.update(0.0, _standing(), ONE_L + left_pull, ONE_R + left_pull, ONE_L, ONE_R, FRAME, 0.01)
+    dth = planner.delta_theta
+    assert dth > 0
+    np.testing.assert_allclose(planner.pivot_shift_m, pivot_shift([0.22, 0.0], dth, 0.5), atol=1e-12)
+    first = _local_steps(plan)[0]
+    lateral = plan.steps[1].foot.lateral_sign * GAIT.step_width_m
+    assert first[1] - lateral == pytest.approx(planner.delta_p[1] + planner.pivot_shift_m[1], abs=1e-12)
+    assert planner.pivot_shift_m[1] < 0                  # turning left about a point ahead: the feet go right
+    # side-by-side hands (regular axis): no pivot shift, the paper's Delta p alone
+    regular = FollowerFootstepPlanner(params, GAIT)
+    rot = rotation_2d(0.1)
+    regular.update(0.0, _standing(), np.r_[rot @ REF_L[:2], 0.8], np.r_[rot @ REF_R[:2], 0.8], REF_L, REF_R, FRAME,
+                   0.01)
+    assert regular.delta_theta == pytest.approx(0.1)
+    np.testing.assert_allclose(regular.pivot_shift_m, 0.0)
+
+
+def test_negative_pivot_is_rejected():
+    with pytest.raises(ParameterError, match='pivot_beyond_grasp_m'):
+        FollowerPlannerParams(pivot_beyond_grasp_m=-0.1).validate()
 
 
 def test_zero_error_steps_in_place_at_ell():

@@ -10,10 +10,21 @@ points where the follower must go. We therefore use the hand **displacement**
   bounded: ``|ki int e_h| <= integral_limit_m``, anti-windup). The integral keeps a steady gait once
   ``e_h`` has returned to zero at constant transport speed.
 * ``Delta theta``: angle from F's x axis of the transportation axis, the line through F's origin
-  normal to the segment joining the hands' ground projections; when both projections coincide
-  (closer than ``degenerate_epsilon_m``) at P, the line through P and F's origin. By default
-  measured relative to the axis of the reference hands (zero for symmetric references, as in the paper).
-* QP: ``min sum_j || p_j - p_{j-1} - R_j (Delta p + (0, +-ell)) ||^2`` over ``p_1..p_F`` with
+  normal to the segment joining the hands' ground projections; when both projections coincide at P
+  (Fig. 3 right), the line through P and F's origin. Which case applies is a property of the grasp:
+  the *reference* hands closer than ``degenerate_epsilon_m`` (one handle held with both hands). The
+  current admittance positions cannot decide it: on one handle the two admittances drift centimetres
+  apart under the internal (squeeze) force, and the normal to that short, arbitrary segment would flip
+  by up to +-pi/2 from tick to tick. By default measured relative to the axis of the reference hands
+  (zero for symmetric references, as in the paper).
+* Degenerate case only (an extension, not in the paper): forces at one point carry no yaw moment, so
+  the hands feel nothing but the pull along the object; turning about F's origin also swings P into
+  the curve by ``|P| Delta theta`` each step, and the follower trails inside like a pinned trailer.
+  The turn is made about a pivot C on the reference axis, ``pivot_beyond_grasp_m`` beyond P
+  (nominally the carried object's middle): the nominal displacement gains ``(I - R(Delta theta)) C``
+  (in F), the rigid-body ``omega x r`` of the carried point (:func:`pivot_shift`).
+* QP: ``min sum_j || p_j - p_{j-1} - R_j (Delta p + (0, +-ell)) ||^2`` over ``p_1..p_F`` (Delta p plus the
+  pivot shift above in the degenerate case) with
   ``R_1 = R_F``, ``R_j = R_F R(Delta theta)`` (j >= 2), kinematic rectangles
   ``R_j^T (p_j - p_{j-1}) in (0, +-ell) +- d_a / 2`` and circles ``||p_j - p_o|| >= rho + margin``.
   Substituting ``u_j = R_j^T (p_j - p_{j-1})`` makes the problem without obstacles separable: its
@@ -66,7 +77,9 @@ class FollowerPlannerParams(Params):
     integral_limit_m: tuple[float, float] = (0.2, 0.05)   # bound on |ki int e_h| (anti-windup)
     step_region_m: tuple[float, float] = (0.4, 0.1)  # d_a
     max_step_rotation_rad: float = 0.3               # bound on |Delta theta|
-    degenerate_epsilon_m: float = 0.02               # hands' projections closer than this: degenerate axis
+    degenerate_epsilon_m: float = 0.02               # reference hands closer than this: degenerate axis
+    pivot_beyond_grasp_m: float = 0.5                # degenerate case: turn about the point this far beyond P
+                                                     # (m; 0: about P; a nominal object half length)
     relative_axis: bool = True                       # Delta theta relative to the reference hands' axis
     obstacle_margin_m: float = 0.12                  # added to every radius: >= foot half-diagonal (G1 0.097 m)
     obstacle_slots: int = 8                          # obstacles handled by the NLP (nearest first)
@@ -75,27 +88,46 @@ class FollowerPlannerParams(Params):
     ipopt_tol: float = 1e-6
 
     def validate(self) -> None:
-        require_non_negative(self, 'kp', 'kd', 'ki', 'obstacle_margin_m')
+        require_non_negative(self, 'kp', 'kd', 'ki', 'obstacle_margin_m', 'pivot_beyond_grasp_m')
         require_positive(self, 'derivative_cutoff_hz', 'integral_limit_m', 'step_region_m', 'max_step_rotation_rad',
                          'degenerate_epsilon_m', 'obstacle_slots', 'ipopt_max_iter', 'ipopt_tol')
         if not 0.0 <= self.freeze_swing_fraction <= 1.0:
             raise ParameterError('freeze_swing_fraction', f'must be in [0, 1], got {self.freeze_swing_fraction!r}')
 
 
-def transportation_angle(r_left_xy: np.ndarray, r_right_xy: np.ndarray, epsilon_m: float = 0.02) -> float:
+def transportation_angle(r_left_xy: np.ndarray, r_right_xy: np.ndarray, epsilon_m: float = 0.02,
+                         degenerate: bool | None = None) -> float:
     """Delta theta (rad): orientation in F of the transportation axis (Sect. V, Fig. 3).
 
     Regular case: the normal to the segment right -> left hand, pointing forward (``atan2(-dx, dy)``);
-    it is 0 for hands side by side ahead of the robot. Degenerate case (projections within
-    ``epsilon_m``, at P = their midpoint): the angle of the line from F's origin to P.
+    it is 0 for hands side by side ahead of the robot. Degenerate case (at P = the hands' midpoint):
+    the angle of the line from F's origin to P. ``degenerate`` chooses the case; None decides from
+    these projections (closer than ``epsilon_m``).
     """
     left = np.asarray(r_left_xy, dtype=float)[:2]
     right = np.asarray(r_right_xy, dtype=float)[:2]
     d = left - right
-    if math.hypot(d[0], d[1]) < epsilon_m:
+    if degenerate is None:
+        degenerate = math.hypot(d[0], d[1]) < epsilon_m
+    if degenerate:
         p = 0.5 * (left + right)
         return math.atan2(p[1], p[0])
     return math.atan2(-d[0], d[1])
+
+
+def pivot_shift(p_ref_xy: np.ndarray, delta_theta_rad: float, beyond_m: float) -> np.ndarray:
+    """Shift of F's origin (m, in F) that makes a turn by Delta theta a rotation about the pivot C.
+
+    C lies on the reference transportation axis ``beyond_m`` past the grasp point ``p_ref_xy`` (the
+    reference hands' P); the shift is ``(I - R(Delta theta)) C``. With ``beyond_m = 0`` the hands stay
+    where they are; a rotation about F's origin (the paper's R_j, shift 0) swings P into the turn.
+    """
+    p = np.asarray(p_ref_xy, dtype=float)[:2]
+    dist = math.hypot(p[0], p[1])
+    if dist < 1e-9:
+        return np.zeros(2)
+    c = p * (1.0 + beyond_m / dist)
+    return c - rotation_2d(delta_theta_rad) @ c
 
 
 class HandErrorPid:
@@ -180,6 +212,7 @@ class FollowerFootstepPlanner:
         self.delta_p = np.zeros(2)
         self.delta_theta = 0.0
         self.hand_error = np.zeros(2)
+        self.pivot_shift_m = np.zeros(2)
         self.last_solve_ms = 0.0
         self.last_status = 'init'
         self.last_used_nlp = False
@@ -198,6 +231,7 @@ class FollowerFootstepPlanner:
         self.delta_p = np.zeros(2)
         self.delta_theta = 0.0
         self.hand_error = np.zeros(2)
+        self.pivot_shift_m = np.zeros(2)
 
     # -- one control tick -------------------------------------------------------------------------
     def update(self, t_s: float, current: FootstepPlan, r_left_local: np.ndarray, r_right_local: np.ndarray,
@@ -212,12 +246,17 @@ class FollowerFootstepPlanner:
                 raise ValueError('non-finite hand position')
             self.hand_error = 0.5 * ((r_l - b_l) + (r_r - b_r))
             self.delta_p = self.pid.update(self.hand_error, timestep_s)
-            eps = self.params.degenerate_epsilon_m
-            angle = transportation_angle(r_l, r_r, eps)
+            # the grasp, not this tick's hands, decides the case: on one handle the two admittances drift
+            # apart under the internal (squeeze) force, and the normal to that short, arbitrary segment
+            # would flip sign from tick to tick
+            degenerate = bool(np.hypot(*(b_l - b_r)) < self.params.degenerate_epsilon_m)
+            angle = transportation_angle(r_l, r_r, degenerate=degenerate)
             if self.params.relative_axis:
-                angle = wrap_angle(angle - transportation_angle(b_l, b_r, eps))
+                angle = wrap_angle(angle - transportation_angle(b_l, b_r, degenerate=degenerate))
             lim = self.params.max_step_rotation_rad
             self.delta_theta = float(np.clip(angle, -lim, lim))
+            self.pivot_shift_m = (pivot_shift(0.5 * (b_l + b_r), self.delta_theta, self.params.pivot_beyond_grasp_m)
+                                  if degenerate else np.zeros(2))
         except Exception as exc:  # a control tick must not raise
             return self._fallback(current, t_s, f'bad input: {exc}')
         t0 = time.perf_counter()
@@ -247,7 +286,7 @@ class FollowerFootstepPlanner:
         lateral = np.array([[0.0, f.lateral_sign * gait.step_width_m] for f in feet])
         rots = [rotation_2d(s0.theta)] + [rotation_2d(theta1)] * (n - 1)
         half = 0.5 * np.asarray(prm.step_region_m)
-        nominal_local = self.delta_p[None, :] + lateral                       # Delta p +- (0, ell)
+        nominal_local = (self.delta_p + self.pivot_shift_m)[None, :] + lateral   # Delta p (+ pivot) +- (0, ell)
         u = lateral + np.clip(nominal_local - lateral, -half, half)           # closed-form optimum
         positions = np.zeros((n, 2))
         prev = s0.position

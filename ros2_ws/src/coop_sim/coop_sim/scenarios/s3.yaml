@@ -2,8 +2,10 @@
 # As in the paper, each robot holds one vertical handle with both hands (object.grasp: one_handle: the G1's
 # arms reach one point 0.22 m ahead, hands 8 cm apart vertically), so the follower's hand projections
 # coincide and its transportation axis is the degenerate one (Fig. 3, right): the line from F's origin
-# to the hands' point P. Measured: completed, path RMSE about 0.20 m (above the issue's 0.15; with the
-# hands side by side, object.grasp: side_by_side, it was 0.105).
+# to the hands' point P. Forces at one point carry no yaw moment: the follower turns about a pivot
+# beyond P (FollowerPlannerParams.pivot_beyond_grasp_m, default 0.5 m; the hands hold the bar 0.53 m
+# from its middle) instead of F's origin, or it trails inside the curve. Measured in process: completed, path RMSE
+# 0.115 m (0.20 with the paper's rotation about F's origin; side by side, object.grasp: side_by_side, 0.105).
 # Path sized for the G1: 5 s straight at 0.07 m/s, a 25 s curve at 0.06 rad/s (86 degrees, radius
 # 1.2 m), 10 s straight. No obstacles.
 name: s3_bar_curve
