@@ -65,7 +65,7 @@ ROBOT_SPECS: dict[str, RobotSpec] = {
             **{f'{s}_{k}': v for s in ('left', 'right') for k, v in _G1_LEG.items()},
             **{f'{s}_{k}': v for s in ('left', 'right') for k, v in _G1_ARM.items()},
         },
-        hand_target_m=(0.25, 0.10, 0.80),
+        hand_target_m=(0.20, 0.10, 0.80),
     ),
 }
 
