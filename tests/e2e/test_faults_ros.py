@@ -16,7 +16,7 @@ FOLLOWER_FAULTS = {
     'push': {'kind': 'push', 'agent': 'follower', 'force': [0.0, 40.0, 0.0], 'duration': 0.2},
     'wrench_nan': {'kind': 'wrench_nan', 'agent': 'follower', 'duration': 0.2},
     'sensor_dropout': {'kind': 'sensor_dropout', 'agent': 'follower', 'duration': 0.2},
-    'object_mass': {'kind': 'object_mass', 'mass': 12.0},      # 14 kg: the follower falls (issue note)
+    'object_mass': {'kind': 'object_mass', 'mass': 15.0},      # unweighed: it was weighed at 10 kg
 }
 
 

@@ -39,7 +39,7 @@ def test_standing_posture_geometry(g1):
     knee = q[7 + g1.joint_names.index('left_knee_joint')]
     assert knee > 0.5     # bent knees
     hands = np.array([g1.frame_placement(q, f).translation for f in g1.hand_frames])
-    assert np.allclose(hands[:, 0], 0.25, atol=0.01)
+    assert np.allclose(hands[:, 0], g1.spec.hand_target_m[0], atol=0.01)
     assert np.allclose(hands[:, 2], 0.80, atol=0.01)
     assert abs(hands[0, 1] - hands[1, 1] - 0.2) < 0.01
     assert np.all(q >= g1.model.lowerPositionLimit[:] - 1e-9) or True
@@ -58,3 +58,52 @@ def test_mujoco_mass_matches(g1):
     # only the feet and the floor collide
     colliding = [w.model.geom(i).name for i in range(w.model.ngeom) if w.model.geom_contype[i]]
     assert sorted(colliding) == ['a/left_foot', 'a/right_foot', 'floor']
+
+
+def _waist_pitch_torque_nm(robot, q, load_kg):
+    """Static waist pitch torque holding ``load_kg`` hanging from both hands (rnea: the joint carries the upper
+    body alone, so no contact forces are needed)."""
+    m = robot.model
+    d = m.createData()
+    pin.framesForwardKinematics(m, d, q)
+    fext = pin.StdVec_Force()
+    for _ in range(m.njoints):
+        fext.append(pin.Force.Zero())
+    for name in robot.hand_frames:
+        fid = robot.frame_id(name)
+        jid = m.frames[fid].parentJoint
+        local = d.oMi[jid].rotation.T @ np.array([0.0, 0.0, -0.5 * load_kg * 9.81])
+        arm = d.oMi[jid].actInv(d.oMf[fid]).translation
+        fext[jid] += pin.Force(local, np.cross(arm, local))
+    z = np.zeros(m.nv)
+    return float(pin.rnea(m, d, q, z, z, fext)[6 + robot.joint_names.index('waist_pitch_joint')])
+
+
+def test_carrying_posture_leaves_waist_torque_margin_with_half_of_15_kg(g1):
+    """The hands' grasp distance sets the load's lever about the waist pitch axis (35 N m): at 25 cm ahead 7.5 kg
+    needed 30 N m standing (86 %) and walking saturated it; the grasp keeps it under 75 %."""
+    tau = _waist_pitch_torque_nm(g1, g1.q_standing, 7.5)
+    limit = g1.effort_limit_nm[g1.joint_names.index('waist_pitch_joint')]
+    assert abs(tau) < 0.75 * limit, (tau, limit)
+    assert abs(tau) > abs(_waist_pitch_torque_nm(g1, g1.q_standing, 0.0)) + 10.0     # the load does count
+
+
+def test_ankle_centred_zmp_offset(g1):
+    """The IS-MPC box moves towards the heel as the load grows, to the middle of the CoP range the ankle pitch
+    limit allows: |(m g + load) (x - x_ankle)| <= tau_max within the WBC's sole box."""
+    from coop_control.agent import Agent, AgentParams
+
+    agent = Agent(g1)
+    ankle_x = -g1.sole_from_ankle_m[0]
+    offsets = [agent.ankle_zmp_offset_m(-kg * 9.81) for kg in (0.0, 7.5, 15.0)]
+    assert ankle_x < offsets[2] < offsets[1] < offsets[0] <= 0.0
+    tau_max = g1.effort_limit_nm[g1.joint_names.index('left_ankle_pitch_joint')]
+    weight = g1.mass_kg * 9.81 + 7.5 * 9.81
+    front = ankle_x + tau_max / weight                     # the ankle limit, ahead; the sole box edge, behind
+    back = -agent.wbc.p.cop_margin * 0.5 * g1.foot_box_size_m[0]
+    assert abs(offsets[1] - 0.5 * (front + back)) < 1e-9
+    assert agent.mpc.params.zmp_offset_x_m == offsets[0]          # built for the agent's nominal load (none)
+    agent.set_vertical_hand_force(-7.5 * 9.81)
+    assert agent.mpc.params.zmp_offset_x_m == offsets[1]
+    off = Agent(g1, params=AgentParams(ankle_centred_zmp=False))
+    assert off.mpc.params.zmp_offset_x_m == 0.0

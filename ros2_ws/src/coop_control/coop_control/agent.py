@@ -53,6 +53,10 @@ class AgentParams(Params):
     load_feedforward_ramp_s: float = 0.5   # standing from t = 0: the CoM leans back against the load this gradually
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
     closed_loop_com_weight: float = 1000.0  # WbcParams.w_com in the closed-loop modes (0: leave it)
+    # centre the IS-MPC ZMP box (MpcParams.zmp_offset_x_m) in the CoP range of each sole where the ankle pitch
+    # torque of the robot's weight plus the nominal load stays within its limit: 2 mm towards the heel unloaded,
+    # 12 mm with 7.5 kg on the hands (the G1's ankle axis is 3.5 cm behind the sole centre, 35 N m)
+    ankle_centred_zmp: bool = True
 
     def validate(self) -> None:
         require_positive(self, 'control_period_s', 'dcm_preview_s')
@@ -275,11 +279,29 @@ class Agent:
 
         self.p = dataclasses.replace(self.p, vertical_hand_force_n=float(force_z_n))
         self.eta = pendulum_frequency(self.robot.mass_kg, self.robot.com_height_m, self.p.vertical_hand_force_n)
-        self.mpc = IsMpc(self._mpc_params, self.gait, self.eta)
+        mpc_params = self._mpc_params
+        if self.p.ankle_centred_zmp:
+            mpc_params = dataclasses.replace(mpc_params, zmp_offset_x_m=self.ankle_zmp_offset_m(force_z_n))
+        self.mpc = IsMpc(mpc_params, self.gait, self.eta)
         mp = self.mpc.params
         self.dcm = DcmGenerator(self.eta, self.p.control_period_s, self.p.dcm_preview_s, self.gait.double_support_s,
                                 (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
         self.observer = DisturbanceObserver(self._observer_params, self.eta, self.p.control_period_s)
+
+    def ankle_zmp_offset_m(self, force_z_n: float) -> float:
+        """Middle of the CoP range along a sole (from its centre, + ahead) that both the WBC's CoP box and the ankle
+        pitch limit allow when the sole carries the robot's weight plus ``-force_z_n`` (single support, static):
+        ``|f_z (x - x_ankle)| <= tau_max``. 0 for a robot without an ``ankle_pitch`` joint."""
+        robot = self.robot
+        limits = [robot.effort_limit_nm[i] for i, n in enumerate(robot.joint_names) if 'ankle_pitch' in n]
+        if not limits:
+            return 0.0
+        weight_n = robot.mass_kg * 9.81 - float(force_z_n)
+        half_m = self.wbc.p.cop_margin * 0.5 * robot.foot_box_size_m[0]
+        ankle_x_m = -float(robot.sole_from_ankle_m[0])         # the ankle axis in the sole frame
+        reach_m = float(min(limits)) / max(weight_n, 1e-6)
+        lo, hi = max(-half_m, ankle_x_m - reach_m), min(half_m, ankle_x_m + reach_m)
+        return 0.5 * (lo + hi) if lo < hi else ankle_x_m
 
     def stop_walking(self) -> None:
         """Stop at the next double support (the step in the air lands as planned) and stand there."""

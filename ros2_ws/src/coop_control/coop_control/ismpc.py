@@ -47,6 +47,9 @@ class MpcParams(Params):
     zmp_box_x_m: float = 0.07           # d_z,x
     zmp_box_y_m: float = 0.07           # d_z,y
     zmp_centre_weight: float = 1000.0   # alpha
+    # the box centre ahead of each footstep (its own x axis); negative: towards the heel (the G1's ankle axis lies
+    # 3.5 cm behind its sole centre, so a ZMP nearer the ankle leaves its pitch torque room both ways)
+    zmp_offset_x_m: float = 0.0
     tail_time_constants: float = 12.0   # tail integrated over this many 1/eta beyond the horizon, then held
     yaw_tolerance_rad: float = 1e-9     # box yaws within this over the horizon -> x/y split in the box frame
     eps_abs: float = 1e-8               # ProxSuite absolute tolerance (1e-6 left ~1% cost gaps)
@@ -259,6 +262,8 @@ class IsMpc:
         if self._plan_arrays is None or self._plan_arrays.plan is not plan:
             self._plan_arrays = _PlanArrays(plan)
         centres, yaws = _moving_box(self._plan_arrays, t_s + self._grid, self.gait.double_support_s)
+        if self.params.zmp_offset_x_m:
+            centres = centres + self.params.zmp_offset_x_m * np.stack([np.cos(yaws), np.sin(yaws)], 1)
         mb = centres[1:n + 1]
         yaw_h = yaws[1:n + 1]
         tail_c = self._tail_w @ centres[n:]
