@@ -109,14 +109,20 @@ def test_a_heavier_object_is_carried_on():
     assert m['grasp_kept'] and m['hands_opened_s'] == {}
 
 
-def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up():
+@pytest.mark.parametrize('crash_t', [
+    2.0, 2.3, 4.0,
+    pytest.param(2.6, marks=pytest.mark.xfail(strict=True, reason='this crash topples the leader so that the object '
+                                                                   'rolls late: the follower lets go 0.87 s after it '
+                                                                   'and is already dragged over (see the issue note)')),
+])
+def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up(crash_t):
     # the crashed leader's drives hold its joints mid-step: it topples about 1.3 s later and would drag the
-    # follower down through the grasp; the follower feels the abnormal pull on its hands, lets go and stands
-    m, r = _run(_scenario({'t': FAULT_T, 'kind': 'leader_crash'}, leader='robot', duration=6.0))
+    # follower down through the grasp; the follower feels the object roll in its hands, lets go and stands
+    m, r = _run(_scenario({'t': crash_t, 'kind': 'leader_crash'}, leader='robot', duration=crash_t + 4.0))
     assert m['completed'], m['end_reason']
     assert not m['fallen']['follower'] and m['fallen']['leader']
     opened = m['hands_opened_s']['follower']
-    assert FAULT_T < opened < FAULT_T + 2.0
+    assert crash_t < opened < crash_t + 2.0
     t, holding, support = r[:, 0], r[:, 2] > 0, r[:, 6]
     assert holding[t > opened + HALF_TICK].all()          # and it stays put: no stepping after letting go
-    assert (support[t > FAULT_T + 2.0] == 2).all()        # both feet down within 2 s of the crash, ever after
+    assert (support[t > crash_t + 2.0] == 2).all()        # both feet down within 2 s of the crash, ever after

@@ -32,6 +32,15 @@ def test_a_sustained_pull_releases_after_release_after_s_and_stays_released():
     assert guard.update(1.0, REST, REST)                  # latched: normal forces afterwards change nothing
 
 
+def test_the_object_rolling_in_the_hands_releases_before_the_pull_is_large():
+    guard = GraspGuard()
+    rolled = REST + np.array([[0.0, 0.0, -7.0], [0.0, 0.0, 7.0]])     # 14 N apart, each hand only 7 N off
+    assert np.max(np.abs(rolled - REST)) < GraspGuardParams().release_force_n
+    assert _feed(guard, rolled, 10)[-1]
+    shared = GraspGuard()                                              # both hands loaded alike: weight sharing
+    assert not any(_feed(shared, REST + np.array([[0.0, 0.0, -12.0], [0.0, 0.0, -12.0]]), 50))
+
+
 def test_a_short_jolt_does_not_release():
     guard = GraspGuard()
     jolt = REST + np.array([[0.0, 40.0, 0.0], [0.0, 40.0, 0.0]])

@@ -145,7 +145,7 @@ class Episode:
             'completed': self.end_reason == 'completed',
             'end_reason': self.end_reason,
             'fallen': dict(self.fallen),
-            'grasp_kept': not world.grasp_lost,
+            'grasp_kept': not world.grasp_lost and not world.hands_opened_s,   # a robot that let go did not keep it
             'sim_time_s': float(world.time_s),
             'wall_time_s': float(wall_time_s),
             'realtime_factor': float(world.time_s / max(wall_time_s, 1e-9)),
