@@ -48,9 +48,13 @@ def test_keyboard_drives_the_leader_side_and_the_follower_comes_along(tmp_path, 
         os.write(primary, b'\x03')                    # Ctrl-C: teleop exits, the run is stopped
         proc.wait(timeout=60)
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        if proc.poll() is None:     # SIGTERM first: run_scenario stops the nodes it started in sessions of their own
+            os.killpg(proc.pid, signal.SIGTERM)
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
         os.close(primary)
     deadline = time.monotonic() + 30
     while not (out / 'metrics.json').exists() and time.monotonic() < deadline:
