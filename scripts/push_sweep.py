@@ -31,7 +31,7 @@ def survives(scenario_name: str, mode: str, force_n: float, t_s: float, after_s:
         agent.p = dataclasses.replace(agent.p, mpc_state=mode)
 
     m = run_inprocess(scenario, configure=configure)
-    return bool(m['completed'])
+    return bool(m['completed']) and not m['hands_opened_s']      # still up, and still carrying
 
 
 def main(argv=None) -> int:
