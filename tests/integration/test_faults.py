@@ -109,12 +109,7 @@ def test_a_heavier_object_is_carried_on():
     assert m['grasp_kept'] and m['hands_opened_s'] == {}
 
 
-@pytest.mark.parametrize('crash_t', [
-    2.0, 2.3, 4.0,
-    pytest.param(2.6, marks=pytest.mark.xfail(strict=True, reason='this crash topples the leader so that the object '
-                                                                   'rolls late: the follower lets go 0.87 s after it '
-                                                                   'and is already dragged over (see the issue note)')),
-])
+@pytest.mark.parametrize('crash_t', [2.0, 2.3, 2.6, 4.0])      # crashes at different phases of the gait
 def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up(crash_t):
     # the crashed leader's drives hold its joints mid-step: it topples about 1.3 s later and would drag the
     # follower down through the grasp; the follower feels the object roll in its hands, lets go and stands
@@ -126,3 +121,30 @@ def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up
     t, holding, support = r[:, 0], r[:, 2] > 0, r[:, 6]
     assert holding[t > opened + HALF_TICK].all()          # and it stays put: no stepping after letting go
     assert (support[t > crash_t + 2.0] == 2).all()        # both feet down within 2 s of the crash, ever after
+
+
+def test_a_stopped_agent_tracks_its_com_stiffer_and_walks_on_at_the_walking_weight():
+    roles, weights = {}, []
+
+    def on_tick(world, outputs):
+        o = outputs.get('follower')
+        if o is not None:
+            weights.append((world.time_s, o.holding, roles['follower'].agent.wbc.p.w_com))
+
+    scenario = _scenario({'t': FAULT_T, 'kind': 'wrench_nan', 'agent': 'follower', 'duration': 0.2})
+    m = run_inprocess(scenario, configure=roles.update, on_tick=on_tick)
+    assert m['completed'], m['end_reason']
+    w = np.array(weights, dtype=float)
+    stopped_weight = roles['follower'].agent.p.stopped_com_weight
+    assert (w[w[:, 0] < FAULT_T, 2] == 100.0).all()               # the WbcParams default while walking
+    assert (w[:, 2] == stopped_weight).any()                         # stood after the stop at the stiffer weight
+    assert w[-1, 2] == 100.0 and not w[-1, 1]                      # walking again, at the walking weight
+
+
+def test_without_the_stiffer_stopped_weight_the_follower_falls_after_a_crash_at_2_6_s():
+    def configure(roles):
+        agent = roles['follower'].agent
+        agent.p = dataclasses.replace(agent.p, stopped_com_weight=0.0)
+
+    m, _ = _run(_scenario({'t': 2.6, 'kind': 'leader_crash'}, leader='robot', duration=6.6), configure=configure)
+    assert m['fallen']['follower']     # the sway it stopped in carries its CoM over the right foot (issue note)
