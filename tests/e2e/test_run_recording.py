@@ -42,7 +42,8 @@ def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_f
     for topic, rows in stamps.items():
         lags = np.array([log - s for log, s in rows])
         assert np.all(np.abs(lags) <= 10 * tick_ns), (topic, lags.min(), lags.max())
-        assert np.mean(np.abs(lags) <= tick_ns) >= 0.9, topic
+        if topic in per_tick:      # a sparse topic (footstep plans: a few messages) has no meaningful fraction
+            assert np.mean(np.abs(lags) <= tick_ns) >= 0.9, topic
 
     plots = tmp_path / 'plots'
     result = subprocess.run([str(REPO_ROOT / 'scripts' / 'plot_run.sh'), str(run / 'run.mcap'), '--out', str(plots)],

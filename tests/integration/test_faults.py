@@ -123,7 +123,7 @@ def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up
     assert (support[t > crash_t + 2.0] == 2).all()        # both feet down within 2 s of the crash, ever after
 
 
-def test_a_stopped_agent_tracks_its_com_stiffer_and_walks_on_at_the_walking_weight():
+def test_a_hold_stops_at_the_walking_weight_letting_go_stands_stiffer():
     roles, weights = {}, []
 
     def on_tick(world, outputs):
@@ -135,16 +135,14 @@ def test_a_stopped_agent_tracks_its_com_stiffer_and_walks_on_at_the_walking_weig
     m = run_inprocess(scenario, configure=roles.update, on_tick=on_tick)
     assert m['completed'], m['end_reason']
     w = np.array(weights, dtype=float)
-    stopped_weight = roles['follower'].agent.p.stopped_com_weight
-    assert (w[w[:, 0] < FAULT_T, 2] == 100.0).all()               # the WbcParams default while walking
-    assert (w[:, 2] == stopped_weight).any()                         # stood after the stop at the stiffer weight
-    assert w[-1, 2] == 100.0 and not w[-1, 1]                      # walking again, at the walking weight
+    assert w[:, 1].any() and (w[:, 2] == 100.0).all()           # a NaN hold stops and resumes at the default weight
+    assert roles['follower'].params.let_go_com_weight == 1000.0
 
 
-def test_without_the_stiffer_stopped_weight_the_follower_falls_after_a_crash_at_2_6_s():
+def test_without_the_stiffer_weight_after_letting_go_the_follower_falls_after_a_crash_at_2_6_s():
     def configure(roles):
-        agent = roles['follower'].agent
-        agent.p = dataclasses.replace(agent.p, stopped_com_weight=0.0)
+        role = roles['follower']
+        role.params = dataclasses.replace(role.params, let_go_com_weight=role.agent.wbc.p.w_com)
 
     m, _ = _run(_scenario({'t': 2.6, 'kind': 'leader_crash'}, leader='robot', duration=6.6), configure=configure)
     assert m['fallen']['follower']     # the sway it stopped in carries its CoM over the right foot (issue note)

@@ -57,10 +57,6 @@ class AgentParams(Params):
     # torque of the robot's weight plus the nominal load stays within its limit: 2 mm towards the heel unloaded,
     # 12 mm with 7.5 kg on the hands (the G1's ankle axis is 3.5 cm behind the sole centre, 35 N m)
     ankle_centred_zmp: bool = True
-    # WbcParams.w_com while standing after a stop (stop_walking), until walking starts again (0: leave it). A stop
-    # lands with the lateral sway still moving the CoM; at the walking weight the QP realises a small part of the
-    # CoM acceleration its PD asks for, and the CoM drifts over one foot
-    stopped_com_weight: float = 1000.0
 
     def validate(self) -> None:
         require_positive(self, 'control_period_s', 'dcm_preview_s')
@@ -72,8 +68,6 @@ class AgentParams(Params):
             raise ParameterError('mpc_feedback_gain', f'must be in (0, 1], got {self.mpc_feedback_gain!r}')
         if self.closed_loop_com_weight < 0:
             raise ParameterError('closed_loop_com_weight', f'must not be negative, got {self.closed_loop_com_weight!r}')
-        if self.stopped_com_weight < 0:
-            raise ParameterError('stopped_com_weight', f'must not be negative, got {self.stopped_com_weight!r}')
 
 
 class DcmGenerator:
@@ -218,6 +212,7 @@ class Agent:
         self._landed_key: float | None = None
         self._feet_now: tuple[np.ndarray, np.ndarray] = (np.zeros((2, 3)), np.zeros(2))
         self._walking_com_weight: float | None = None     # w_com to restore when walking starts after a stop
+        self._stop_com_weight: float | None = None        # w_com to stand with after the requested stop
         self._com_now: np.ndarray | None = None
         self._vcom_now: np.ndarray | None = None
         self._stop_requested = False
@@ -313,10 +308,17 @@ class Agent:
         lo, hi = max(-half_m, ankle_x_m - reach_m), min(half_m, ankle_x_m + reach_m)
         return 0.5 * (lo + hi) if lo < hi else ankle_x_m
 
-    def stop_walking(self) -> None:
-        """Stop at the next double support (the step in the air lands as planned) and stand there."""
+    def stop_walking(self, com_weight: float | None = None) -> None:
+        """Stop at the next double support (the step in the air lands as planned) and stand there.
+
+        ``com_weight``: the WBC's CoM task weight while standing, until walking starts again (None: unchanged).
+        A stop in the middle of a disturbance lands with the lateral sway still moving the CoM; at the walking
+        weight the QP realises only a small part of the CoM acceleration its PD asks for, and the CoM can drift
+        over one foot.
+        """
         if self.plan is not None:
             self._stop_requested = True
+            self._stop_com_weight = com_weight
 
     @property
     def walking(self) -> bool:
@@ -333,9 +335,9 @@ class Agent:
             self._stand_com = np.array([mid[0] + offset[0], mid[1] + offset[1], self._stand_com[2]])
             self.plan = None
             self._stop_requested = False
-            if self.p.stopped_com_weight > 0 and self._walking_com_weight is None:
+            if self._stop_com_weight is not None and self._walking_com_weight is None:
                 self._walking_com_weight = self.wbc.p.w_com
-                self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self.p.stopped_com_weight)
+                self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self._stop_com_weight)
             self._swing_key = None
 
     # ----------------------------------------------------------------- tick

@@ -50,6 +50,7 @@ class RoleParams(Params):
     weigh_object: bool = True
     weigh_from_s: float = 0.25
     resume_after_s: float = 0.3            # stepping resumes once inputs and solvers are good again this long
+    let_go_com_weight: float = 1000.0      # WBC CoM weight while standing after letting go (Agent.stop_walking)
 
     def validate(self) -> None:
         require_positive(self, 'control_period_s', 'force_cutoff_hz')
@@ -168,8 +169,12 @@ class CarrierRole:
         self.agent.set_vertical_hand_force(float(fz.sum()))
 
     def _let_go(self) -> None:
-        """The hands open: nothing is carried any more (the hold that follows stops stepping at the next
-        double support, for good: the robot stands where it is)."""
+        """The hands open: nothing is carried any more; stepping stops at the next double support, for good,
+        and the robot stands where it is, tracking its CoM stiffly (it let go in the middle of a disturbance)."""
+        if self._walking:
+            self.agent.stop_walking(com_weight=self.params.let_go_com_weight)
+            self._walking = False
+            self.stops += 1
         self.nominal_hand_force_world = np.zeros((2, 3))
         for h in self.hands:
             h.f_ref_world3 = np.zeros(3)
