@@ -57,3 +57,16 @@ def test_disabled_guard_never_releases_and_bad_params_name_the_key():
     assert not any(_feed(guard, 3.0 * REST, 50))
     with pytest.raises(ParameterError, match='release_force_n'):
         GraspGuardParams.from_dict({'release_force_n': 0.0})
+
+
+def test_the_follower_file_sets_the_guard_and_a_bad_value_names_its_key(tmp_path):
+    from coop_control.roles import load_follower_config
+
+    path = tmp_path / 'follower.yaml'
+    path.write_text('grasp_guard: {release_force_n: 30.0, release_after_s: 0.1}\n')
+    config = load_follower_config(path)
+    assert config.grasp_guard == GraspGuardParams(release_force_n=30.0, release_after_s=0.1)
+    assert load_follower_config(None).grasp_guard == GraspGuardParams()
+    path.write_text('grasp_guard: {release_roll_force_n: -1.0}\n')
+    with pytest.raises(ParameterError, match='grasp_guard.release_roll_force_n'):
+        load_follower_config(path)

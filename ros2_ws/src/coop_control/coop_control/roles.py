@@ -75,7 +75,7 @@ class RoleOutput:
     stepping: bool
     support_foot: int                    # Foot value, or 2 in double support
     solver_failures: int = 0             # MPC or WBC failures so far (each fell back)
-    holding: bool = False                # stepping stopped: stale input or repeated solver failures
+    holding: bool = False                # stepping stopped: stale input, repeated solver failures, let go
     open_hands: bool = False             # the hands let go of the object (an abnormal pull, GraspGuard)
 
 
