@@ -134,3 +134,21 @@ def test_steps_are_pushed_out_of_the_obstacles_of_its_own_map():
     assert not inside(mapped)
     _check_limits(mapped, params)
     assert mapped[-1].x == pytest.approx(blind[-1].x, abs=0.05)      # and it still goes where it was told
+
+
+def test_a_task_faster_than_the_feet_is_scaled_down_to_what_the_steps_can_follow():
+    from coop_control.leader_planner import feasible_twist_scale
+
+    params = LeaderPlannerParams()
+    lateral_limit = params.feasible_speed_fraction * 0.5 * params.step_region_m[1] / GAIT.step_duration_s
+    assert feasible_twist_scale(np.array([0.1, 0.0, 0.05]), 0.0, GAIT, params) == 1.0     # within reach: as is
+    # 0.105 m/s sideways (a 0.15 rad/s turn carried 0.7 m from the object centre) for a robot facing +x
+    scale = feasible_twist_scale(np.array([0.12, 0.105, 0.15]), 0.0, GAIT, params)
+    assert scale == pytest.approx(lateral_limit / 0.105)
+    # the same sideways world velocity is forward for a robot facing +y: well within its forward reach
+    assert feasible_twist_scale(np.array([0.0, 0.105, 0.15]), math.pi / 2, GAIT, params) == 1.0
+    # and the scaled command keeps the steps inside the region, every step
+    supports = _executed_supports(LeaderFootstepPlanner(params, GAIT), scale * np.array([0.12, 0.105, 0.0]), 8.0)
+    _check_limits(supports, params)
+    with pytest.raises(ParameterError, match='feasible_speed_fraction'):
+        LeaderPlannerParams(feasible_speed_fraction=0.0).validate()

@@ -36,9 +36,14 @@ class LeaderPlannerParams(Params):
     max_step_rotation_rad: float = 0.3                   # |theta_j - theta_{j-1}|
     freeze_swing_fraction: float = 0.3                   # steps[1] fixed once its swing is this far
     obstacle_margin_m: float = 0.12                      # added to every obstacle radius (the follower's margin)
+    # the task is slowed down (the whole object twist scaled) where the stance centre would have to move faster
+    # than the kinematic region lets the feet follow: at most this fraction of d_a / 2 per step, each axis
+    feasible_speed_fraction: float = 0.9
 
     def validate(self) -> None:
         require_positive(self, 'step_region_m', 'max_step_rotation_rad')
+        if not 0.0 < self.feasible_speed_fraction <= 1.0:
+            raise ParameterError('feasible_speed_fraction', f'must be in (0, 1], got {self.feasible_speed_fraction!r}')
         if self.obstacle_margin_m < 0:
             raise ParameterError('obstacle_margin_m', f'must not be negative, got {self.obstacle_margin_m!r}')
         if not 0.0 <= self.freeze_swing_fraction <= 1.0:
@@ -56,6 +61,19 @@ def rigid_point_velocity(object_xy: np.ndarray, object_yaw: float, twist_object:
     lever = np.asarray(point_xy, dtype=float)[:2] - np.asarray(object_xy, dtype=float)[:2]
     v = rotation_2d(object_yaw) @ tw[:2] + tw[2] * np.array([-lever[1], lever[0]])
     return np.array([v[0], v[1], tw[2]])
+
+
+def feasible_twist_scale(velocity_xy_yaw_world: np.ndarray, heading_rad: float, gait: GaitParams,
+                         params: LeaderPlannerParams) -> float:
+    """Largest factor in (0, 1] by which a commanded stance-centre velocity ``(vx, vy, yaw_rate)`` (world) must
+    be scaled so that one step per ``T_step`` can follow it: ``|v_i| T_step <= fraction * d_a,i / 2`` along and
+    across ``heading_rad``, and ``|yaw_rate| T_step <= fraction * max_step_rotation_rad``."""
+    v = np.asarray(velocity_xy_yaw_world, dtype=float).reshape(3)
+    local = rotation_2d(heading_rad).T @ v[:2]
+    t_step, frac = gait.step_duration_s, params.feasible_speed_fraction
+    limits = [frac * 0.5 * d / t_step for d in params.step_region_m] + [frac * params.max_step_rotation_rad / t_step]
+    needed = [abs(local[0]), abs(local[1]), abs(v[2])]
+    return float(min([1.0] + [lim / n for lim, n in zip(limits, needed, strict=True) if n > lim]))
 
 
 def shift_plan(plan: FootstepPlan, t_s: float) -> FootstepPlan:

@@ -24,9 +24,14 @@ from coop_control.admittance import FOLLOWER_ADMITTANCE, LEADER_ADMITTANCE, Admi
 from coop_control.agent import Agent, AgentParams, SensorData, TickOutput
 from coop_control.filters import LowPassFilter
 from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
-from coop_control.footstep import Foot, FootstepPlan, GaitParams
+from coop_control.footstep import Foot, FootstepPlan, GaitParams, rotation_2d
 from coop_control.grasp_guard import GraspGuard, GraspGuardParams
-from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams, rigid_point_velocity
+from coop_control.leader_planner import (
+    LeaderFootstepPlanner,
+    LeaderPlannerParams,
+    feasible_twist_scale,
+    rigid_point_velocity,
+)
 from coop_control.local_frame import LocalFrame, local_frame
 from coop_control.params import Params, require_positive
 from coop_control.robot_model import RobotModel
@@ -303,6 +308,7 @@ class LeaderRole(CarrierRole):
         self.planner = LeaderFootstepPlanner(planner or LeaderPlannerParams(), self.gait, obstacles)
         self.stance_in_object_xy = np.asarray(stance_in_object_xy, dtype=float)
         self._object_pose = np.zeros(3)       # integrated from the task: the leader's own belief
+        self.twist_scale = 1.0                # the task's slow-down this tick (feasible_twist_scale)
         self._last_t: float | None = None
 
     def hand_forces_world(self, sensors: SensorData) -> np.ndarray:
@@ -325,11 +331,21 @@ class LeaderRole(CarrierRole):
                     self.nominal_hand_force_world[k, 2] = base - extra
         return super().hand_forces_world(sensors)
 
+    def _stance_centre_xy(self) -> np.ndarray:
+        """Where the leader's stance centre belongs: carried rigidly with its belief of the object pose."""
+        x, y, yaw = self._object_pose
+        return np.array([x, y]) + rotation_2d(yaw) @ self.stance_in_object_xy
+
     def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
         import time
 
         t0 = time.perf_counter()
         twist = np.asarray(self.task(t_s), dtype=float)
+        # a task faster than the feet can follow (the stance centre carried rigidly with the object) is slowed
+        # down as a whole, so the object still moves along the commanded path, later
+        wanted = rigid_point_velocity(self._object_pose[:2], self._object_pose[2], twist, self._stance_centre_xy())
+        self.twist_scale = feasible_twist_scale(wanted, frame.yaw, self.gait, self.planner.params)
+        twist = self.twist_scale * twist
         if self._last_t is not None:
             dt = t_s - self._last_t
             x, y, yaw = self._object_pose
@@ -337,10 +353,7 @@ class LeaderRole(CarrierRole):
             self._object_pose = np.array([x + (c * twist[0] - s * twist[1]) * dt,
                                           y + (s * twist[0] + c * twist[1]) * dt, yaw + twist[2] * dt])
         self._last_t = t_s
-        x, y, yaw = self._object_pose
-        c, s = math.cos(yaw), math.sin(yaw)
-        point = np.array([x, y]) + np.array([[c, -s], [s, c]]) @ self.stance_in_object_xy
-        velocity = rigid_point_velocity(self._object_pose[:2], yaw, twist, point)
+        velocity = rigid_point_velocity(self._object_pose[:2], self._object_pose[2], twist, self._stance_centre_xy())
         plan = self.planner.plan(t_s, self.agent.plan, velocity)
         return plan, 1e3 * (time.perf_counter() - t0)
 
