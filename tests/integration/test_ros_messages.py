@@ -117,3 +117,11 @@ def test_message_crosses_process_boundary(rclpy_context, executor):
     assert [round(s.x, 6) for s in plan.steps] == [0.0, 0.1, 0.2]
     assert plan.steps[2].t_start == 1.2
 
+
+
+def test_the_roles_status_values_are_the_gait_state_constants():
+    from coop_control import roles
+    from coop_msgs.msg import GaitState
+
+    for name in ('STATUS_OK', 'STATUS_FALLBACK', 'STATUS_HOLD', 'STATUS_LET_GO'):
+        assert getattr(roles, name) == getattr(GaitState, name), name

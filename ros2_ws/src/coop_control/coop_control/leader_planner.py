@@ -165,7 +165,8 @@ class LeaderFootstepPlanner:
         self.params = params
         self.gait = gait
         self.obstacles = tuple(obstacles)     # follower_planner.Obstacle: the leader's own map
-        self._circles = np.array([[o.x, o.y, o.radius_m + params.obstacle_margin_m] for o in self.obstacles])
+        self._circles = np.array([[o.x, o.y, o.radius_m + params.obstacle_margin_m] for o in self.obstacles]
+                                 ).reshape(-1, 3)
 
     def plan(self, t_s: float, current: FootstepPlan, velocity_xy_yaw_world: np.ndarray) -> FootstepPlan:
         """Replan the future steps for the commanded stance-centre velocity ``(vx, vy, yaw_rate)`` (world)."""
@@ -185,10 +186,7 @@ class LeaderFootstepPlanner:
             centre = centre + rotation_2d(horizon_yaw + 0.5 * vel[2] * t_step) @ vel[:2] * t_step
             horizon_yaw += vel[2] * t_step
             target = centre + rotation_2d(theta) @ np.array([0.0, foot.lateral_sign * 0.5 * gait.step_width_m])
-            if len(self._circles):
-                pos = push_out_of_circles(last, target, foot, gait.step_width_m, prm.step_region_m, self._circles)
-            else:
-                pos = clip_step(last, target, foot, gait.step_width_m, prm.step_region_m)
+            pos = push_out_of_circles(last, target, foot, gait.step_width_m, prm.step_region_m, self._circles)
             step = Footstep(float(pos[0]), float(pos[1]), theta, foot, last.t_end_s, t_step)
             centre = stance_centre(step, gait.step_width_m)     # clipped steps do not accumulate a lead
             steps.append(step)

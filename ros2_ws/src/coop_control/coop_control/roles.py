@@ -38,6 +38,8 @@ from coop_control.robot_model import RobotModel
 from coop_control.sensors import InputGate, InputGateParams
 
 GRAVITY_MPS2 = 9.81
+# what a tick reports of itself (the values of coop_msgs/GaitState's STATUS_* constants)
+STATUS_OK, STATUS_FALLBACK, STATUS_HOLD, STATUS_LET_GO = 0, 1, 2, 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,6 +84,15 @@ class RoleOutput:
     solver_failures: int = 0             # MPC or WBC failures so far (each fell back)
     holding: bool = False                # stepping stopped: stale input, repeated solver failures, let go
     open_hands: bool = False             # the hands let go of the object (an abnormal pull, GraspGuard)
+
+    @property
+    def status(self) -> int:
+        """STATUS_LET_GO, STATUS_HOLD, STATUS_FALLBACK (a solver failed this tick) or STATUS_OK."""
+        if self.open_hands:
+            return STATUS_LET_GO
+        if self.holding:
+            return STATUS_HOLD
+        return STATUS_OK if self.tick.mpc_ok else STATUS_FALLBACK
 
 
 def link_mass_kg(robot: RobotModel, link: str) -> float:
@@ -173,13 +184,17 @@ class CarrierRole:
             h.f_ref_world3 = self.nominal_hand_force_world[k].copy()
         self.agent.set_vertical_hand_force(float(fz.sum()))
 
+    def _stop_stepping(self, com_weight: float | None = None) -> None:
+        """If walking: the step in the air lands, then the robot stands (Agent.stop_walking)."""
+        if self._walking:
+            self.agent.stop_walking(com_weight=com_weight)
+            self._walking = False
+            self.stops += 1
+
     def _let_go(self) -> None:
         """The hands open: nothing is carried any more; stepping stops at the next double support, for good,
         and the robot stands where it is, tracking its CoM stiffly (it let go in the middle of a disturbance)."""
-        if self._walking:
-            self.agent.stop_walking(com_weight=self.params.let_go_com_weight)
-            self._walking = False
-            self.stops += 1
+        self._stop_stepping(com_weight=self.params.let_go_com_weight)
         self.nominal_hand_force_world = np.zeros((2, 3))
         for h in self.hands:
             h.f_ref_world3 = np.zeros(3)
@@ -226,10 +241,7 @@ class CarrierRole:
         hold = stale or released or self.consecutive_failures >= self.params.max_consecutive_failures
         if hold:
             self._good_since_s = t
-            if self._walking:                   # the step in the air lands, then the robot stands
-                self.agent.stop_walking()
-                self._walking = False
-                self.stops += 1
+            self._stop_stepping()
         first = self.frame is None
         if first:
             self.agent.tick(sensors)            # measure the feet once (standing command, discarded)

@@ -169,11 +169,7 @@ class AgentNode(Node):
         g.delta_theta = float(out.delta_theta)
         g.average_hand_error.x, g.average_hand_error.y = (float(v) for v in out.hand_error_xy)
         g.support_foot = int(out.support_foot)
-        g.status = GaitState.STATUS_OK if t.mpc_ok else GaitState.STATUS_FALLBACK
-        if out.holding:
-            g.status = GaitState.STATUS_HOLD
-        if out.open_hands:
-            g.status = GaitState.STATUS_LET_GO
+        g.status = out.status
         g.mpc_solve_ms = float(t.mpc_ms)
         g.footstep_solve_ms = float(out.footstep_ms)
         g.wbc_solve_ms = float(t.wbc_ms)

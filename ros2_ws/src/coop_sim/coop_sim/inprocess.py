@@ -90,10 +90,9 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
             if out_k.open_hands:
                 world.release_grasp(agent)
             t = out_k.tick
-            status = 3 if out_k.open_hands else 2 if out_k.holding else (0 if t.mpc_ok else 1)   # GaitState.STATUS_*
             episode.report(agent, world.time_s, (t.mpc_ms, out_k.footstep_ms, t.wbc_ms,
                                                  (time.perf_counter() - t0) * 1e3), out_k.delta_p_xy,
-                           status, out_k.rejected_inputs, out_k.solver_failures)
+                           out_k.status, out_k.rejected_inputs, out_k.solver_failures)
             outputs[agent] = out_k
         if on_tick is not None:
             on_tick(world, outputs)
