@@ -29,12 +29,7 @@ from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, scri
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
 from coop_control.lip import ExtendedLip, pendulum_frequency
 from coop_control.observer import DisturbanceObserver, ObserverParams
-
-
-def stats(values_ms: list[float]) -> dict[str, float]:
-    a = np.asarray(values_ms, dtype=float)
-    return {'p50': float(np.percentile(a, 50)), 'p90': float(np.percentile(a, 90)),
-            'p99': float(np.percentile(a, 99)), 'max': float(a.max())}
+from coop_sim.metrics import percentiles_ms
 
 
 def progress(label: str, k: int, total: int) -> None:
@@ -176,10 +171,11 @@ def bench_mpc(ticks: int, with_baseline: bool, yaw_rate_radps: float, label: str
                 out['diff'].append(float(np.abs(first - zmp).max()))
             else:
                 counts['baseline_not_solved'] += 1
-    result = {'mpc_tick_ms': stats(out['tick'][1:]), 'mpc_solve_ms': stats(out['solve'][1:]), 'counts': counts}
+    result = {'mpc_tick_ms': percentiles_ms(out['tick'][1:]), 'mpc_solve_ms': percentiles_ms(out['solve'][1:]),
+              'counts': counts}
     if baseline is not None:
-        result['baseline_mpc_solve_ms'] = stats(out['base_solve'][1:])
-        result['baseline_mpc_tick_ms'] = stats(out['base_tick'][1:])
+        result['baseline_mpc_solve_ms'] = percentiles_ms(out['base_solve'][1:])
+        result['baseline_mpc_tick_ms'] = percentiles_ms(out['base_tick'][1:])
         result['baseline_max_first_zmp_difference_m'] = max(out['diff']) if out['diff'] else float('nan')
     return result
 
@@ -207,7 +203,7 @@ def bench_footsteps(ticks: int, obstacles: bool, label: str) -> dict[str, float]
         t0 = time.perf_counter()
         plan = planner.update(t, plan, ref_l + pull, ref_r + pull, ref_l, ref_r, frame, delta)
         times.append((time.perf_counter() - t0) * 1e3)
-    return stats(times[1:])
+    return percentiles_ms(times[1:])
 
 
 def bench_stack(ticks: int) -> dict:
@@ -266,7 +262,7 @@ def bench_stack(ticks: int) -> dict:
         t2 = time.perf_counter()
         world.step()
         times['physics'].append((time.perf_counter() - t2) * 1e3)
-    return {k: stats(v) for k, v in times.items() if v}
+    return {k: percentiles_ms(v) for k, v in times.items() if v}
 
 
 def bench_s1(duration_s: float) -> dict:

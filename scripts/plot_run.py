@@ -11,7 +11,6 @@ support footstep of each agent, and the object's path).
 from __future__ import annotations
 
 import argparse
-import math
 import pathlib
 import sys
 
@@ -26,6 +25,7 @@ def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[di
     """(arrays in the ``timeseries.npz`` layout, support footsteps per agent) from an MCAP file."""
     import numpy as np
 
+    from coop_control.rotations import yaw_of_quat_wxyz
     from coop_sim import mcap_io
 
     com: dict[str, list] = {'leader': [], 'follower': []}
@@ -44,7 +44,7 @@ def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[di
                 supports[agent][round(s.t_start, 3)] = (s.x, s.y, s.theta, s.foot)
         elif topic == '/object/pose':
             q = msg.pose.orientation
-            yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+            yaw = yaw_of_quat_wxyz(q.w, q.x, q.y, q.z)
             obj.append((_stamp_s(msg), msg.pose.position.x, msg.pose.position.y, msg.pose.position.z, yaw))
     base = com['follower'] or com['leader']
     if not base:

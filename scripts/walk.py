@@ -18,10 +18,14 @@ import time
 import numpy as np
 
 from coop_control.agent import Agent, AgentParams
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.footstep import GaitParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
 from coop_control.robot_model import load_robot
+from coop_sim.metrics import percentiles_ms
 from coop_sim.world import RobotPlacement, World
+
+P50_P99 = ('p50', 'p99')
 
 STAND_S = 0.5           # standing before the first step in walking patterns
 # (duration s, vx m/s, vy m/s, yaw rate rad/s) segments, world frame velocities of the stance centre
@@ -35,18 +39,13 @@ PATTERNS: dict[str, list[tuple[float, float, float, float]]] = {
 }
 
 
-def percentiles(xs: list[float]) -> dict[str, float]:
-    a = np.asarray(xs) if xs else np.zeros(1)
-    return {'p50': float(np.percentile(a, 50)), 'p99': float(np.percentile(a, 99))}
-
-
 def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duration_scale: float = 1.0,
         progress: bool = True, com_generator: str = 'auto') -> dict:
     """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting)."""
     robot = load_robot(robot_name)
     world = World([RobotPlacement('r0', robot)])
     gait = GaitParams(step_width_m=robot.foot_separation_m)
-    hand_force = -9.81 * hand_mass_kg
+    hand_force = -GRAVITY_MPS2 * hand_mass_kg
     agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait),
                   AgentParams(vertical_hand_force_n=2.0 * hand_force, com_generator=com_generator))
     for side in (0, 1):
@@ -99,7 +98,8 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
         'com_tracking_rmse_m': float(np.sqrt(np.mean(np.sum((com - ref)[:, :2] ** 2, axis=1)))),
         'com_drift_max_m': float(np.max(np.linalg.norm((com - com[0])[:, :2], axis=1))),
         'min_base_height_ratio': float(min_base_ratio),
-        'wbc_ms': percentiles(wbc_ms), 'mpc_ms': percentiles(mpc_ms), 'tick_ms': percentiles(tick_ms),
+        'wbc_ms': percentiles_ms(wbc_ms, P50_P99), 'mpc_ms': percentiles_ms(mpc_ms, P50_P99),
+        'tick_ms': percentiles_ms(tick_ms, P50_P99),
         'wbc_failures': agent.wbc.failures, 'wbc_cold_retries': agent.wbc.retries,
         'com_generator': agent.generator_used or 'stand',
         'final_base_xy_yaw': [float(com[-1, 0]), float(com[-1, 1]),

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from coop_control.footstep import Foot, Footstep, GaitParams, rotation_2d, wrap_angle
+from coop_control.footstep import Foot, Footstep, GaitParams
 from coop_control.leader_planner import (
     LeaderFootstepPlanner,
     LeaderPlannerParams,
@@ -14,6 +14,7 @@ from coop_control.leader_planner import (
     swing_progress,
 )
 from coop_control.params import ParameterError
+from coop_control.rotations import rotation_2d, wrap_angle
 
 GAIT = GaitParams()
 

@@ -19,6 +19,7 @@ import dataclasses
 import numpy as np
 import scipy.linalg
 
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.local_frame import LocalFrame
 from coop_control.params import Params, require_non_negative, require_positive
 
@@ -46,7 +47,7 @@ FOLLOWER_ADMITTANCE = AdmittanceParams()
 LEADER_ADMITTANCE = AdmittanceParams(damping_nspm=(200.0, 200.0, 200.0), stiffness_npm=(500.0, 500.0, 500.0))
 
 
-def nominal_vertical_force(object_mass_kg: float, gravity_mps2: float = 9.81) -> float:
+def nominal_vertical_force(object_mass_kg: float, gravity_mps2: float = GRAVITY_MPS2) -> float:
     """``f_bar_z`` of one robot: half the object's weight, pointing down (N, negative)."""
     return -0.5 * object_mass_kg * gravity_mps2
 
@@ -72,7 +73,6 @@ class HandAdmittance:
 
     def __init__(self, params: AdmittanceParams, timestep_s: float, r_ref_local3: np.ndarray,
                  nominal_vertical_force_n: float = 0.0):
-        params.validate()
         if not timestep_s > 0:
             raise ValueError(f'timestep_s must be positive, got {timestep_s!r}')
         self.params = params

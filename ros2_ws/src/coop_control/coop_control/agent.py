@@ -21,9 +21,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase, wrap_angle
+from coop_control.constants import GRAVITY_MPS2
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase
 from coop_control.params import ParameterError, Params, require_positive
 from coop_control.robot_model import RobotModel
+from coop_control.rotations import mean_yaw, rotation_z, yaw_of_matrix
 from coop_control.wbc import JointCommand, WbcParams, WbcTargets, WholeBodyController
 
 MPC_STATES = ('reference', 'measured', 'blend', 'observer')
@@ -149,19 +151,6 @@ class TickOutput:
     mpc_ok: bool
 
 
-def _rz(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _yaw_of(R: np.ndarray) -> float:
-    return math.atan2(R[1, 0], R[0, 0])
-
-
-def _mean_yaw(a: float, b: float) -> float:
-    return wrap_angle(a + 0.5 * wrap_angle(b - a))
-
-
 def q_from_sensors(robot: RobotModel, s: Any) -> tuple[np.ndarray, np.ndarray]:
     """Pinocchio (q, v) from sensor fields (base twist: linear world, angular base frame)."""
     qb = np.asarray(s.base_quat_xyzw, dtype=float)
@@ -228,7 +217,7 @@ class Agent:
         com = pin.centerOfMass(m, d, q, v, False).copy()
         vcom = d.vcom[0].copy()
         pos = np.array([d.oMf[f].translation for f in self._sole_ids])
-        yaw = np.array([_yaw_of(d.oMf[f].rotation) for f in self._sole_ids])
+        yaw = np.array([yaw_of_matrix(d.oMf[f].rotation) for f in self._sole_ids])
         self._feet_now = (pos, yaw)
         self._com_now, self._vcom_now = com, vcom
         return com, vcom, pos, yaw
@@ -263,7 +252,7 @@ class Agent:
         ``n = sum_i (p_i - p_c) x f_i`` with the hands at their standing offsets from the CoM, turned by ``yaw_rad``."""
         f = np.asarray(hand_forces_world, dtype=float).reshape(2, 3)
         z_c = self.robot.com_height_m
-        R = _rz(yaw_rad)
+        R = rotation_z(yaw_rad)
         r = self._hand_offset0 - np.array([0.0, 0.0, z_c])         # from the CoM (at z_c above the ground)
         n = sum(np.cross(R @ r[k], f[k]) for k in range(2))
         s_n = np.array([n[1], -n[0]])                   # S: rotation by -pi/2
@@ -301,7 +290,7 @@ class Agent:
         limits = [robot.effort_limit_nm[i] for i, n in enumerate(robot.joint_names) if 'ankle_pitch' in n]
         if not limits:
             return 0.0
-        weight_n = robot.mass_kg * 9.81 - float(force_z_n)
+        weight_n = robot.mass_kg * GRAVITY_MPS2 - float(force_z_n)
         half_m = self.wbc.p.cop_margin * 0.5 * robot.foot_box_size_m[0]
         ankle_x_m = -float(robot.sole_from_ankle_m[0])         # the ankle axis in the sole frame
         reach_m = float(min(limits)) / max(weight_n, 1e-6)
@@ -331,7 +320,7 @@ class Agent:
             # stand centred over the feet where they are, as in the standing posture
             pos, yaw = self._feet_now
             mid = 0.5 * (pos[0, :2] + pos[1, :2])
-            offset = _rz(_mean_yaw(float(yaw[0]), float(yaw[1])))[:2, :2] @ self._com_offset0[:2]
+            offset = rotation_z(mean_yaw(float(yaw[0]), float(yaw[1])))[:2, :2] @ self._com_offset0[:2]
             self._stand_com = np.array([mid[0] + offset[0], mid[1] + offset[1], self._stand_com[2]])
             self.plan = None
             self._stop_requested = False
@@ -362,11 +351,11 @@ class Agent:
         mpc_ms, mpc_ok = 0.0, True
         contact = (True, True)
         foot_p = feet_pos.copy()
-        foot_R = np.array([_rz(y) for y in feet_yaw])
+        foot_R = np.array([rotation_z(y) for y in feet_yaw])
         foot_v = np.zeros((2, 6))
         foot_a = np.zeros((2, 6))
         if self.plan is None:
-            yaw_ref = _mean_yaw(float(feet_yaw[0]), float(feet_yaw[1]))
+            yaw_ref = mean_yaw(float(feet_yaw[0]), float(feet_yaw[1]))
             zmp = self._stand_com[:2].copy()
             lean = np.zeros(2)
             if self.p.load_feedforward and hand_forces_world is not None:
@@ -441,7 +430,7 @@ class Agent:
             ph = gait_phase(plan, t, gait.double_support_s)
             sup = plan.steps[0]
             nxt = plan.steps[1] if len(plan.steps) > 1 else sup
-            yaw_ref = _mean_yaw(sup.theta, nxt.theta)
+            yaw_ref = mean_yaw(sup.theta, nxt.theta)
             if ph.double_support:
                 self._swing_key = None
             else:
@@ -462,10 +451,10 @@ class Agent:
                     p3, v3, a3, yw = swing_pose(start, start_yaw, end, nxt.theta, ph.phase, ss, gait.swing_height_m)
                     contact = (k_sw != 0, k_sw != 1)
                     foot_p[k_sw] = p3
-                    foot_R[k_sw] = _rz(float(yw[0]))
+                    foot_R[k_sw] = rotation_z(float(yw[0]))
                     foot_v[k_sw] = np.concatenate([v3, [0.0, 0.0, yw[1]]])
                     foot_a[k_sw] = np.concatenate([a3, [0.0, 0.0, yw[2]]])
-        R_yaw = _rz(yaw_ref)
+        R_yaw = rotation_z(yaw_ref)
         if hand_targets_world is None and self.p.hands_follow_body:
             hand_targets_world = com_ref * np.array([1.0, 1.0, 0.0]) + self._hand_offset0 @ R_yaw.T
             hand_velocities_world = np.tile(com_vel * np.array([1.0, 1.0, 0.0]), (2, 1))

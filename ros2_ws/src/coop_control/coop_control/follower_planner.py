@@ -49,10 +49,11 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, rotation_2d, wrap_angle
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
 from coop_control.leader_planner import fixed_prefix, shift_plan
 from coop_control.local_frame import LocalFrame
 from coop_control.params import ParameterError, Params, require_non_negative, require_positive
+from coop_control.rotations import rotation_2d, wrap_angle
 
 _FAR_M = 100.0      # where unused obstacle slots are parked, from the support foot
 
@@ -204,8 +205,6 @@ class FollowerFootstepPlanner:
     """Reactive footstep planner of the follower (module doc). Call :meth:`update` every control tick."""
 
     def __init__(self, params: FollowerPlannerParams, gait: GaitParams, obstacles: Sequence[Obstacle] = ()):
-        params.validate()
-        gait.validate()
         self.params, self.gait = params, gait
         self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
         self.pid = HandErrorPid.from_params(params)

@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from coop_control.params import ParameterError, Params, require_positive
+from coop_control.rotations import rotation_2d
 
 
 class Foot(enum.IntEnum):
@@ -66,16 +67,6 @@ class Footstep:
     def rotation(self) -> np.ndarray:
         """2x2 rotation matrix of the foot yaw."""
         return rotation_2d(self.theta)
-
-
-def rotation_2d(angle_rad: float) -> np.ndarray:
-    c, s = math.cos(angle_rad), math.sin(angle_rad)
-    return np.array([[c, -s], [s, c]])
-
-
-def wrap_angle(angle_rad: float) -> float:
-    """Wrap to (-pi, pi]."""
-    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -31,9 +31,10 @@ import numpy as np
 import proxsuite
 import scipy.sparse as sp
 
-from coop_control.footstep import FootstepPlan, GaitParams, wrap_angle
+from coop_control.footstep import FootstepPlan, GaitParams
 from coop_control.lip import ExtendedLip
 from coop_control.params import ParameterError, Params, require_positive
+from coop_control.rotations import wrap_angle
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
@@ -150,8 +151,6 @@ class IsMpc:
     """IS-MPC gait generator; :meth:`step` never raises (failures give ``fallback=True``)."""
 
     def __init__(self, params: MpcParams, gait: GaitParams, eta: float):
-        params.validate()
-        gait.validate()
         if not (eta > 0 and math.isfinite(eta)):
             raise ParameterError('eta', f'must be positive and finite, got {eta!r}')
         delta = params.timestep_s

@@ -24,8 +24,9 @@ import math
 
 import numpy as np
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, rotation_2d, wrap_angle
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
 from coop_control.params import ParameterError, Params, require_positive
+from coop_control.rotations import rotation_2d, wrap_angle
 
 
 @dataclasses.dataclass(frozen=True)
@@ -160,8 +161,6 @@ class LeaderFootstepPlanner:
     """Velocity-driven footstep planner for the leader (module doc). Stateless between calls."""
 
     def __init__(self, params: LeaderPlannerParams, gait: GaitParams, obstacles=()):
-        params.validate()
-        gait.validate()
         self.params = params
         self.gait = gait
         self.obstacles = tuple(obstacles)     # follower_planner.Obstacle: the leader's own map

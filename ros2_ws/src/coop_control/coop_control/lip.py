@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.params import ParameterError, Params, require_positive
 
 
@@ -27,14 +28,14 @@ class LipParams(Params):
 
     mass_kg: float = 38.0
     com_height_m: float = 0.75
-    gravity_mps2: float = 9.81
+    gravity_mps2: float = GRAVITY_MPS2
 
     def validate(self) -> None:
         require_positive(self, 'mass_kg', 'com_height_m', 'gravity_mps2')
 
 
 def pendulum_frequency(mass_kg: float, com_height_m: float, vertical_hand_force_n: float,
-                       gravity_mps2: float = 9.81) -> float:
+                       gravity_mps2: float = GRAVITY_MPS2) -> float:
     """eta = sqrt((m g - f_z) / (m z_c)) (1/s), paper eq. (1)-(2).
 
     ``vertical_hand_force_n`` is the nominal total vertical force the object applies on the hands: negative

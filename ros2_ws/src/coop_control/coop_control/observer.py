@@ -53,7 +53,6 @@ class DisturbanceObserver:
     """Estimates the constant LIP disturbance w (m/s^2) on x and y from measured CoM (and velocity) and ZMP."""
 
     def __init__(self, params: ObserverParams, eta: float, timestep_s: float):
-        params.validate()
         self.params = params
         self.lip = ExtendedLip(eta, timestep_s)
         a, b, e = self.lip.A, self.lip.B, self.lip.E

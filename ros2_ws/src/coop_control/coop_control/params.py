@@ -1,8 +1,10 @@
 """Parameter dataclasses: paper defaults, YAML loading, validation that names the bad key.
 
-Every component has one frozen dataclass of parameters deriving from :class:`Params`.
-Loading from a mapping or a YAML file checks, for each key, that it exists and that its value
-has the declared type, then runs the class's own ``validate()``; every problem is raised as a
+Every component has one frozen dataclass of parameters deriving from :class:`Params`. Every
+instance is validated when it is built (``__post_init__`` runs the class's ``validate()``), so no
+object exists with bad values, whether it comes from the constructor, :meth:`Params.replace` or
+``dataclasses.replace``. Loading from a mapping or a YAML file also checks, for each key, that it
+exists and that its value has the declared type; every problem is raised as a
 :class:`ParameterError` whose message starts with the dotted key, e.g. ``mpc.horizon_samples``.
 """
 
@@ -90,6 +92,9 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
 class Params:
     """Base of every parameter dataclass. Subclasses override :meth:`validate`."""
 
+    def __post_init__(self) -> None:
+        self.validate()
+
     def validate(self) -> None:
         """Raise :class:`ParameterError` (naming the field) when a value is out of range."""
 
@@ -108,14 +113,12 @@ class Params:
             if key not in fields:
                 raise ParameterError(dotted, f'unknown key (known keys: {", ".join(sorted(fields))})')
             kwargs[key] = _coerce(value, hints[key], dotted)
-        obj = cls(**kwargs)
         try:
-            obj.validate()
+            return cls(**kwargs)
         except ParameterError as exc:
             if prefix and not exc.key.startswith(prefix):
                 raise ParameterError(f'{prefix}.{exc.key}', str(exc).split(': ', 1)[-1]) from None
             raise
-        return obj
 
     @classmethod
     def from_yaml(cls, path: str | pathlib.Path, section: str | None = None) -> Self:
@@ -126,10 +129,8 @@ class Params:
         return cls.from_dict(data, prefix=section or '')
 
     def replace(self, **changes: Any) -> Self:
-        """A copy with some fields changed, validated."""
-        obj = dataclasses.replace(self, **changes)
-        obj.validate()
-        return obj
+        """A copy with some fields changed (validated as it is built)."""
+        return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -22,9 +22,10 @@ import pinocchio as pin
 
 from coop_control.admittance import FOLLOWER_ADMITTANCE, LEADER_ADMITTANCE, AdmittanceParams, HandAdmittance
 from coop_control.agent import Agent, AgentParams, SensorData, TickOutput
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.filters import LowPassFilter
 from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
-from coop_control.footstep import Foot, FootstepPlan, GaitParams, rotation_2d
+from coop_control.footstep import Foot, FootstepPlan, GaitParams
 from coop_control.grasp_guard import GraspGuard, GraspGuardParams
 from coop_control.leader_planner import (
     LeaderFootstepPlanner,
@@ -35,9 +36,9 @@ from coop_control.leader_planner import (
 from coop_control.local_frame import LocalFrame, local_frame
 from coop_control.params import Params, require_positive
 from coop_control.robot_model import RobotModel
+from coop_control.rotations import rotation_2d, yaw_of_matrix
 from coop_control.sensors import InputGate, InputGateParams
 
-GRAVITY_MPS2 = 9.81
 # what a tick reports of itself (the values of coop_msgs/GaitState's STATUS_* constants)
 STATUS_OK, STATUS_FALLBACK, STATUS_HOLD, STATUS_LET_GO = 0, 1, 2, 3
 
@@ -147,14 +148,10 @@ class CarrierRole:
         m, d, q = self.robot.model, self._data, self.robot.q_standing
         pin.framesForwardKinematics(m, d, q)
         soles = [d.oMf[s].translation for s in self._sole_ids]
-        frame = local_frame(soles[0][:2], soles[1][:2], 0.5 * (self._yaw(d.oMf[self._sole_ids[0]].rotation)
-                                                                  + self._yaw(d.oMf[self._sole_ids[1]].rotation)))
+        frame = local_frame(soles[0][:2], soles[1][:2], 0.5 * (yaw_of_matrix(d.oMf[self._sole_ids[0]].rotation)
+                                                                  + yaw_of_matrix(d.oMf[self._sole_ids[1]].rotation)))
         ground = 0.5 * (soles[0][2] + soles[1][2])
         return np.array([frame.to_local(d.oMf[h].translation - [0, 0, ground]) for h in self._hand_ids])
-
-    @staticmethod
-    def _yaw(R: np.ndarray) -> float:
-        return math.atan2(R[1, 0], R[0, 0])
 
     # ------------------------------------------------------------------------------------------
 

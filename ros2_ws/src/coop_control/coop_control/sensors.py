@@ -21,15 +21,6 @@ if TYPE_CHECKING:
     from coop_control.agent import SensorData
 
 
-def base_rotation(quat_xyzw: np.ndarray) -> np.ndarray:
-    x, y, z, w = quat_xyzw
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
 @dataclasses.dataclass(frozen=True)
 class InputGateParams(Params):
     """Plausibility limits of the measurements (beyond them a value is rejected as a sensor fault)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coop_control.footstep import wrap_angle
+from coop_control.rotations import wrap_angle
 
 
 def quintic_blend(phase: float) -> tuple[float, float, float]:

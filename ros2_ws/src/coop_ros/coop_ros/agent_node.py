@@ -124,9 +124,9 @@ class AgentNode(Node):
         else:
             pos, quat_wxyz, lin_base, ang = odom
         quat_xyzw = np.array([quat_wxyz[1], quat_wxyz[2], quat_wxyz[3], quat_wxyz[0]])
-        from coop_control.sensors import base_rotation
+        from coop_control.rotations import matrix_from_quat_xyzw
 
-        lin_world = base_rotation(quat_xyzw) @ lin_base if odom is not None else nan3
+        lin_world = matrix_from_quat_xyzw(quat_xyzw) @ lin_base if odom is not None else nan3
         left, right = wrench_array(msgs['wrench/left']), wrench_array(msgs['wrench/right'])
         return SensorData(ns_to_s(stamp_ns), q, qd, pos, quat_xyzw, lin_world, ang,
                           np.array([left[:3], right[:3]]), np.array([left[3:], right[3:]]))

@@ -15,7 +15,9 @@ import math
 import mujoco
 import numpy as np
 
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.robot_model import RobotModel, grasp_posture, load_robot, one_handle_grasp_targets
+from coop_control.rotations import yaw_of_quat_wxyz
 from coop_control.wbc import ServoCommand
 from coop_sim.scenario import Scenario
 from coop_sim.world import Obstacle, RobotPlacement, World
@@ -241,8 +243,7 @@ class CoopWorld(World):
         return d.xpos[self.object_body].copy(), d.xquat[self.object_body].copy()
 
     def object_yaw(self) -> float:
-        w, x, y, z = self.object_pose()[1]
-        return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return yaw_of_quat_wxyz(*self.object_pose()[1])
 
     def grasp_status(self) -> GraspStatus:
         """Largest hand-to-grasp-point distance; the grasp counts as lost beyond ``grasp_loss_error_m``."""
@@ -338,7 +339,7 @@ class HumanHands:
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, self._vel6, 0)
         ang, lin = self._vel6[:3], self._vel6[3:]
         sp = self.spec
-        weight_share = 0.25 * float(m.body_mass[w.object_body]) * 9.81    # its half of what the object weighs now
+        weight_share = 0.25 * float(m.body_mass[w.object_body]) * GRAVITY_MPS2    # its half of the object weight
         for k, g in enumerate(self.points):
             target = centre + R @ g
             target_v = v_centre + np.cross(omega, R @ g)

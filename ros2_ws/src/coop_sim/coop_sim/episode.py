@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from coop_control.footstep import GaitParams
+from coop_control.rotations import yaw_of_matrix
 from coop_sim.coop_world import CoopWorld
 from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
 
@@ -92,7 +93,7 @@ class Episode:
                     g = w.robots[a].foot_geoms[k]
                     xmat = d.geom_xmat[g].reshape(3, 3)
                     self.landed[a].append((float(d.geom_xpos[g][0]), float(d.geom_xpos[g][1]),
-                                           math.atan2(xmat[1, 0], xmat[0, 0]), k, w.time_s))
+                                           yaw_of_matrix(xmat), k, w.time_s))
             self._contact[a] = st.foot_contact.copy()
         if self._obstacle_geoms:
             self.object_obstacle_distance.append(self.object_obstacle_clearance_now())
@@ -181,7 +182,7 @@ class Episode:
         for a, rows in self.timing.items():
             if rows:
                 arr = np.array(rows)
-                timing[a] = {name: {k: v for k, v in percentiles_ms(arr[:, i]).items() if k in ('p50', 'p99')}
+                timing[a] = {name: percentiles_ms(arr[:, i], ('p50', 'p99'))
                              for i, name in enumerate(TIMING_NAMES)}
         m['timing_ms'] = timing
         # what the agents reported of themselves: time spent holding (GaitState.STATUS_HOLD = 2, or standing after

@@ -7,17 +7,17 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from coop_control.footstep import rotation_2d
+from coop_control.rotations import rotation_2d
 from coop_sim.scenario import ObstacleSpec, Scenario
 
 
-def percentiles_ms(samples_ms: Iterable[float]) -> dict[str, float]:
-    """{p50, p90, p99, max} of a list of durations in ms (zeros when empty)."""
+def percentiles_ms(samples_ms: Iterable[float],
+                   names: tuple[str, ...] = ('p50', 'p90', 'p99', 'max')) -> dict[str, float]:
+    """The named statistics (``pNN`` percentiles and ``max``) of a list of durations in ms (zeros when empty)."""
     values = np.asarray(list(samples_ms), dtype=float)
     if values.size == 0:
-        return {'p50': 0.0, 'p90': 0.0, 'p99': 0.0, 'max': 0.0}
-    p50, p90, p99 = np.percentile(values, [50, 90, 99])
-    return {'p50': float(p50), 'p90': float(p90), 'p99': float(p99), 'max': float(values.max())}
+        return dict.fromkeys(names, 0.0)
+    return {n: float(values.max() if n == 'max' else np.percentile(values, float(n[1:]))) for n in names}
 
 
 def object_path_rmse_m(times_s: np.ndarray, object_xy: np.ndarray, scenario: Scenario) -> float:

@@ -264,9 +264,9 @@ class SimNode:
 
 
 def _quat_matrix_wxyz(w: float, x: float, y: float, z: float) -> np.ndarray:
-    from coop_control.sensors import base_rotation
+    from coop_control.rotations import matrix_from_quat_xyzw
 
-    return base_rotation(np.array([x, y, z, w]))
+    return matrix_from_quat_xyzw(np.array([x, y, z, w]))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -28,7 +28,7 @@ import numpy as np
 
 from coop_control.agent import SensorData
 from coop_control.robot_model import RobotModel
-from coop_control.sensors import base_rotation
+from coop_control.rotations import matrix_from_quat_xyzw
 from coop_control.wbc import ServoCommand
 
 FLOOR_FRICTION = (1.0, 0.005, 0.0001)
@@ -72,7 +72,7 @@ class RobotState(SensorData):
 
     def v_pinocchio(self) -> np.ndarray:
         """Pinocchio free-flyer velocity (base linear and angular in the base frame, joints)."""
-        R = base_rotation(self.base_quat_xyzw)
+        R = matrix_from_quat_xyzw(self.base_quat_xyzw)
         return np.concatenate([R.T @ self.base_linear_velocity_mps, self.base_angular_velocity_rps,
                                self.joint_velocities])
 
@@ -227,7 +227,7 @@ class World:
         d.qvel[r.root_qvel:r.root_qvel + 6] = 0.0
         d.qvel[r.qvel_adr] = 0.0
         if v is not None:
-            R = base_rotation(q[3:7])          # Pinocchio's quaternion is xyzw
+            R = matrix_from_quat_xyzw(q[3:7])          # Pinocchio's quaternion is xyzw
             d.qvel[r.root_qvel:r.root_qvel + 3] = R @ v[0:3]
             d.qvel[r.root_qvel + 3:r.root_qvel + 6] = v[3:6]
             d.qvel[r.qvel_adr] = v[6:]
