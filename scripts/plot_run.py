@@ -14,53 +14,6 @@ import argparse
 import pathlib
 import sys
 
-ROOT = pathlib.Path(__file__).resolve().parent
-
-
-def _stamp_s(msg) -> float:
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-
-
-def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[dict, dict]:
-    """(arrays in the ``timeseries.npz`` layout, support footsteps per agent) from an MCAP file."""
-    import numpy as np
-
-    from coop_control.rotations import yaw_of_quat_wxyz
-    from coop_sim import mcap_io
-
-    com: dict[str, list] = {'leader': [], 'follower': []}
-    delta_p: list = []
-    obj: list = []
-    supports: dict[str, dict] = {'leader': {}, 'follower': {}}
-    for topic, _, msg in mcap_io.read_messages(path, salvage=salvage):
-        agent = topic.split('/')[1] if topic.count('/') >= 2 else ''
-        if topic.endswith('/gait_state') and agent in com:
-            t = _stamp_s(msg)
-            com[agent].append((t, msg.com.x, msg.com.y, msg.com.z))
-            if agent == 'follower':
-                delta_p.append((t, msg.delta_p.x, msg.delta_p.y))
-        elif topic.endswith('/footstep_plan') and agent in supports:
-            for s in msg.steps:
-                supports[agent][round(s.t_start, 3)] = (s.x, s.y, s.theta, s.foot)
-        elif topic == '/object/pose':
-            q = msg.pose.orientation
-            yaw = yaw_of_quat_wxyz(q.w, q.x, q.y, q.z)
-            obj.append((_stamp_s(msg), msg.pose.position.x, msg.pose.position.y, msg.pose.position.z, yaw))
-    base = com['follower'] or com['leader']
-    if not base:
-        raise ValueError(f'{path}: no /leader/gait_state or /follower/gait_state messages to plot')
-    t = np.array([r[0] for r in base])
-    out = {'t': t, 'delta_p_follower': np.array(delta_p).reshape(-1, 3)}
-    for agent, rows in com.items():
-        if rows:
-            a = np.array(sorted(rows))
-            out[f'com_{agent}'] = np.stack([np.interp(t, a[:, 0], a[:, k]) for k in (1, 2, 3)], axis=1)
-    if obj:
-        a = np.array(sorted(obj))
-        out['object'] = np.stack([np.interp(t, a[:, 0], a[:, k]) for k in (1, 2, 3, 4)], axis=1)
-    steps = {a: np.array([v for _, v in sorted(s.items())]).reshape(-1, 4) for a, s in supports.items()}
-    return out, steps
-
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='plot_run.sh', description=__doc__.split('\n\n')[0])
@@ -72,18 +25,14 @@ def main(argv=None) -> int:
         print(f'plot_run: {args.recording}: no such file', file=sys.stderr)
         return 2
     from coop_sim.mcap_io import McapReadError
+    from coop_sim.recording_plots import recording_figures, series_from_recording
 
     try:
         series, steps = series_from_recording(args.recording, args.salvage)
     except (McapReadError, ValueError) as exc:
         print(f'plot_run: {exc}', file=sys.stderr)
         return 2
-    sys.path.insert(0, str(ROOT))
-    from plots import footsteps_figure, velocity_figure
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    velocity_figure(series, args.out / 'velocity.png', title=args.recording.name)
-    footsteps_figure(series, args.out / 'footsteps.png', steps=steps, title=f'{args.recording.name}: planned supports')
+    recording_figures(series, steps, args.out, args.recording.name)
     print(f'plot_run: {args.out / "velocity.png"}, {args.out / "footsteps.png"} '
           f'({len(series["t"])} samples, t = {series["t"][0]:.2f} .. {series["t"][-1]:.2f} s)')
     return 0

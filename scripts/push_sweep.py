@@ -11,27 +11,7 @@ IS-MPC of [13], closed on the disturbance observer). Bisection to 2 N between 0 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import sys
-
-
-def survives(scenario_name: str, mode: str, force_n: float, t_s: float, after_s: float) -> bool:
-    from coop_sim.inprocess import run_inprocess
-    from coop_sim.scenario import load_scenario
-
-    base = load_scenario(scenario_name)
-    from coop_sim.scenario import FaultSpec
-
-    push = FaultSpec('push', t_s, 'follower', 0.2, (0.0, float(force_n), 0.0))
-    scenario = dataclasses.replace(base, faults=(push,), duration_s=t_s + after_s)
-
-    def configure(roles):
-        agent = roles['follower'].agent
-        agent.p = dataclasses.replace(agent.p, mpc_state=mode)
-
-    m = run_inprocess(scenario, configure=configure)
-    return bool(m['completed']) and not m['hands_opened_s']      # still up, and still carrying
 
 
 def main(argv=None) -> int:
@@ -46,6 +26,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if not (args.t > 0 and args.after > 0 and args.max > 0):
         p.error('--t, --after and --max must be positive')
+    from coop_sim.push_sweep import push_sweep
     from coop_sim.scenario import ScenarioError, load_scenario
 
     try:
@@ -53,23 +34,7 @@ def main(argv=None) -> int:
     except ScenarioError as exc:
         print(f'push_sweep: {exc}', file=sys.stderr)
         return 2
-    results = {}
-    for mode in args.modes:
-        lo, hi = 0.0, args.max
-        if survives(args.scenario, mode, hi, args.t, args.after):
-            results[mode] = hi
-            print(f'{mode}: survives the largest push tried, {hi:.0f} N', flush=True)
-            continue
-        while hi - lo > 2.0:
-            mid = 0.5 * (lo + hi)
-            ok = survives(args.scenario, mode, mid, args.t, args.after)
-            print(f'  {mode}: {mid:6.1f} N -> {"survived" if ok else "fell"}', file=sys.stderr, flush=True)
-            lo, hi = (mid, hi) if ok else (lo, mid)
-        results[mode] = lo
-        print(f'{mode}: largest lateral push survived {lo:.0f} N over 0.2 s ({lo * 0.2:.1f} N s)', flush=True)
-    if args.json:
-        with open(args.json, 'w') as fh:
-            json.dump({'scenario': args.scenario, 'push_time_s': args.t, 'largest_push_n': results}, fh, indent=2)
+    push_sweep(args.scenario, args.modes, args.t, args.after, args.max, args.json)
     return 0
 
 

@@ -46,7 +46,7 @@ def main(argv=None) -> int:
         print(f'run_inprocess: {exc}', file=sys.stderr)
         return 2
     if args.out is not None:
-        from plots import run_figures
+        from coop_sim.plots import run_figures
 
         for name, status in run_figures(args.out, scenario, snapshots=not args.no_snapshots).items():
             if status != 'ok':

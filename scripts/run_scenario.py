@@ -150,7 +150,7 @@ def main(argv=None) -> int:
         print(f'run_scenario: the sim wrote no metrics (exit {rc}); logs in {args.out}', file=sys.stderr)
         return rc or 1
     try:
-        from plots import run_figures
+        from coop_sim.plots import run_figures
 
         for name, status in run_figures(args.out, scenario, snapshots=not args.no_snapshots).items():
             if status != 'ok':

@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import pathlib
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location('walk_script', ROOT / 'scripts' / 'walk.py')
-walk = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(walk)
+from coop_sim import walk_bench as walk
 
 
 def check_walk(m: dict, min_steps: int, generator: str = 'ismpc') -> None:

@@ -3,24 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
-import pathlib
 
 import numpy as np
 import pytest
 
 from coop_control.agent import MPC_STATES, Agent, AgentParams
 from coop_control.params import ParameterError
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-
-
-def _walk_module():
-    spec = importlib.util.spec_from_file_location('walk_script_cl', ROOT / 'scripts' / 'walk.py')
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from coop_sim import walk_bench as walk
 
 
 def test_modes_validate():
@@ -37,7 +27,6 @@ def test_modes_validate():
 @pytest.mark.parametrize('mode', ['measured', 'observer'])
 def test_closed_loop_walk_short(monkeypatch, mode):
     """About 4 steps forward with the MPC started from the measured state (falls within 3 s before the fix)."""
-    walk = _walk_module()
     seen = {}
     orig_init, orig_tick = Agent.__init__, Agent.tick
 

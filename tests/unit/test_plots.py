@@ -1,4 +1,4 @@
-"""The figure code (scripts/plots.py) on a short real in-process run: footsteps, velocity, snapshots."""
+"""The figure code (coop_sim.plots) on a short real in-process run: footsteps, velocity, snapshots."""
 
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ def _png_ok(path, min_bytes):
 
 
 def test_run_figures_writes_non_trivial_pngs(short_run):
-    from plots import run_figures
+    from coop_sim.plots import run_figures
 
     scenario, out, _ = short_run
     status = run_figures(out, scenario)
@@ -60,12 +60,12 @@ def test_run_figures_writes_non_trivial_pngs(short_run):
 
 
 def test_footsteps_figure_takes_explicit_steps_as_from_a_recording(short_run, tmp_path):
-    from plots import footsteps_figure
+    from coop_sim.plots import footsteps_figure
 
     scenario, out, _ = short_run
     d = dict(np.load(out / 'timeseries.npz'))
     steps = {a: d[f'landed_{a}'][:, :4] for a in ('leader', 'follower')}
-    series = {'t': d['t'], 'object': d['object']}          # what plot_run.py rebuilds from an MCAP
+    series = {'t': d['t'], 'object': d['object']}          # what series_from_recording rebuilds from an MCAP
     footsteps_figure(series, tmp_path / 'f.png', steps=steps, obstacles=scenario.obstacles)
     _png_ok(tmp_path / 'f.png', 10_000)
 
@@ -73,8 +73,8 @@ def test_footsteps_figure_takes_explicit_steps_as_from_a_recording(short_run, tm
 def test_run_all_report_has_one_row_per_scenario_and_links_the_figures(short_run, tmp_path):
     import json
 
-    from plots import run_figures
-    from run_all_scenarios import report_md, row_of
+    from coop_sim.plots import run_figures
+    from coop_sim.scenario_report import report_md, row_of
 
     scenario, out, _ = short_run
     run_figures(out, scenario, snapshots=False)

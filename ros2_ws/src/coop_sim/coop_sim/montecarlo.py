@@ -1,14 +1,21 @@
-"""Random scenarios within the envelope of issue 8, for Monte Carlo evaluation (no ROS).
+"""Monte Carlo evaluation: random scenarios within the envelope, each run in lockstep, and a summary.
 
 :func:`random_scenario` draws a scenario mapping (validated by :func:`coop_sim.scenario.parse_scenario`):
 object speed up to 0.12 m/s, yaw rate up to 0.15 rad/s, lateral segments, object mass 5-15 kg, wrist
-force noise 0-1 N, table or bar. :func:`summarize` turns the runs' metrics into the summary.
+force noise 0-1 N, table or bar. :func:`summarize` turns the runs' metrics into the summary;
+:func:`run_monte_carlo` draws, runs and summarizes a batch into a directory.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import os
+import pathlib
+import subprocess
+import sys
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -87,6 +94,7 @@ def summarize(runs: Sequence[dict]) -> dict:
 
 
 def summary_markdown(summary: dict, runs: Sequence[dict]) -> str:
+    """``summary.md``: one table row per run, then the error distributions."""
     lines = [f"# Monte Carlo: {summary['successes']} / {summary['runs']} runs succeeded", '',
              '| run | object | mass kg | segments (t, vx, vy, wz) | result | sim s | path RMSE m | vel RMSE m/s |',
              '|---|---|---|---|---|---|---|---|']
@@ -106,3 +114,59 @@ def summary_markdown(summary: dict, runs: Sequence[dict]) -> str:
             lines.append('')
             lines.append(f"{key}: p50 {d['p50']:.3f}, p90 {d['p90']:.3f}, max {d['max']:.3f}")
     return '\n'.join(lines) + '\n'
+
+
+def _run_ros(runner: pathlib.Path, scenario_path: pathlib.Path, run_dir: pathlib.Path,
+             duration_s: float | None) -> dict:
+    """One scenario through the three-process ``runner`` (``run_scenario.py``); its ``metrics.json``."""
+    cmd = [sys.executable, str(runner), str(scenario_path), '--out', str(run_dir), '--no-record']
+    if duration_s is not None:
+        cmd += ['--duration', str(duration_s)]
+    env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+    subprocess.run(cmd, env=env, capture_output=True, text=True)
+    metrics_path = run_dir / 'metrics.json'
+    return json.loads(metrics_path.read_text()) if metrics_path.exists() else {'end_reason': 'no metrics'}
+
+
+def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
+                    duration_s: float | None = None, ros_runner: pathlib.Path | None = None) -> dict:
+    """``runs`` random scenarios drawn with ``seed``, each run to ``out/run_NNN/`` (``scenario.yaml``, metrics),
+    then ``out/summary.json`` and ``out/summary.md``; returns the summary.
+
+    Runs use the one-process lockstep runner; with ``ros_runner`` (the ``run_scenario.py`` script) each
+    runs as three ROS processes instead. ``duration_s`` cuts every run.
+    """
+    import yaml
+
+    from coop_sim.inprocess import run_inprocess
+    from coop_sim.scenario import parse_scenario
+
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    envelope = envelope or Envelope()
+    rng = np.random.default_rng(seed)
+    results = []
+    wall0 = time.monotonic()
+    for i in range(runs):
+        data = random_scenario(rng, i, envelope)
+        run_dir = out / f'run_{i:03d}'
+        run_dir.mkdir(exist_ok=True)
+        path = run_dir / 'scenario.yaml'
+        path.write_text(yaml.safe_dump(data, sort_keys=False))
+        if ros_runner is not None:
+            metrics = _run_ros(ros_runner, path, run_dir, duration_s)
+        else:
+            metrics = run_inprocess(parse_scenario(data, str(path)), duration_s, out=run_dir)
+        results.append({'name': data['name'], 'scenario': data, 'metrics': metrics})
+        ok = success(metrics)
+        print(f'[{i + 1}/{runs}] {data["name"]}: {"ok" if ok else metrics.get("end_reason")} '
+              f'({metrics.get("sim_time_s", 0):.1f} s sim, {time.monotonic() - wall0:.0f} s wall so far)',
+              file=sys.stderr, flush=True)
+    summary = summarize(results)
+    summary['seed'] = seed
+    summary['mode'] = 'ros' if ros_runner is not None else 'inprocess'
+    summary['envelope'] = {'mass_kg': list(envelope.mass_kg), 'max_speed_mps': envelope.max_speed_mps,
+                           'max_yaw_rate_rps': envelope.max_yaw_rate_rps}
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2))
+    (out / 'summary.md').write_text(summary_markdown(summary, results))
+    return summary

@@ -22,7 +22,8 @@ def _window_velocity(t: np.ndarray, x: np.ndarray, window_s: float = 0.6) -> tup
 def velocity_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title: str = '') -> None:
     """The paper's Fig. 5: x-velocity of leader and follower CoM vs the commanded object velocity; delta_p x.
 
-    ``npz_path``: the sim's ``timeseries.npz``, or a mapping with the same arrays (see ``plot_run.py``);
+    ``npz_path``: the sim's ``timeseries.npz``, or a mapping with the same arrays (see
+    :func:`coop_sim.recording_plots.series_from_recording`);
     without ``commanded_velocity`` the object's measured velocity is drawn instead.
     """
     d = np.load(npz_path) if isinstance(npz_path, str | pathlib.Path) else npz_path
@@ -64,7 +65,8 @@ def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, 
     """Top view (the paper's Fig. 9): footsteps of both robots as foot rectangles, obstacles with their
     safety circles, the object's path (and its reference when there is one).
 
-    ``series``: ``timeseries.npz`` (path or mapping) or the arrays ``plot_run.py`` rebuilds from an MCAP.
+    ``series``: ``timeseries.npz`` (path or mapping) or the arrays
+    :func:`coop_sim.recording_plots.series_from_recording` rebuilds from an MCAP.
     ``steps``: {agent: rows (x, y, yaw, foot, ...)}; None: the landed footsteps ``landed_<agent>`` of the npz.
     Left feet are drawn filled, right feet hollow. ``obstacles``: :class:`coop_sim.scenario.ObstacleSpec`;
     an obstacle known to a footstep planner gets a dashed circle, its planner radius (footprint circle +

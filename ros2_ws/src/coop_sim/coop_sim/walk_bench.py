@@ -1,18 +1,15 @@
-#!/usr/bin/env python3
-"""Headless walk of one humanoid in MuJoCo under IS-MPC + whole-body QP; writes metrics and a plot.
+"""Headless walk of one humanoid in MuJoCo under IS-MPC + whole-body QP: metrics and a plot.
 
-Patterns: stand (10 s), forward (1 m at 0.1 m/s), lateral (0.3 m), turn (45 deg),
-all (stand 3 s, forward 2 m at 0.1 m/s, lateral 0.5 m, turn 90 deg, stop).
-Writes OUT/walk_metrics.json and OUT/walk.png.
+Patterns (:data:`PATTERNS`): stand (10 s), forward (1 m at 0.1 m/s), lateral (0.3 m), turn (45 deg),
+all (stand 3 s, forward 2 m at 0.1 m/s, lateral 0.5 m, turn 90 deg, stop). :func:`run` walks a pattern,
+:func:`plot` draws it, :func:`write_walk` writes ``walk_metrics.json`` and ``walk.png``.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import pathlib
-import sys
 import time
 
 import numpy as np
@@ -28,7 +25,7 @@ from coop_sim.world import RobotPlacement, World
 P50_P99 = ('p50', 'p99')
 
 STAND_S = 0.5           # standing before the first step in walking patterns
-# (duration s, vx m/s, vy m/s, yaw rate rad/s) segments, world frame velocities of the stance centre
+# (duration s, vx m/s, vy m/s, yaw rate rad/s) segments, world-frame velocities of the stance centre
 PATTERNS: dict[str, list[tuple[float, float, float, float]]] = {
     'stand': [(10.0, 0.0, 0.0, 0.0)],
     'forward': [(10.0, 0.1, 0.0, 0.0), (1.5, 0.0, 0.0, 0.0)],
@@ -109,6 +106,7 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
 
 
 def plot(result: dict, path: pathlib.Path) -> None:
+    """``walk.png``: CoM, IS-MPC reference, ZMP reference and footsteps from above; lateral signals in time."""
     import matplotlib
 
     matplotlib.use('Agg')
@@ -142,24 +140,18 @@ def plot(result: dict, path: pathlib.Path) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--pattern', choices=sorted(PATTERNS), default='forward')
-    ap.add_argument('--out', type=pathlib.Path, required=True, help='output directory')
-    ap.add_argument('--robot', default='g1')
-    ap.add_argument('--hand-mass', type=float, default=0.0, help='load per hand (kg), a constant downward force')
-    ap.add_argument('--duration-scale', type=float, default=1.0, help='scale every segment duration')
-    ap.add_argument('--com-generator', choices=('auto', 'ismpc', 'dcm'), default='auto',
-                    help='auto: IS-MPC, DCM fallback on a failed solve')
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    result = run(args.pattern, args.robot, args.hand_mass, args.duration_scale, com_generator=args.com_generator)
-    plot(result, args.out / 'walk.png')
-    metrics = {k: v for k, v in result.items() if k not in ('trace', 'landings')}
-    (args.out / 'walk_metrics.json').write_text(json.dumps(metrics, indent=2))
-    print(json.dumps(metrics, indent=2))
-    return 1 if result['fallen'] else 0
+def metrics_of(result: dict) -> dict:
+    """The JSON-ready metrics of a :func:`run` result (without its trace and landings)."""
+    return {k: v for k, v in result.items() if k not in ('trace', 'landings')}
 
 
-if __name__ == '__main__':
-    sys.exit(main())
+def write_walk(out: pathlib.Path, pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0,
+               duration_scale: float = 1.0, com_generator: str = 'auto') -> dict:
+    """Run a pattern and write ``out/walk.png`` and ``out/walk_metrics.json``; returns the metrics."""
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    result = run(pattern, robot_name, hand_mass_kg, duration_scale, com_generator=com_generator)
+    plot(result, out / 'walk.png')
+    metrics = metrics_of(result)
+    (out / 'walk_metrics.json').write_text(json.dumps(metrics, indent=2))
+    return metrics

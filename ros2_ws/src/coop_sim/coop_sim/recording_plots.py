@@ -1,0 +1,70 @@
+"""The figures of a run from its MCAP recording alone (no sim output needed).
+
+:func:`series_from_recording` reads ``/leader/gait_state``, ``/follower/gait_state`` (CoM, delta_p),
+``/object/pose`` and the ``footstep_plan`` topics, by their header stamps (sim time), into the
+``timeseries.npz`` layout; :func:`recording_figures` draws ``velocity.png`` (the paper's Fig. 5, with the
+object's measured velocity as reference) and ``footsteps.png`` (every planned support footstep of each
+agent, and the object's path) from them.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+from coop_control.rotations import yaw_of_quat_wxyz
+from coop_sim import mcap_io
+from coop_sim.plots import footsteps_figure, velocity_figure
+
+
+def _stamp_s(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[dict, dict]:
+    """(arrays in the ``timeseries.npz`` layout, support footsteps per agent) from an MCAP file.
+
+    Raises :class:`coop_sim.mcap_io.McapReadError` for an unreadable file, ``ValueError`` for one without
+    gait states.
+    """
+    com: dict[str, list] = {'leader': [], 'follower': []}
+    delta_p: list = []
+    obj: list = []
+    supports: dict[str, dict] = {'leader': {}, 'follower': {}}
+    for topic, _, msg in mcap_io.read_messages(path, salvage=salvage):
+        agent = topic.split('/')[1] if topic.count('/') >= 2 else ''
+        if topic.endswith('/gait_state') and agent in com:
+            t = _stamp_s(msg)
+            com[agent].append((t, msg.com.x, msg.com.y, msg.com.z))
+            if agent == 'follower':
+                delta_p.append((t, msg.delta_p.x, msg.delta_p.y))
+        elif topic.endswith('/footstep_plan') and agent in supports:
+            for s in msg.steps:
+                supports[agent][round(s.t_start, 3)] = (s.x, s.y, s.theta, s.foot)
+        elif topic == '/object/pose':
+            q = msg.pose.orientation
+            yaw = yaw_of_quat_wxyz(q.w, q.x, q.y, q.z)
+            obj.append((_stamp_s(msg), msg.pose.position.x, msg.pose.position.y, msg.pose.position.z, yaw))
+    base = com['follower'] or com['leader']
+    if not base:
+        raise ValueError(f'{path}: no /leader/gait_state or /follower/gait_state messages to plot')
+    t = np.array([r[0] for r in base])
+    out = {'t': t, 'delta_p_follower': np.array(delta_p).reshape(-1, 3)}
+    for agent, rows in com.items():
+        if rows:
+            a = np.array(sorted(rows))
+            out[f'com_{agent}'] = np.stack([np.interp(t, a[:, 0], a[:, k]) for k in (1, 2, 3)], axis=1)
+    if obj:
+        a = np.array(sorted(obj))
+        out['object'] = np.stack([np.interp(t, a[:, 0], a[:, k]) for k in (1, 2, 3, 4)], axis=1)
+    steps = {a: np.array([v for _, v in sorted(s.items())]).reshape(-1, 4) for a, s in supports.items()}
+    return out, steps
+
+
+def recording_figures(series: dict, steps: dict, out: pathlib.Path, name: str) -> None:
+    """``out/velocity.png`` and ``out/footsteps.png`` of a recording's :func:`series_from_recording`."""
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    velocity_figure(series, out / 'velocity.png', title=name)
+    footsteps_figure(series, out / 'footsteps.png', steps=steps, title=f'{name}: planned supports')
