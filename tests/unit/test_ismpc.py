@@ -240,3 +240,71 @@ def test_parameter_validation():
     with pytest.raises(ParameterError) as exc:
         MpcParams.from_dict({'timestep_s': 0.0}, prefix='mpc')
     assert exc.value.key == 'mpc.timestep_s'
+
+
+def _reference_optimum(state: MpcState, plan: FootstepPlan, t_s: float, w: np.ndarray, params: MpcParams):
+    """The paper's IS-MPC QP (Sect. VI) written independently, in the ZMP velocities, solved by CasADi (qpOASES).
+
+    Decision variables u = (xdot_z^k..k+C-1, ydot_z^k..k+C-1); z^{i+1} = z^k + delta sum_{l<=i} u^l. Cost
+    sum_i |u^i|^2 + alpha |z^{i+1} - mb^{i+1}|^2; the ZMP in the rotated moving box on every sample; stability
+    eta int_0^{C delta} e^{-eta tau} z dtau = x_u - c + w / eta^2, the integral of the piecewise-linear ZMP taken
+    segment by segment and the tail c by quadrature of the moving box (held on the last footstep, then exact).
+    Returns the optimal ZMP samples z^{k+1..k+C} (C, 2) and the first input.
+    """
+    import casadi as ca
+
+    n, d, alpha = params.horizon_samples, params.timestep_s, params.zmp_centre_weight
+    half = np.array([params.zmp_box_x_m, params.zmp_box_y_m]) / 2.0
+    z0 = np.asarray(state.zmp_xy, dtype=float)
+    mb, yaw = moving_box(plan, t_s + d, n, d, GAIT.double_support_s)
+    integ = d * np.tril(np.ones((n, n)))                 # z^{i+1} - z^k = integ @ u, per axis
+    zero = np.zeros((n, n))
+    # cost u^T u + alpha sum_a |z0_a + integ u_a - mb_a|^2 = 1/2 u^T H u + g^T u + const
+    h_axis = 2.0 * (np.eye(n) + alpha * integ.T @ integ)
+    hessian = np.block([[h_axis, zero], [zero, h_axis]])
+    gradient = np.concatenate([2.0 * alpha * integ.T @ (z0[a] - mb[:, a]) for a in range(2)])
+    # moving box: R_mb^T (z^{i+1} - mb^{i+1}) within +-d_z / 2
+    cos, sin = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    box = np.block([[cos * integ, sin * integ], [-sin * integ, cos * integ]])
+    offset = np.concatenate([cos[:, 0] * (z0[0] - mb[:, 0]) + sin[:, 0] * (z0[1] - mb[:, 1]),
+                             -sin[:, 0] * (z0[0] - mb[:, 0]) + cos[:, 0] * (z0[1] - mb[:, 1])])
+    # eta int_{i delta}^{(i+1) delta} e^{-eta tau} (z^i + u^i (tau - i delta)) dtau, summed over the horizon
+    e = math.exp(-ETA * d)
+    decay = e ** np.arange(n)
+    start = d * (np.tril(np.ones((n, n))) - np.eye(n))   # z^i - z^k = start @ u
+    row = (decay * (1.0 - e)) @ start + decay * (1.0 - e * (1.0 + ETA * d)) / ETA
+    integral_of_z0 = float(np.sum(decay * (1.0 - e)))
+    stability = np.block([[row[None, :], np.zeros((1, n))], [np.zeros((1, n)), row[None, :]]])
+    t_end = plan.steps[-1].t_end_s + 1.0                 # the box is on the last footstep from here on
+    s = np.linspace(n * d, t_end - t_s, int(round((t_end - t_s - n * d) / (d / 50))) + 1)
+    centres, _ = moving_box(plan, t_s + s[0], len(s), s[1] - s[0], GAIT.double_support_s)
+    tail = np.trapezoid(ETA * np.exp(-ETA * s)[:, None] * centres, s, axis=0) + math.exp(-ETA * s[-1]) * centres[-1]
+    x_u = state.com_xy + state.com_velocity_xy / ETA
+    rhs = x_u - tail + w / ETA**2 - integral_of_z0 * z0
+    a = np.vstack([box, stability])
+    lba = np.concatenate([np.repeat(-half, n) - offset, rhs])
+    uba = np.concatenate([np.repeat(half, n) - offset, rhs])
+    solver = ca.conic('reference_ismpc', 'qpoases', {'h': ca.DM(hessian).sparsity(), 'a': ca.DM(a).sparsity()},
+                      {'printLevel': 'none', 'error_on_fail': True})
+    sol = np.asarray(solver(h=hessian, g=gradient, a=a, lba=lba, uba=uba)['x']).ravel()
+    z = z0 + np.stack([integ @ sol[:n], integ @ sol[n:]], 1)
+    return z, np.array([sol[0], sol[n]])
+
+
+@pytest.mark.parametrize('yaw_rate_radps', [0.0, 0.2])
+def test_optimum_matches_an_independent_formulation(yaw_rate_radps):
+    """IsMpc (ZMP samples, ProxSuite) and the paper's QP in the ZMP velocities (CasADi) have the same optimum,
+    walking straight (x/y split) and turning (coupled), off the nominal path and with a disturbance estimate."""
+    steps, prev0 = walking_steps(yaw_rate_radps=yaw_rate_radps)
+    t = 3.0
+    plan = plan_at(steps, prev0, t)
+    state = walked_state(steps, prev0, t)
+    state.com_velocity_xy = state.com_velocity_xy + np.array([0.01, -0.005])
+    w = np.array([0.1, -0.05])
+    params = MpcParams()
+    res = IsMpc(params, GAIT, ETA).step(t, state, plan, w)
+    assert res.ok and res.coupled == (yaw_rate_radps != 0.0)
+    z_ref, u0_ref = _reference_optimum(state, plan, t, w, params)
+    assert np.ptp(z_ref[:, 0]) > 0.1                       # a walking horizon, not a ZMP held in place
+    np.testing.assert_allclose(res.zmp_trajectory, z_ref, atol=1e-6)
+    np.testing.assert_allclose(res.zmp_velocity, u0_ref, atol=1e-4)

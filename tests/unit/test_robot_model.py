@@ -42,7 +42,11 @@ def test_standing_posture_geometry(g1):
     assert np.allclose(hands[:, 0], g1.spec.hand_target_m[0], atol=0.01)
     assert np.allclose(hands[:, 2], 0.80, atol=0.01)
     assert abs(hands[0, 1] - hands[1, 1] - 0.2) < 0.01
-    assert np.all(q >= g1.model.lowerPositionLimit[:] - 1e-9) or True
+    joints = slice(7, g1.nq)                  # the free-flyer base has no limits
+    lower, upper = g1.model.lowerPositionLimit[joints], g1.model.upperPositionLimit[joints]
+    outside = [name for name, lo, v, hi in zip(g1.joint_names, lower, q[joints], upper, strict=True)
+               if not lo <= v <= hi]
+    assert not outside, f'standing posture outside the joint limits: {outside}'
     com = pin.centerOfMass(g1.model, g1.model.createData(), q)
     assert abs(com[2] - g1.com_height_m) < 1e-9
 
