@@ -234,3 +234,26 @@ def test_params():
         FollowerPlannerParams.from_dict({'kp': [1.0, -1.2]})
     with pytest.raises(ParameterError, match='^follower.kpp'):
         FollowerPlannerParams.from_dict({'kpp': [1.0, 1.2]}, prefix='follower')
+
+
+def test_positions_after_the_first_step_use_r_f_times_r_delta_theta():
+    """Sect. V: p^1 = p^0 + R_F (Delta p +- (0, ell)) and p^j = p^{j-1} + R_F R(Delta theta) (Delta p +- (0, ell))
+    for j >= 2, with a support foot yaw and a Delta theta both non-zero (nothing saturated)."""
+    yaw_f, turn = 0.5, 0.2
+    frame = LocalFrame(np.zeros(2), yaw_f)
+    rot = rotation_2d(turn)
+    shift = np.array([0.065, -0.0397])                  # with the rotated hands: e_h about (0.06, 0.01)
+    hands = [np.r_[rot @ ref[:2] + shift, ref[2]] for ref in (REF_L, REF_R)]
+    planner = FollowerFootstepPlanner(FollowerPlannerParams(), GAIT)
+    plan = planner.update(0.0, _standing(yaw_f), *hands, REF_L, REF_R, frame, 0.01)
+    assert planner.delta_theta == pytest.approx(turn)
+    assert planner.hand_error == pytest.approx([0.06, 0.01], abs=1e-3)
+    delta_p = planner.delta_p
+    assert np.all(np.abs(delta_p) < 0.5 * np.array(FollowerPlannerParams().step_region_m))
+    r_f = np.array([[math.cos(yaw_f), -math.sin(yaw_f)], [math.sin(yaw_f), math.cos(yaw_f)]])
+    r_turn = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+    expected = plan.steps[0].position
+    for j, step in enumerate(plan.steps[1:], start=1):
+        r_j = r_f if j == 1 else r_f @ r_turn
+        expected = expected + r_j @ (delta_p + np.array([0.0, step.foot.lateral_sign * GAIT.step_width_m]))
+        np.testing.assert_allclose(step.position, expected, atol=1e-9, err_msg=f'step {j}')
