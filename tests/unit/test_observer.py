@@ -16,27 +16,31 @@ DELTA = 0.01
 
 
 def _drive(observer: DisturbanceObserver, w_true: np.ndarray, ticks: int, noise_m: float = 0.0,
-           seed: int = 0) -> list[np.ndarray]:
-    """Exact LIP driven by a bounded ZMP-velocity profile (a swaying ZMP) with a constant disturbance."""
+           seed: int = 0, sway_mps: float = 0.2, use_estimate: bool = True) -> tuple[list[np.ndarray], np.ndarray]:
+    """Exact LIP with a constant disturbance in closed loop with the observer: the ZMP velocity holds the DCM
+    still, ``u = k (x_u + w_hat / eta^2 - z)`` (a crude stabiliser fed the estimate, or w_hat = 0 when
+    ``use_estimate`` is false), plus a bounded sway. Returns the estimates of every tick and the DCM trajectory."""
     rng = np.random.default_rng(seed)
     plant = ExtendedLip(ETA, DELTA)
     s = np.array([[0.01, -0.02], [0.05, 0.0], [0.0, 0.0]])
-    history = []
+    history, dcm_history = [], []
     for k in range(ticks):
-        # ZMP velocity keeping the DCM near the ZMP (a crude stabiliser) plus a sway
-        dcm = s[0] + s[1] / ETA
-        u = 8.0 * (dcm + w_true / ETA**2 - s[2]) + 0.2 * np.array([math.cos(3 * k * DELTA), math.sin(2 * k * DELTA)])
         com_meas = s[0] + noise_m * rng.standard_normal(2)
-        history.append(observer.update(com_meas, s[1], s[2]))
-        s = plant.step(s, u, w_true)
-    return history
+        w_hat = observer.update(com_meas, s[1], s[2])
+        history.append(w_hat)
+        dcm = s[0] + s[1] / ETA
+        dcm_history.append(dcm)
+        offset = disturbance_offset(w_hat if use_estimate else np.zeros(2), ETA)
+        sway = sway_mps * np.array([math.cos(3 * k * DELTA), math.sin(2 * k * DELTA)])
+        s = plant.step(s, 8.0 * (dcm + offset - s[2]) + sway, w_true)
+    return history, np.array(dcm_history)
 
 
 @pytest.mark.parametrize('use_velocity', [False, True])
 def test_estimate_converges_to_constant_disturbance(use_velocity):
     w_true = np.array([0.4, -0.25])
     observer = DisturbanceObserver(ObserverParams(use_com_velocity=use_velocity), ETA, DELTA)
-    history = _drive(observer, w_true, 200)
+    history, _ = _drive(observer, w_true, 200)
     np.testing.assert_allclose(history[100], w_true, rtol=0.1)       # after 1 s
     np.testing.assert_allclose(history[-1], w_true, rtol=1e-4)
     np.testing.assert_allclose(observer.estimate, w_true, rtol=1e-4)
@@ -51,14 +55,14 @@ def test_error_dynamics_have_the_configured_eigenvalues():
     np.testing.assert_allclose(eig, np.sort(np.exp(-np.array(rates) * DELTA)), atol=1e-9)
     slow = DisturbanceObserver(ObserverParams(pole_rates_radps=(1.0, 1.5, 2.0)), ETA, DELTA)
     # slower poles: still far from the true disturbance after 1 s
-    history = _drive(slow, np.array([0.4, -0.25]), 101)
+    history, _ = _drive(slow, np.array([0.4, -0.25]), 101)
     assert abs(history[100][0] - 0.4) > 0.04
 
 
 def test_noise_is_filtered_and_reset_forgets():
     w_true = np.array([0.3, 0.1])
     observer = DisturbanceObserver(ObserverParams(), ETA, DELTA)
-    history = np.array(_drive(observer, w_true, 400, noise_m=1e-4))
+    history = np.array(_drive(observer, w_true, 400, noise_m=1e-4)[0])
     assert np.all(np.abs(history[200:] - w_true).max(axis=0) < 0.1)
     before = observer.estimate.copy()
     out = observer.update(np.array([np.nan, 0.0]), None, np.zeros(2))
@@ -67,6 +71,18 @@ def test_noise_is_filtered_and_reset_forgets():
     observer.reset()
     np.testing.assert_array_equal(observer.estimate, np.zeros(2))
     assert observer.state is None
+
+
+def test_closed_loop_on_the_estimate_holds_the_dcm_under_a_disturbance():
+    """Fed w_hat, the stabiliser puts the ZMP at x_u + w / eta^2 and the DCM stays put once the estimate has
+    converged; with w_hat dropped the same loop lags and the DCM runs away at w k / (eta (k - eta)), 0.2 m/s."""
+    w_true = np.array([0.4, -0.25])
+    history, dcm = _drive(DisturbanceObserver(ObserverParams(), ETA, DELTA), w_true, 300, sway_mps=0.0)
+    np.testing.assert_allclose(history[-1], w_true, rtol=1e-3)
+    assert np.linalg.norm(dcm[-1] - dcm[100]) < 0.005              # still after the estimate converged
+    _, dcm_blind = _drive(DisturbanceObserver(ObserverParams(), ETA, DELTA), w_true, 300, sway_mps=0.0,
+                          use_estimate=False)
+    assert np.linalg.norm(dcm_blind[-1] - dcm_blind[100]) > 0.2
 
 
 def test_disturbance_offset_is_w_over_eta_squared():
