@@ -1,4 +1,5 @@
-"""IS-MPC (paper Sect. VI): closed loop on the perturbed LIP with the disturbance observer, fallback, parameters."""
+"""IS-MPC (paper Sect. VI): the optimum against the paper's QP, the stability constraint, the moving box, fallback,
+parameters (the closed loops are in tests/integration/test_ismpc_closed_loop.py)."""
 
 from __future__ import annotations
 
@@ -6,108 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from lip_walks import DELTA, ETA, GAIT, HALF_BOX, W_TRUE, plan_at, walked_state, walking_steps
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, scripted_walk
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
-from coop_control.lip import ExtendedLip, pendulum_frequency
-from coop_control.observer import DisturbanceObserver, ObserverParams
+from coop_control.lip import ExtendedLip
 from coop_control.params import ParameterError
-
-GAIT = GaitParams()
-ETA = pendulum_frequency(38.0, 0.75, -49.05)     # HRP-4 carrying half of a 10 kg table
-DELTA = 0.01
-HALF_BOX = 0.035
-
-
-def walking_steps(speed_mps: float = 0.1, duration_s: float = 10.0, yaw_rate_radps: float = 0.0,
-                  stand_s: float = 1.0) -> tuple[list[Footstep], Footstep]:
-    """A forward walk (``scripted_walk``) and the support before its first step."""
-    steps = scripted_walk(GAIT, duration_s, speed_mps, yaw_rate_radps, stand_s)
-    return steps, Footstep(0.0, 0.0, 0.0, Foot.LEFT, -GAIT.step_duration_s, GAIT.step_duration_s)
-
-
-def plan_at(steps: list[Footstep], previous0: Footstep, t_s: float) -> FootstepPlan:
-    """The F-step plan seen at ``t_s`` (the timeline convention of footstep.py)."""
-    j = 0
-    while j + 1 < len(steps) and t_s >= steps[j + 1].t_start_s:
-        j += 1
-    return FootstepPlan(tuple(steps[j:j + GAIT.planned_steps + 1]), previous0 if j == 0 else steps[j - 1])
-
-
-def box_error(plan: FootstepPlan, t_s: float, zmp: np.ndarray) -> np.ndarray:
-    centre, yaw = moving_box(plan, t_s, 1, DELTA, GAIT.double_support_s)
-    c, s = math.cos(yaw[0]), math.sin(yaw[0])
-    return np.array([[c, s], [-s, c]]) @ (zmp - centre[0])
-
-
-def closed_loop(w_true: np.ndarray, use_observer: bool, yaw_rate_radps: float = 0.0, duration_s: float = 10.0):
-    """Simulate the exact LIP with a constant unknown disturbance, IS-MPC fed by the observer (or w_hat = 0).
-
-    Stops at the first box violation. Returns a dict of what the assertions need."""
-    steps, prev0 = walking_steps(yaw_rate_radps=yaw_rate_radps, duration_s=duration_s)
-    mpc = IsMpc(MpcParams(), GAIT, ETA)
-    observer = DisturbanceObserver(ObserverParams(), ETA, DELTA)
-    plant = ExtendedLip(ETA, DELTA)
-    s = np.zeros((3, 2))
-    out = {'violation_t': None, 'max_com_zmp_m': 0.0, 'w_hat_1s': None, 'fallbacks': 0, 'coupled': 0, 'ticks': 0}
-    plan = None
-    for k in range(int(round(duration_s / DELTA))):
-        t = k * DELTA
-        new = plan_at(steps, prev0, t)
-        plan = new if plan is None or new.steps[0] != plan.steps[0] else plan
-        w_hat = observer.update(s[0], s[1], s[2]) if use_observer else np.zeros(2)
-        if k == 100:
-            out['w_hat_1s'] = w_hat.copy()
-        res = mpc.step(t, MpcState(s[0].copy(), s[1].copy(), s[2].copy()), plan, w_hat)
-        assert np.all(np.isfinite(res.zmp_velocity)) and np.all(np.isfinite(res.com))
-        out['fallbacks'] += res.fallback
-        out['coupled'] += res.coupled
-        out['ticks'] += 1
-        s = plant.step(s, res.zmp_velocity, w_true)
-        out['max_com_zmp_m'] = max(out['max_com_zmp_m'], float(np.linalg.norm(s[0] - s[2])))
-        if np.any(np.abs(box_error(plan, t + DELTA, s[2])) > HALF_BOX + 1e-6) or not np.all(np.isfinite(s)):
-            out['violation_t'] = t
-            break
-    out['final'] = s
-    return out
-
-
-def walked_state(steps: list[Footstep], prev0: Footstep, t_end_s: float) -> MpcState:
-    """The LIP state after walking the plan without disturbance until ``t_end_s`` (a feasible state)."""
-    mpc = IsMpc(MpcParams(yaw_tolerance_rad=1.0), GAIT, ETA)
-    plant = ExtendedLip(ETA, DELTA)
-    s = np.zeros((3, 2))
-    for k in range(int(round(t_end_s / DELTA))):
-        res = mpc.step(k * DELTA, MpcState(s[0], s[1], s[2]), plan_at(steps, prev0, k * DELTA), np.zeros(2))
-        assert res.ok
-        s = plant.step(s, res.zmp_velocity, np.zeros(2))
-    return MpcState(s[0], s[1], s[2])
-
-
-W_TRUE = np.array([0.3, -0.2])    # m/s^2; w / eta^2 = 2 cm / 1.4 cm of CoM offset
-
-
-def test_closed_loop_with_observer_keeps_zmp_in_box_and_estimates_w():
-    out = closed_loop(W_TRUE, use_observer=True)
-    assert out['violation_t'] is None, f'ZMP left the box at t = {out["violation_t"]}'
-    assert out['ticks'] == 1000
-    assert out['fallbacks'] == 0
-    assert out['max_com_zmp_m'] < 0.15
-    np.testing.assert_allclose(out['w_hat_1s'], W_TRUE, rtol=0.1)
-    assert out['final'][0, 0] > 0.7        # walked forward (~0.1 m/s after the standing second)
-
-
-def test_closed_loop_without_observer_fails():
-    out = closed_loop(W_TRUE, use_observer=False)
-    assert out['violation_t'] is not None and out['violation_t'] < 10.0
-
-
-def test_closed_loop_turning_uses_coupled_formulation():
-    out = closed_loop(W_TRUE, use_observer=True, yaw_rate_radps=0.2, duration_s=5.0)
-    assert out['violation_t'] is None
-    assert out['fallbacks'] == 0
-    assert out['coupled'] > 100
-    assert out['max_com_zmp_m'] < 0.15
+from coop_control.rotations import rotation_2d
 
 
 def test_coupled_and_split_formulations_agree():
@@ -291,20 +197,23 @@ def _reference_optimum(state: MpcState, plan: FootstepPlan, t_s: float, w: np.nd
     return z, np.array([sol[0], sol[n]])
 
 
-@pytest.mark.parametrize('yaw_rate_radps', [0.0, 0.2])
-def test_optimum_matches_an_independent_formulation(yaw_rate_radps):
+@pytest.mark.parametrize(('yaw_rate_radps', 'horizon_samples'), [(0.0, 166), (0.2, 60)])
+def test_optimum_matches_an_independent_formulation(yaw_rate_radps, horizon_samples):
     """IsMpc (ZMP samples, ProxSuite) and the paper's QP in the ZMP velocities (CasADi) have the same optimum,
-    walking straight (x/y split) and turning (coupled), off the nominal path and with a disturbance estimate."""
+    pushed off the nominal path (some box rows active) and with a disturbance estimate: walking straight with the
+    paper's C (x/y split), and turning (coupled) with a short horizon, where the tail c beyond it weighs more."""
     steps, prev0 = walking_steps(yaw_rate_radps=yaw_rate_radps)
     t = 3.0
     plan = plan_at(steps, prev0, t)
     state = walked_state(steps, prev0, t)
-    state.com_velocity_xy = state.com_velocity_xy + np.array([0.01, -0.005])
+    state.com_velocity_xy = state.com_velocity_xy + np.array([0.08, -0.05])
     w = np.array([0.1, -0.05])
-    params = MpcParams()
+    params = MpcParams(horizon_samples=horizon_samples)
     res = IsMpc(params, GAIT, ETA).step(t, state, plan, w)
     assert res.ok and res.coupled == (yaw_rate_radps != 0.0)
     z_ref, u0_ref = _reference_optimum(state, plan, t, w, params)
-    assert np.ptp(z_ref[:, 0]) > 0.1                       # a walking horizon, not a ZMP held in place
+    assert np.ptp(z_ref, axis=0).max() > 0.05              # a walking horizon, not a ZMP held in place
+    offsets = np.einsum('kji,kj->ki', np.stack([rotation_2d(a) for a in res.box_yaws]), z_ref - res.box_centres)
+    assert np.any(np.abs(offsets) > HALF_BOX - 1e-6)       # the optimum touches the moving box
     np.testing.assert_allclose(res.zmp_trajectory, z_ref, atol=1e-6)
     np.testing.assert_allclose(res.zmp_velocity, u0_ref, atol=1e-4)
