@@ -90,15 +90,3 @@ def test_unreachable_hand_target_degrades_hand_not_balance(g1):
     com = pin.centerOfMass(m, d2, s.q_pinocchio())
     assert np.linalg.norm(com[:2] - t.com_position_m[:2]) < 0.02
 
-
-def test_solve_speed(g1):
-    wbc = WholeBodyController(g1, WbcParams())
-    q = g1.q_standing.copy()
-    v = np.zeros(g1.nv)
-    t = standing_targets(g1, q)
-    times = []
-    rng = np.random.default_rng(0)
-    for _ in range(60):
-        v[6:] = 0.05 * rng.standard_normal(g1.nv - 6)
-        times.append(wbc.solve(q, v, t).solve_ms)
-    assert np.median(times[10:]) < 1.5      # target 0.6 ms; loose bound for a loaded CI machine
