@@ -43,6 +43,7 @@ class AdmittanceParams(Params):
         require_non_negative(self, 'damping_nspm', 'stiffness_npm')
 
 
+# paper Sect. VII: M, C^F, K^F of the follower; M, C^L, K^L of the leader
 FOLLOWER_ADMITTANCE = AdmittanceParams()
 LEADER_ADMITTANCE = AdmittanceParams(damping_nspm=(200.0, 200.0, 200.0), stiffness_npm=(500.0, 500.0, 500.0))
 

@@ -7,9 +7,10 @@ zmp velocity). At each tick ``t_k`` the QP over the control horizon of C samples
     s.t. -d_z/2 <= R_mb^{i+1}^T (z^{i+1} - mb^{i+1}) <= d_z/2                       (ZMP in the moving box)
          eta int_{t_k}^{t_k+C delta} e^{eta(t_k - tau)} z(tau) dtau = x_u^k - c^k + c_w^k  (stability, per axis)
 
-with the anticipative tail ``c^k = eta int_{t_k+C delta}^inf e^{eta(t_k-tau)} mb(tau) dtau`` (the moving-box
-centres beyond the horizon, from the footstep plan, held on the last footstep after the plan ends) and, for a
-constant disturbance estimate, ``c_w^k = w_hat / eta^2``.
+(the stability condition (3) split at the horizon), with the anticipative tail
+``c^k = eta int_{t_k+C delta}^inf e^{eta(t_k-tau)} mb(tau) dtau`` (the moving-box centres beyond the horizon, from
+the footstep plan, held on the last footstep after the plan ends) and, for a constant disturbance estimate,
+``c_w^k = w_hat / eta^2``.
 
 Implementation (same optimum as the textbook formulation in the ZMP velocities): the QP is written in the ZMP
 samples ``z^{k+1..k+C}``, an invertible linear image of the ZMP velocities (``zdot^i = (z^{i+1} - z^i)/delta``).
@@ -18,7 +19,7 @@ sample and the stability constraint is one dense row per axis with the exact int
 ZMP. When the box yaw is constant over the horizon the problem is rotated into the box frame and split into
 two independent C-variable QPs (x and y); otherwise one coupled 2C-variable QP with rotated box rows is solved.
 Both use the ProxSuite sparse backend, warm-started from the shifted previous solution projected into the current
-boxes (primal only: shifted duals and the unprojected shift both cost more iterations, up to 28 instead of 7).
+boxes (primal only: the projected primal shift takes the fewest iterations).
 """
 
 from __future__ import annotations
@@ -41,19 +42,22 @@ _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 @dataclasses.dataclass(frozen=True)
 class MpcParams(Params):
-    """IS-MPC parameters (paper defaults: delta = 0.01 s, C = 166, d_z = 0.07 x 0.07 m, alpha = 1e3)."""
+    """IS-MPC parameters (paper defaults, Sect. VII: delta = 0.01 s, C = 166, d_z = 0.07 x 0.07 m, alpha = 1e3).
+
+    ``zmp_offset_x_m`` moves the moving box off the sole centre: the G1's ankle axis lies 3.5 cm behind its sole
+    centre, and a ZMP nearer the ankle leaves the ankle pitch torque room both ways (the agent sets it from the
+    load). ``eps_abs`` is tight because a looser ProxSuite tolerance leaves cost gaps of about 1 %.
+    """
 
     timestep_s: float = 0.01            # delta
     horizon_samples: int = 166          # C
     zmp_box_x_m: float = 0.07           # d_z,x
     zmp_box_y_m: float = 0.07           # d_z,y
     zmp_centre_weight: float = 1000.0   # alpha
-    # the box centre ahead of each footstep (its own x axis); negative: towards the heel (the G1's ankle axis lies
-    # 3.5 cm behind its sole centre, so a ZMP nearer the ankle leaves its pitch torque room both ways)
-    zmp_offset_x_m: float = 0.0
+    zmp_offset_x_m: float = 0.0         # box centre ahead of each footstep along its x axis (negative: to the heel)
     tail_time_constants: float = 12.0   # tail integrated over this many 1/eta beyond the horizon, then held
     yaw_tolerance_rad: float = 1e-9     # box yaws within this over the horizon -> x/y split in the box frame
-    eps_abs: float = 1e-8               # ProxSuite absolute tolerance (1e-6 left ~1% cost gaps)
+    eps_abs: float = 1e-8               # ProxSuite absolute tolerance
     max_iter: int = 100                 # ProxSuite iterations per solve (warm solves take a few)
 
     def validate(self) -> None:
@@ -148,7 +152,7 @@ def _stability_weights(eta: float, timestep_s: float, samples: int) -> np.ndarra
 
 
 class IsMpc:
-    """IS-MPC gait generator; :meth:`step` never raises (failures give ``fallback=True``)."""
+    """IS-MPC gait generator (paper Sect. VI); :meth:`step` never raises (failures give ``fallback=True``)."""
 
     def __init__(self, params: MpcParams, gait: GaitParams, eta: float):
         if not (eta > 0 and math.isfinite(eta)):

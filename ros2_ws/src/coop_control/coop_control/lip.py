@@ -36,7 +36,8 @@ class LipParams(Params):
 
 def pendulum_frequency(mass_kg: float, com_height_m: float, vertical_hand_force_n: float,
                        gravity_mps2: float = GRAVITY_MPS2) -> float:
-    """eta = sqrt((m g - f_z) / (m z_c)) (1/s), paper eq. (1)-(2).
+    """eta = sqrt((m g - f_z) / (m z_c)) (1/s), paper eq. (1)-(2): the root of the whole coefficient of
+    ``p_c - p_z`` in (1) at constant height (the paper typesets the root over the numerator only).
 
     ``vertical_hand_force_n`` is the nominal total vertical force the object applies on the hands: negative
     when the object hangs on them, so carrying raises eta.

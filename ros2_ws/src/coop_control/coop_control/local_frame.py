@@ -1,8 +1,9 @@
 """The robot's local frame F (paper Sect. IV).
 
 Origin at the midpoint of the ground projections of the two feet (the projection exists while a foot
-swings), orientation that of the current support foot (yaw only). Hand positions ``r_i`` and their
-references ``r_bar_i`` are expressed in F; its origin lies on the ground (z = 0).
+swings; unlike the CoM or the torso, it does not sway with the gait, footnote 1), orientation that of
+the current support foot (yaw only). Hand positions ``r_i`` and their references ``r_bar_i`` are
+expressed in F; its origin lies on the ground (z = 0).
 """
 
 from __future__ import annotations
