@@ -84,8 +84,8 @@ def _waist_pitch_torque_nm(robot, q, load_kg):
 
 
 def test_carrying_posture_leaves_waist_torque_margin_with_half_of_15_kg(g1):
-    """The hands' grasp distance sets the load's lever about the waist pitch axis (35 N m): at 25 cm ahead 7.5 kg
-    needed 30 N m standing (86 %) and walking saturated it; the grasp keeps it under 75 %."""
+    """The hands' grasp distance sets the load's lever about the waist pitch axis (35 N m): the grasp keeps 7.5 kg
+    under 75 % of the limit standing (a grasp 25 cm ahead takes 30 N m, 86 %, and saturates it when walking)."""
     tau = _waist_pitch_torque_nm(g1, g1.q_standing, 7.5)
     limit = g1.effort_limit_nm[g1.joint_names.index('waist_pitch_joint')]
     assert abs(tau) < 0.75 * limit, (tau, limit)
