@@ -42,7 +42,11 @@ def test_standing_posture_geometry(g1):
     assert np.allclose(hands[:, 0], g1.spec.hand_target_m[0], atol=0.01)
     assert np.allclose(hands[:, 2], 0.80, atol=0.01)
     assert abs(hands[0, 1] - hands[1, 1] - 0.2) < 0.01
-    assert np.all(q >= g1.model.lowerPositionLimit[:] - 1e-9) or True
+    joints = slice(7, g1.nq)                  # the free-flyer base has no limits
+    lower, upper = g1.model.lowerPositionLimit[joints], g1.model.upperPositionLimit[joints]
+    outside = [name for name, lo, v, hi in zip(g1.joint_names, lower, q[joints], upper, strict=True)
+               if not lo <= v <= hi]
+    assert not outside, f'standing posture outside the joint limits: {outside}'
     com = pin.centerOfMass(g1.model, g1.model.createData(), q)
     assert abs(com[2] - g1.com_height_m) < 1e-9
 
@@ -80,8 +84,8 @@ def _waist_pitch_torque_nm(robot, q, load_kg):
 
 
 def test_carrying_posture_leaves_waist_torque_margin_with_half_of_15_kg(g1):
-    """The hands' grasp distance sets the load's lever about the waist pitch axis (35 N m): at 25 cm ahead 7.5 kg
-    needed 30 N m standing (86 %) and walking saturated it; the grasp keeps it under 75 %."""
+    """The hands' grasp distance sets the load's lever about the waist pitch axis (35 N m): the grasp keeps 7.5 kg
+    under 75 % of the limit standing (a grasp 25 cm ahead takes 30 N m, 86 %, and saturates it when walking)."""
     tau = _waist_pitch_torque_nm(g1, g1.q_standing, 7.5)
     limit = g1.effort_limit_nm[g1.joint_names.index('waist_pitch_joint')]
     assert abs(tau) < 0.75 * limit, (tau, limit)
