@@ -12,9 +12,6 @@ import argparse
 import json
 import pathlib
 import sys
-import tempfile
-
-ROOT = pathlib.Path(__file__).resolve().parent
 
 
 def main(argv=None) -> int:
@@ -31,17 +28,9 @@ def main(argv=None) -> int:
     from coop_sim.inprocess import run_inprocess
     from coop_sim.scenario import load_scenario
 
-    sys.path.insert(0, str(ROOT))
     try:
         scenario = load_scenario(args.scenario)
-        follower_params = args.follower_params
-        if follower_params is None:    # the follower's own file as run_scenario.sh writes it: overrides, its obstacles
-            from run_scenario import write_follower_params
-
-            follower_params = (args.out or pathlib.Path(tempfile.mkdtemp(prefix='coop_'))) / 'follower_params.yaml'
-            follower_params.parent.mkdir(parents=True, exist_ok=True)
-            write_follower_params(scenario, follower_params)
-        metrics = run_inprocess(scenario, args.duration, args.out, follower_params, args.progress)
+        metrics = run_inprocess(scenario, args.duration, args.out, args.follower_params, args.progress)
     except ParameterError as exc:
         print(f'run_inprocess: {exc}', file=sys.stderr)
         return 2

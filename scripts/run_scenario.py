@@ -13,19 +13,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pathlib
 import signal
-import subprocess
 import sys
-import time
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-INSTALL = ROOT / 'ros2_ws' / 'install'
-
-
-def executable(package: str, name: str) -> str:
-    return str(INSTALL / package / 'lib' / package / name)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -49,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    sys.path.insert(0, str(ROOT / 'ros2_ws' / 'src' / 'coop_sim'))
+    from coop_sim.launcher import LaunchOptions, launch_scenario
     from coop_sim.scenario import ScenarioError, load_scenario
 
     try:
@@ -63,88 +53,11 @@ def main(argv=None) -> int:
     if args.duration is not None and not args.duration > 0:
         print('run_scenario: --duration must be positive', file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(args.domain_id if args.domain_id is not None else 101 + os.getpid() % 100)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('OMP_NUM_THREADS', '1')
-    env.setdefault('OPENBLAS_NUM_THREADS', '1')
-    follower_params = args.follower_params
-    if follower_params is None:
-        follower_params = args.out / 'follower_params.yaml'
-        write_follower_params(scenario, follower_params)
-    procs: list[tuple[str, subprocess.Popen]] = []
-    logs = {}
-
-    commands: dict[str, list[str]] = {}
-
-    def start(name: str, cmd: list[str]) -> None:
-        commands[name] = cmd
-        logs[name] = open(args.out / f'{name}.log', 'w')   # noqa: SIM115 - closed in the finally below
-        procs.append((name, subprocess.Popen(cmd, env=env, stdout=logs[name], stderr=subprocess.STDOUT,
-                                             start_new_session=True)))
-
-    def stop_all() -> None:
-        for _, p in procs:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        deadline = time.monotonic() + 10
-        for _, p in procs:
-            try:
-                p.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
-
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
-    sim_cmd = [executable('coop_sim', 'sim_node'), '--scenario', str(scenario.source), '--out', str(args.out)]
-    if args.duration is not None:
-        sim_cmd += ['--duration', str(args.duration)]
-    if args.realtime:
-        sim_cmd.append('--realtime')
-    if args.free_run:
-        sim_cmd.append('--free-run')
-    rc = 1
-    wall0 = time.monotonic()
-    try:
-        if not args.no_record and record_available():
-            # log times from /clock; the sim waits for the recorder before its first tick (nothing is missed)
-            start('record', [executable('coop_sim', 'record_node'), str(args.out / 'run.mcap'), '--force',
-                             '--clock', 'sim'])
-            sim_cmd += ['--wait-for-subscriber', 'record']
-        if scenario.leader.kind == 'robot':
-            start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)]
-                  + (['--task-topic'] if args.task_topic else []))
-        # the same follower whatever leads: no argument tells it whether a robot or a human is on the other side
-        start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
-        commands['sim'] = sim_cmd
-        (args.out / 'processes.json').write_text(json.dumps(commands, indent=1))
-        sim = subprocess.Popen(sim_cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               start_new_session=True)
-        procs.append(('sim', sim))
-        for line in sim.stdout:
-            sys.stderr.write(line)
-            sys.stderr.flush()
-            if line.strip() == 'fault: leader_crash':        # the scenario's fault: the leader process dies
-                for name, p in procs:
-                    if name == 'leader' and p.poll() is None:
-                        os.killpg(p.pid, signal.SIGKILL)
-                        print('run_scenario: leader process killed (leader_crash fault)', file=sys.stderr)
-            if time.monotonic() - wall0 > args.timeout:
-                print('run_scenario: wall-clock limit reached', file=sys.stderr)
-                break
-            for name, p in procs:
-                if name != 'sim' and p.poll() is not None and p.returncode not in (0, -2, -9):
-                    print(f'run_scenario: {name} exited with {p.returncode} (see {args.out}/{name}.log)',
-                          file=sys.stderr)
-        rc = sim.wait()
-    except KeyboardInterrupt:
-        print('run_scenario: interrupted, stopping every process', file=sys.stderr)
-        rc = 130
-    finally:
-        stop_all()
-        for f in logs.values():
-            f.close()
+    options = LaunchOptions(duration_s=args.duration, realtime=args.realtime, free_run=args.free_run,
+                            record=not args.no_record, domain_id=args.domain_id,
+                            follower_params=args.follower_params, timeout_s=args.timeout, task_topic=args.task_topic)
+    rc = launch_scenario(scenario, args.out, options)
     metrics_path = args.out / 'metrics.json'
     if not metrics_path.exists():
         print(f'run_scenario: the sim wrote no metrics (exit {rc}); logs in {args.out}', file=sys.stderr)
@@ -162,24 +75,6 @@ def main(argv=None) -> int:
             'follower_velocity_rmse_mps')
     print(json.dumps({k: metrics.get(k) for k in keys}, indent=1))
     return rc
-
-
-def record_available() -> bool:
-    return pathlib.Path(executable('coop_sim', 'record_node')).exists()
-
-
-def write_follower_params(scenario, path: pathlib.Path) -> None:
-    """The follower's own parameter file: its admittance overrides and the obstacles on its side only."""
-    import yaml
-
-    data = {}
-    if scenario.follower_admittance:
-        data['admittance'] = {k: list(v) if isinstance(v, list | tuple) else v
-                              for k, v in scenario.follower_admittance.items()}
-    obstacles = scenario.planner_map('follower')
-    if obstacles:
-        data['obstacles'] = obstacles
-    path.write_text(yaml.safe_dump(data))
 
 
 if __name__ == '__main__':

@@ -10,6 +10,7 @@
   <exec_depend>coop_msgs</exec_depend>
   <exec_depend>coop_ros</exec_depend>
   <exec_depend>coop_control</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -8,10 +8,15 @@ Lockstep: when all four sensor messages stamped t_k have arrived, the role objec
 ``joint_command`` stamped t_k is published, with ``footstep_plan`` and ``gait_state``. A repeated
 stamp (the sim resends on discovery races) republishes the same command. Real-time mode (the sim's
 ``--realtime``) is the same code: the sim stamps sensors on the wall clock and holds commands.
+
+``fault`` (``std_msgs/String``, ``"<kind> <agent>"``) carries the sim's fault events that stop this agent
+(``leader_crash``): on one naming this agent the process stops at once, as a crashed computer would.
 """
 
 from __future__ import annotations
 
+import os
+import signal
 import time
 from typing import Protocol
 
@@ -21,6 +26,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from coop_control.agent import SensorData
 from coop_control.roles import RoleOutput
@@ -69,6 +75,7 @@ class AgentNode(Node):
         self.create_subscription(Odometry, 'odom', lambda m: self._on('odom', m), CONTROL_QOS)
         self.create_subscription(WrenchStamped, 'wrench/left', lambda m: self._on('wrench/left', m), CONTROL_QOS)
         self.create_subscription(WrenchStamped, 'wrench/right', lambda m: self._on('wrench/right', m), CONTROL_QOS)
+        self.create_subscription(String, 'fault', self._on_fault, CONTROL_QOS)
         self._last_plan_key: tuple | None = None
         # a dropped sensor stream: /clock keeps coming, so the agent still ticks (and holds) on it. The node's
         # own sim-time subscription already reads /clock: a jump callback on every forward step of the clock
@@ -98,6 +105,13 @@ class AgentNode(Node):
             for old in [s for s in self._pending if s < stamp]:   # a tick that never completed is dropped
                 del self._pending[old]
             self._tick(stamp, bucket)
+
+    def _on_fault(self, msg: String) -> None:
+        """A fault event naming this agent: it stops abruptly (SIGKILL, no clean shutdown, no last command)."""
+        kind, _, agent = msg.data.partition(' ')
+        if agent == self.get_namespace().strip('/'):
+            self.get_logger().error(f'{kind}: this agent stops now')
+            os.kill(os.getpid(), signal.SIGKILL)
 
     def _on_clock_ns(self, stamp: int) -> None:
         """No complete sensor set for longer than the gate's stale limit: tick on the clock, holding."""

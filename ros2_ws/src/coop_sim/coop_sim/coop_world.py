@@ -133,10 +133,9 @@ class CoopWorld(World):
         super().reset()
         if not hasattr(self, '_welds'):
             return
-        self._faults_started: set[int] = set()
         self.hands_opened_s: dict[str, float] = {}   # agent -> sim time its hands let go of the object
         self.data.eq_active[:] = 1
-        if hasattr(self, '_nominal_object_mass'):        # undo an object_mass fault
+        if hasattr(self, '_nominal_object_mass'):        # the object's own mass (set_object_mass undone)
             self.model.body_mass[self.object_body] = self._nominal_object_mass[0]
             self.model.body_inertia[self.object_body] = self._nominal_object_mass[1]
         m, d = self.model, self.data
@@ -160,48 +159,17 @@ class CoopWorld(World):
         if self.human is not None:
             self.human.reset(centre, [m.eq_data[eq, 3:6].copy() for _, _, eq, _ in self._welds])
 
-    def apply_faults(self) -> list[str]:
-        """The scenario's physical faults at the current time (push, object mass); returns what started now.
+    def push_torso(self, agent: str, force_world_n: np.ndarray) -> None:
+        """A force (world frame) on ``agent``'s torso from now on (zero: none); a ``push`` fault."""
+        self.data.xfrc_applied[self._torso_body[agent], :3] = force_world_n
 
-        Sensor faults (``wrench_nan``, ``sensor_dropout``) and ``leader_crash`` act where sensors are
-        published and commands applied (see :meth:`sensor_fault`, ``sim_node``, :mod:`coop_sim.inprocess`).
-        """
-        t = self.time_s
-        started = []
-        for i, f in enumerate(self.scenario.faults):
-            if i not in self._faults_started and f.started(t):
-                self._faults_started.add(i)
-                started.append(f'{f.kind} {f.agent}'.strip())
-        d, m = self.data, self.model
-        for agent in self.agents:
-            body = self._torso_body[agent]
-            pushes = self.scenario.active_faults(t, 'push', agent)
-            d.xfrc_applied[body, :3] = np.sum([f.force_n for f in pushes], axis=0) if pushes else 0.0
-        masses = self.scenario.active_faults(t, 'object_mass')
-        if masses:
-            mass = masses[-1].mass_kg
-            if abs(m.body_mass[self.object_body] - mass) > 1e-12:
-                scale = mass / m.body_mass[self.object_body]
-                m.body_mass[self.object_body] = mass
-                m.body_inertia[self.object_body] *= scale
-        return started
-
-    def sensor_fault(self, agent: str) -> str | None:
-        """'dropout' (publish nothing for this agent), 'nan' (NaN wrist wrenches) or None, now."""
-        t = self.time_s
-        if self.scenario.active_faults(t, 'sensor_dropout', agent):
-            return 'dropout'
-        if self.scenario.active_faults(t, 'wrench_nan', agent):
-            return 'nan'
-        return None
-
-    def dropout_started_s(self, agent: str) -> float:
-        """Start time of the agent's sensor dropout in progress (inf when none)."""
-        active = self.scenario.active_faults(self.time_s, 'sensor_dropout', agent)
-        return min(f.t_s for f in active) if active else float('inf')
-
-    def leader_crashed(self) -> bool:
-        return bool(self.scenario.active_faults(self.time_s, 'leader_crash'))
+    def set_object_mass(self, mass_kg: float) -> None:
+        """The object's mass becomes ``mass_kg``, its inertia scaled alike (an ``object_mass`` fault)."""
+        m = self.model
+        if abs(m.body_mass[self.object_body] - mass_kg) > 1e-12:
+            scale = mass_kg / m.body_mass[self.object_body]
+            m.body_mass[self.object_body] = mass_kg
+            m.body_inertia[self.object_body] *= scale
 
     def release_grasp(self, agent: str) -> None:
         """``agent``'s hands let go of the object (its welds are deactivated); a second call changes nothing."""
@@ -246,7 +214,8 @@ class CoopWorld(World):
         return yaw_of_quat_wxyz(*self.object_pose()[1])
 
     def grasp_status(self) -> GraspStatus:
-        """Largest hand-to-grasp-point distance; the grasp counts as lost beyond ``grasp_loss_error_m``."""
+        """Largest hand-to-grasp-point distance; the grasp counts as lost beyond ``grasp_loss_error_m``, when a
+        human's hand let go, or once :meth:`drop_object` was called."""
         m, d = self.model, self.data
         obj_pos = d.xpos[self.object_body]
         obj_rot = d.xmat[self.object_body].reshape(3, 3)
@@ -256,14 +225,17 @@ class CoopWorld(World):
                 continue
             target = obj_pos + obj_rot @ m.eq_data[eq, 3:6]
             worst = max(worst, float(np.linalg.norm(d.xpos[hand] - target)))
-        if self.human is not None and self.human.released and not self.grasp_lost:
-            self.grasp_lost = True
+        lost = self.grasp_lost
+        if self.human is not None and self.human.released:
+            lost = True
             worst = max(worst, self.human.max_stretch_m)
-        if worst > self.grasp_loss_error_m and not self.grasp_lost:
-            self.grasp_lost = True
-            for _, _, eq, _ in self._welds:   # a lost grasp lets go
-                d.eq_active[eq] = 0
-        return GraspStatus(kept=not self.grasp_lost, max_error_m=worst)
+        return GraspStatus(kept=not (lost or worst > self.grasp_loss_error_m), max_error_m=worst)
+
+    def drop_object(self) -> None:
+        """A lost grasp: every hand lets go of the object (all welds deactivated)."""
+        self.grasp_lost = True
+        for _, _, eq, _ in self._welds:
+            self.data.eq_active[eq] = 0
 
     def noisy_wrist_wrenches(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Left and right wrist wrenches (sensor frame) with the scenario's Gaussian noise."""

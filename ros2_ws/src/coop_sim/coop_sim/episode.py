@@ -1,7 +1,8 @@
 """Bookkeeping of one scenario run, without ROS: ground truth per tick, end conditions, metrics.
 
-Shared by ``sim_node`` (three processes over ROS 2) and :mod:`coop_sim.inprocess` (one process, no
-ROS), so both report the same ``metrics.json`` keys (ARCHITECTURE.md) and ``timeseries.npz`` arrays.
+It observes the world and never changes it. Driven by :mod:`coop_sim.episode_loop` over either
+transport (ROS 2 or in process), so both report the same ``metrics.json`` keys (ARCHITECTURE.md) and
+``timeseries.npz`` arrays.
 """
 
 from __future__ import annotations
@@ -9,13 +10,14 @@ from __future__ import annotations
 import json
 import math
 import pathlib
+from collections.abc import Collection
 
 import mujoco
 import numpy as np
 
 from coop_control.footstep import GaitParams
 from coop_control.rotations import yaw_of_matrix
-from coop_sim.coop_world import CoopWorld
+from coop_sim.coop_world import CoopWorld, GraspStatus
 from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
 
 TIMING_NAMES = ('mpc', 'footsteps', 'wbc', 'tick')
@@ -119,18 +121,22 @@ class Episode:
         self.delta_p[agent].append((float(t_s), float(delta_p_xy[0]), float(delta_p_xy[1])))
         self.status[agent].append((float(t_s), int(status), int(rejected_inputs), int(solver_failures)))
 
-    def check_end(self) -> str | None:
-        """After a physics step: the reason the run ends now (a fall, a lost grasp), else None."""
+    def update_falls(self) -> dict[str, bool]:
+        """After a physics step: which agents have fallen so far (a fall is never undone)."""
         for a in self.world.agents:
             self.fallen[a] = self.fallen[a] or fallen(self.world, a, self._nominal_base_z)
-        # after a leader_crash fault the run goes on: what counts is that the follower stays up
-        crashed = {'leader'} if self.world.leader_crashed() else set()
-        if crashed and self.fallen.get('leader'):
-            self.world.release_grasp('leader')          # a robot that falls lets go
+        return dict(self.fallen)
+
+    def fall_ended(self, crashed: Collection[str] = ()) -> str | None:
+        """After :meth:`update_falls`: a fall that ends the run now (a ``crashed`` agent's does not: what counts
+        is that the others stay up), else None."""
         if any(f for a, f in self.fallen.items() if a not in crashed):
             self.end_reason = 'fall: ' + ', '.join(a for a, f in self.fallen.items() if f)
             return self.end_reason
-        grasp = self.world.grasp_status()
+        return None
+
+    def grasp_ended(self, grasp: GraspStatus) -> str | None:
+        """A lost grasp that ends the run now, else None."""
         if not grasp.kept:
             self.end_reason = f'grasp lost (hand error {grasp.max_error_m:.3f} m)'
             return self.end_reason

@@ -1,16 +1,15 @@
-"""A scenario in one process, without ROS: the same world, roles and metrics as the three-node run.
+"""A scenario in one process, without ROS: the same world, roles, loop and metrics as the three-node run.
 
-Each control period the world's sensors (with the scenario's wrist-force noise, drawn in the same
-order as ``sim_node``) go to the leader's and the follower's role objects, and their joint commands
-come back, exactly as over ROS in lockstep; the roles still share nothing but the world. Used for
-fast development loops and Monte Carlo batches; ``scripts/run_scenario.sh`` is the real thing.
+:class:`InProcessTransport` hands each tick's sensors (the loop draws the wrist noise in the same order
+for both transports) straight to the role objects, as the agent nodes do with the sim's messages, and
+returns their joint commands, exactly as over ROS in lockstep; the roles still share nothing but the
+world. Used for fast development loops and Monte Carlo batches; ``scripts/run_scenario.sh`` is the real
+thing.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import pathlib
-import sys
 import time
 from collections.abc import Callable
 
@@ -19,29 +18,90 @@ import numpy as np
 from coop_control.agent import SensorData
 from coop_control.follower_planner import Obstacle
 from coop_control.robot_model import RobotModel
-from coop_control.roles import CarrierRole, LeaderRole, load_follower_config
+from coop_control.roles import CarrierRole, LeaderRole, RoleOutput, load_follower_config
+from coop_sim.agent_files import follower_config
 from coop_sim.coop_world import CoopWorld, stance_distance_m
 from coop_sim.episode import Episode
+from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
+from coop_sim.faults import FaultEvent
 from coop_sim.scenario import Scenario
+
+NS_PER_S = 1_000_000_000
 
 
 def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -> dict[str, CarrierRole]:
-    """The roles the nodes build: the leader from the scenario's task, the follower from its own YAML."""
+    """The roles the nodes build: the leader from the scenario's task, the follower from its own parameter
+    file (``follower_params``, or the one the launcher writes for this scenario)."""
     robot: RobotModel = world.robot_model
+    scenario = world.scenario
     roles: dict[str, CarrierRole] = {}
     if 'leader' in world.agents:
-        roles['leader'] = LeaderRole(robot, world.scenario.velocity_at, np.array([stance_distance_m(robot), 0.0]),
-                                     lift=world.scenario.lift_at if world.scenario.leader.lift_profile else None,
-                                     obstacles=[Obstacle(**o) for o in world.scenario.planner_map('leader')])
-    roles['follower'] = load_follower_config(follower_params).role(robot)
+        roles['leader'] = LeaderRole(robot, scenario.velocity_at, np.array([stance_distance_m(robot), 0.0]),
+                                     lift=scenario.lift_at if scenario.leader.lift_profile else None,
+                                     obstacles=[Obstacle(**o) for o in scenario.planner_map('leader')])
+    config = load_follower_config(follower_params) if follower_params is not None else follower_config(scenario)
+    roles['follower'] = config.role(robot)
     return roles
 
 
-def sensor_data(world: CoopWorld, agent: str, wrenches: tuple[np.ndarray, np.ndarray], t_s: float) -> SensorData:
-    """What the agent node builds from the sim's messages; ``t_s`` is the stamp (k * period, in ns)."""
-    left, right = wrenches
-    return dataclasses.replace(world.state(agent), t_s=t_s, wrist_force_n=np.array([left[:3], right[:3]]),
-                               wrist_torque_nm=np.array([left[3:], right[3:]]))
+class InProcessTransport:
+    """The role objects called directly, as the agent nodes call them (:mod:`coop_ros.agent_node`)."""
+
+    def __init__(self, roles: dict[str, CarrierRole], episode: Episode):
+        self.roles, self.episode = roles, episode
+        self.outputs: dict[str, RoleOutput] = {}      # this tick's output of every agent that answered
+        self.started_wall_s: float | None = None
+        self.stop_reason: str | None = None
+        self._last_sensor_t: dict[str, float] = {}
+
+    def start(self, loop: EpisodeLoop) -> None:
+        pass
+
+    def fault(self, event: FaultEvent) -> None:
+        if event.crashes is not None:
+            self.roles.pop(event.crashes, None)        # a crashed agent ticks no more
+
+    def _tick(self, agent: str, role: CarrierRole, t_s: float, sensors: SensorData | None) -> RoleOutput | None:
+        """As the node: a dropped sensor stream ticks on the clock once the input is stale."""
+        if sensors is None:
+            last = self._last_sensor_t.get(agent, -np.inf)
+            return role.tick_without_sensors(t_s) if t_s - last > role.gate.params.stale_after_s else None
+        self._last_sensor_t[agent] = t_s
+        return role.tick(sensors)
+
+    def exchange(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> dict[str, AgentCommand]:
+        t_s = stamp_ns / NS_PER_S
+        commands, self.outputs = {}, {}
+        for agent, role in self.roles.items():
+            t0 = time.perf_counter()
+            out = self._tick(agent, role, t_s, sensors.get(agent))
+            if out is None:                            # no command: the servos hold the last one
+                continue
+            commands[agent] = AgentCommand(out.tick.command, out.open_hands)
+            t = out.tick
+            self.episode.report(agent, self.episode.world.time_s,
+                                (t.mpc_ms, out.footstep_ms, t.wbc_ms, (time.perf_counter() - t0) * 1e3),
+                                out.delta_p_xy, out.status, out.rejected_inputs, out.solver_failures)
+            self.outputs[agent] = out
+        return commands
+
+    def finish(self) -> dict:
+        return {'mode': 'inprocess'}
+
+
+def inprocess_loop(scenario: Scenario, duration_s: float | None = None, follower_params: pathlib.Path | None = None,
+                   progress_s: float = 0.0, on_tick: Callable[[CoopWorld, dict], None] | None = None,
+                   configure: Callable[[dict[str, CarrierRole]], None] | None = None) -> EpisodeLoop:
+    """The episode loop of ``scenario`` over the in-process transport, ready to :meth:`~EpisodeLoop.run`."""
+    world = CoopWorld(scenario)
+    roles = build_roles(world, follower_params)
+    if configure is not None:
+        configure(roles)
+    episode = Episode(world)
+    transport = InProcessTransport(roles, episode)
+    after_apply = (lambda: on_tick(world, transport.outputs)) if on_tick is not None else None
+    return EpisodeLoop(world, transport, duration_s, progress_s, stderr_line if progress_s else None, after_apply,
+                       episode)
 
 
 def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: pathlib.Path | None = None,
@@ -50,62 +110,9 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
                   configure: Callable[[dict[str, CarrierRole]], None] | None = None) -> dict:
     """Run ``scenario`` to its end (or a fall, or a lost grasp); returns the metrics (and saves them to ``out``).
 
-    ``configure(roles)`` may change the role objects before the first tick; ``on_tick(world, outputs)``
-    sees every tick's :class:`~coop_control.roles.RoleOutput` per agent.
+    The follower is the one the launcher starts: ``follower_params``, or the file written from the scenario
+    (:func:`coop_sim.agent_files.follower_params`). ``configure(roles)`` may change the role objects before the
+    first tick; ``on_tick(world, outputs)`` sees every tick's :class:`~coop_control.roles.RoleOutput` per agent.
     """
-    world = CoopWorld(scenario)
-    roles = build_roles(world, follower_params)
-    if configure is not None:
-        configure(roles)
-    episode = Episode(world)
-    dt = world.control_period_s
-    steps = int(round((duration_s if duration_s is not None else scenario.duration_s) / dt))
-    wall0 = time.monotonic()
-    next_progress = progress_s
-    last_sensor_t: dict[str, float] = {}
-    for k in range(steps):
-        t_stamp = int(round(k * dt * 1e9)) / 1e9    # as sim_node stamps (integer ns), not the summed MuJoCo time
-        episode.record()
-        wrenches = {a: world.noisy_wrist_wrenches(a) for a in world.agents}
-        started = world.apply_faults()
-        if 'leader_crash' in started:
-            roles.pop('leader', None)
-            world.hold_servos('leader')             # its drives hold where the joints are
-        outputs = {}
-        for agent, role in roles.items():
-            t0 = time.perf_counter()
-            fault = world.sensor_fault(agent)
-            if fault == 'dropout':                   # as the node: ticks on the clock once its input is stale
-                last = last_sensor_t.get(agent, -np.inf)
-                out_k = role.tick_without_sensors(t_stamp) if t_stamp - last > role.gate.params.stale_after_s else None
-            else:
-                if fault == 'nan':
-                    wrenches[agent] = (np.full(6, np.nan), np.full(6, np.nan))
-                last_sensor_t[agent] = t_stamp
-                out_k = role.tick(sensor_data(world, agent, wrenches[agent], t_stamp))
-            if out_k is None:
-                continue
-            c = out_k.tick.command
-            world.apply_command(agent, c)
-            if out_k.open_hands:
-                world.release_grasp(agent)
-            t = out_k.tick
-            episode.report(agent, world.time_s, (t.mpc_ms, out_k.footstep_ms, t.wbc_ms,
-                                                 (time.perf_counter() - t0) * 1e3), out_k.delta_p_xy,
-                           out_k.status, out_k.rejected_inputs, out_k.solver_failures)
-            outputs[agent] = out_k
-        if on_tick is not None:
-            on_tick(world, outputs)
-        world.step()
-        if episode.check_end() is not None:
-            break
-        if progress_s and world.time_s + 1e-9 >= next_progress:
-            wall = time.monotonic() - wall0
-            print(f'sim t={world.time_s:6.2f} s  realtime factor {world.time_s / max(wall, 1e-9):.2f}',
-                  file=sys.stderr, flush=True)
-            next_progress += progress_s
-    episode.record()
-    metrics = episode.metrics(time.monotonic() - wall0, mode='inprocess')
-    if out is not None:
-        episode.save(out, metrics)
-    return metrics
+    loop = inprocess_loop(scenario, duration_s, follower_params, progress_s, on_tick, configure)
+    return loop.run(out)

@@ -25,6 +25,8 @@ import time
 import numpy as np
 
 from coop_sim.episode import Episode
+from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
+from coop_sim.faults import FaultEvent
 from coop_sim.scenario import ScenarioError, load_scenario
 
 DROPOUT_GRACE_S = 0.15      # a dropped agent answers on /clock after its 100 ms stale limit; wait for it after this
@@ -82,26 +84,29 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-class SimNode:
-    """Owns the world, the ROS node and the lockstep loop."""
+class RosTransport:
+    """The sim's ROS node as the episode loop's transport: sensors out on topics, stamped commands back.
 
-    def __init__(self, args: argparse.Namespace):
+    Lockstep: publishes tick k's sensors and waits for every agent's command stamped t_k (a crashed agent is
+    not waited for, nor, for ``DROPOUT_GRACE_S``, one whose sensors are dropped); ``--realtime`` paces the
+    ticks with a :class:`WallPacer`; ``--free-run`` waits for nothing after the first tick. A fault event that
+    stops an agent is published on that agent's ``fault`` topic (its node stops on it).
+    """
+
+    def __init__(self, args: argparse.Namespace, world):
         import rclpy
         from geometry_msgs.msg import PoseStamped, WrenchStamped
         from nav_msgs.msg import Odometry
         from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
+        from std_msgs.msg import String
 
         from coop_msgs.msg import GaitState, JointCommand
         from coop_ros.conversions import JointOrder
         from coop_ros.qos import CONTROL_QOS, TELEMETRY_QOS
-        from coop_sim.coop_world import CoopWorld
 
-        self.args = args
-        self.scenario = load_scenario(args.scenario)
-        self.duration_s = args.duration if args.duration is not None else self.scenario.duration_s
-        self.world = CoopWorld(self.scenario)
+        self.args, self.world = args, world
         self.node = rclpy.create_node('sim', start_parameter_services=False)   # a smaller wait set per tick
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
@@ -113,31 +118,37 @@ class SimNode:
         self.telemetry_executor = SingleThreadedExecutor()
         self.telemetry_executor.add_node(self.telemetry_node)
         self._telemetry_thread = threading.Thread(target=self._spin_telemetry, daemon=True)
+        self._telemetry_stop = False
         n = self.node
         self.clock_pub = n.create_publisher(Clock, '/clock', CONTROL_QOS)
         self.object_pub = n.create_publisher(PoseStamped, '/object/pose', TELEMETRY_QOS)
         self.pubs = {}
-        self.commands: dict[str, tuple[int, dict[str, np.ndarray]]] = {}
-        self.episode = Episode(self.world)
-        self.crashed = False
-        self._wrench_stamp_ns: int | None = None
-        self._wrenches: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        self.order = JointOrder(self.world.robot_model.joint_names)
+        self.commands: dict[str, tuple[int, AgentCommand]] = {}
+        self.episode: Episode | None = None
+        self.crashed: set[str] = set()
+        self.unresponsive: set[str] = set()
+        self.order = JointOrder(world.robot_model.joint_names)
         self.rejected_commands = 0
-        self.open_hands: set[str] = set()       # agents whose commands asked their hands to let go
-        for agent in self.world.agents:
+        self.started_wall_s: float | None = None
+        self.stop_reason: str | None = None
+        self.stop = False
+        self.pacer = WallPacer(world.control_period_s) if args.realtime else None
+        self._sensors: dict = {}
+        self._faults = None
+        for agent in world.agents:
             self.pubs[agent] = {
                 'joint_states': n.create_publisher(JointState, f'/{agent}/joint_states', CONTROL_QOS),
                 'odom': n.create_publisher(Odometry, f'/{agent}/odom', CONTROL_QOS),
                 'wrench/left': n.create_publisher(WrenchStamped, f'/{agent}/wrench/left', CONTROL_QOS),
                 'wrench/right': n.create_publisher(WrenchStamped, f'/{agent}/wrench/right', CONTROL_QOS),
+                'fault': n.create_publisher(String, f'/{agent}/fault', CONTROL_QOS),
             }
             n.create_subscription(JointCommand, f'/{agent}/joint_command',
                                   lambda msg, a=agent: self._on_command(a, msg), CONTROL_QOS)
             self.telemetry_node.create_subscription(GaitState, f'/{agent}/gait_state',
                                                     lambda msg, a=agent: self._on_gait(a, msg), TELEMETRY_QOS)
         self._clock_msg = Clock()
-        if self.world.human is not None:       # a human leader follows its profile until a twist arrives
+        if world.human is not None:       # a human leader follows its profile until a twist arrives
             from geometry_msgs.msg import Twist
 
             n.create_subscription(Twist, '/human/cmd_vel', self._on_human_twist, CONTROL_QOS)
@@ -150,16 +161,6 @@ class SimNode:
         while rclpy.ok() and not self._telemetry_stop:
             self.telemetry_executor.spin_once(timeout_sec=0.05)
 
-    def start_telemetry(self) -> None:
-        self._telemetry_stop = False
-        self._telemetry_thread.start()
-
-    def stop_telemetry(self) -> None:
-        """Let the gait states still in flight arrive, then stop taking them."""
-        time.sleep(0.2)
-        self._telemetry_stop = True
-        self._telemetry_thread.join(timeout=2.0)
-
     def _on_human_twist(self, msg) -> None:
         values = (msg.linear.x, msg.linear.y, msg.angular.z)
         if not all(math.isfinite(v) for v in values):
@@ -169,41 +170,38 @@ class SimNode:
         self.world.set_human_twist(*values)
 
     def _on_command(self, agent: str, msg) -> None:
+        from coop_control.wbc import ServoCommand
         from coop_ros.conversions import joint_command_arrays, time_to_ns
 
-        arrays = joint_command_arrays(msg, self.order)
-        if arrays is None:
+        c = joint_command_arrays(msg, self.order)
+        if c is None:
             self.rejected_commands += 1
             self.node.get_logger().warn(f'{agent}: malformed or non-finite joint command rejected',
                                         throttle_duration_sec=1.0)
             return
-        self.commands[agent] = (time_to_ns(msg.header.stamp), arrays)
-        if msg.open_hands:
-            self.open_hands.add(agent)          # let go when this command is applied
+        servo = ServoCommand(self.world.robot_model.joint_names, c['position'], c['velocity'], c['effort'],
+                             c['kp'], c['kd'])
+        self.commands[agent] = (time_to_ns(msg.header.stamp), AgentCommand(servo, bool(msg.open_hands)))
 
     def _on_gait(self, agent: str, msg) -> None:
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self.episode.report(agent, t, (msg.mpc_solve_ms, msg.footstep_solve_ms, msg.wbc_solve_ms, msg.tick_ms),
-                            (msg.delta_p.x, msg.delta_p.y), msg.status, msg.rejected_inputs, msg.solver_failures)
+        if self.episode is not None:
+            self.episode.report(agent, t, (msg.mpc_solve_ms, msg.footstep_solve_ms, msg.wbc_solve_ms, msg.tick_ms),
+                                (msg.delta_p.x, msg.delta_p.y), msg.status, msg.rejected_inputs,
+                                msg.solver_failures)
 
     # ----------------------------------------------------------------------------- publishing
 
     def publish_sensors(self, stamp_ns: int) -> None:
+        """Tick ``stamp_ns``'s clock, sensors and object pose (a resend repeats the same readings)."""
         from geometry_msgs.msg import PoseStamped
 
         from coop_ros.conversions import joint_state_msg, ns_to_time, odometry_msg, wrench_msg
 
         stamp = ns_to_time(stamp_ns)
-        if stamp_ns != self._wrench_stamp_ns:   # a resend of the same stamp repeats its noise (determinism)
-            self._wrench_stamp_ns = stamp_ns
-            self._wrenches = {a: self.world.noisy_wrist_wrenches(a) for a in self.world.agents}
         self._clock_msg.clock = stamp
         self.clock_pub.publish(self._clock_msg)
-        for agent in self.world.agents:
-            fault = self.world.sensor_fault(agent)
-            if fault == 'dropout':
-                continue
-            st = self.world.state(agent)
+        for agent, st in self._sensors.items():
             x, y, z, w = st.base_quat_xyzw
             rot = _quat_matrix_wxyz(w, x, y, z)
             pubs = self.pubs[agent]
@@ -212,11 +210,9 @@ class SimNode:
             pubs['odom'].publish(odometry_msg(stamp_ns, st.base_position_m, np.array([w, x, y, z]),
                                               rot.T @ st.base_linear_velocity_mps, st.base_angular_velocity_rps,
                                               child_frame_id=f'{agent}/pelvis'))
-            left, right = self._wrenches[agent]
-            if fault == 'nan':
-                left, right = np.full(6, np.nan), np.full(6, np.nan)
-            pubs['wrench/left'].publish(wrench_msg(stamp_ns, left, f'{agent}/left_wrist'))
-            pubs['wrench/right'].publish(wrench_msg(stamp_ns, right, f'{agent}/right_wrist'))
+            for k, side in enumerate(('left', 'right')):
+                wrench = np.concatenate([st.wrist_force_n[k], st.wrist_torque_nm[k]])
+                pubs[f'wrench/{side}'].publish(wrench_msg(stamp_ns, wrench, f'{agent}/{side}_wrist'))
         pos, quat = self.world.object_pose()
         pose = PoseStamped()
         pose.header.stamp = stamp
@@ -250,17 +246,82 @@ class SimNode:
         self.node.get_logger().warn(f'{node_name} did not subscribe to {", ".join(missing)} within {timeout_s:.0f} s')
         return False
 
-    def apply_commands(self) -> None:
-        from coop_control.wbc import ServoCommand
+    # ----------------------------------------------------------------------------- the loop's transport
 
-        names = self.world.robot_model.joint_names
-        for agent, (_, c) in self.commands.items():
-            if agent == 'leader' and self.crashed:
-                continue                       # its servos hold the last command it sent
-            self.world.apply_command(agent, ServoCommand(names, c['position'], c['velocity'], c['effort'],
-                                                         c['kp'], c['kd']))
-            if agent in self.open_hands:
-                self.world.release_grasp(agent)
+    def start(self, loop: EpisodeLoop) -> None:
+        self.episode, self._faults = loop.episode, loop.faults
+        self._telemetry_thread.start()
+        if self.args.wait_for_subscriber:
+            self.wait_for_subscriber(self.args.wait_for_subscriber, self.args.startup_timeout)
+
+    def fault(self, event: FaultEvent) -> None:
+        from std_msgs.msg import String
+
+        if event.crashes is not None:
+            self.crashed.add(event.crashes)
+            self.pubs[event.crashes]['fault'].publish(String(data=event.text()))
+
+    def _spin_until(self, wall_s: float) -> None:
+        while (now := time.monotonic()) < wall_s and not self.stop:
+            self.executor.spin_once(timeout_sec=wall_s - now)
+
+    def exchange(self, k: int, stamp_ns: int, sensors: dict) -> dict[str, AgentCommand] | None:
+        args = self.args
+        if self.pacer is not None and k > 0:   # --realtime: tick k no earlier than its wall time (k = 0 waits below)
+            self._spin_until(self.pacer.release_time(k))
+        self._sensors = sensors
+        self.publish_sensors(stamp_ns)
+        if args.free_run and k > 0:      # the first tick waits for every agent's first command, as in lockstep
+            self._spin_until(self.started_wall_s + k * self.world.control_period_s)
+        else:
+            self._wait_for_commands(k, stamp_ns)
+            if self.started_wall_s is None:
+                self.started_wall_s = time.monotonic()
+        if self.stop:
+            return None
+        return {a: command for a, (_, command) in self.commands.items()}
+
+    def _wait_for_commands(self, k: int, stamp_ns: int) -> None:
+        world = self.world
+        wait_start = last_publish = time.monotonic()
+        limit = self.args.startup_timeout if k == 0 else self.args.command_timeout
+        # an agent whose sensors are dropped answers on /clock only once its input is stale (100 ms, the
+        # agents' contract): not awaited until then, awaited again after (lockstep keeps its timeline)
+        excused = {a for a in world.agents if self._faults.dropout_age_s(a) < DROPOUT_GRACE_S} | self.crashed
+        while not self.stop:
+            waiting = [a for a in world.agents
+                       if a not in self.unresponsive and a not in excused
+                       and self.commands.get(a, (-1,))[0] != stamp_ns]
+            if not waiting:
+                break
+            self.executor.spin_once(timeout_sec=0.01)
+            now = time.monotonic()
+            if now - last_publish > 0.5:        # discovery races: sensors are idempotent, resend
+                self.publish_sensors(stamp_ns)
+                last_publish = now
+            if now - wait_start > limit:
+                if k == 0:
+                    self.stop_reason = f'no first command from {", ".join(waiting)} within {limit:.0f} s'
+                    self.stop = True
+                else:
+                    self.node.get_logger().error(
+                        f'{", ".join(waiting)}: no command for {limit} s; servos hold the last command')
+                    self.unresponsive.update(waiting)
+
+    def finish(self) -> dict:
+        """Let the gait states still in flight arrive, then stop taking them; the sim's own metrics."""
+        if self._telemetry_thread.is_alive():
+            time.sleep(0.2)
+            self._telemetry_stop = True
+            self._telemetry_thread.join(timeout=2.0)
+        extra = {'unresponsive_agents': sorted(self.unresponsive), 'rejected_commands': self.rejected_commands}
+        if self.pacer is not None:
+            extra['realtime_slip_s'] = self.pacer.slip_s
+        return extra
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+        self.telemetry_node.destroy_node()
 
 
 def _quat_matrix_wxyz(w: float, x: float, y: float, z: float) -> np.ndarray:
@@ -272,101 +333,21 @@ def _quat_matrix_wxyz(w: float, x: float, y: float, z: float) -> np.ndarray:
 def run(args: argparse.Namespace) -> int:
     import rclpy
 
-    from coop_ros.conversions import s_to_ns
+    from coop_sim.coop_world import CoopWorld
 
     rclpy.init()
-    sim = SimNode(args)
-    world, episode = sim.world, sim.episode
-    unresponsive: set[str] = set()
-    stop = {'now': False}
-    signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
-    signal.signal(signal.SIGINT, lambda *_: stop.update(now=True))
-    wall_start = time.monotonic()
-    sim_wall_start = None
-    dt = world.control_period_s
-    steps = int(round(sim.duration_s / dt))
-    next_progress = args.progress
-    pacer = WallPacer(dt) if args.realtime else None
-    sim.start_telemetry()
+    scenario = load_scenario(args.scenario)
+    world = CoopWorld(scenario)
+    transport = RosTransport(args, world)
+    signal.signal(signal.SIGTERM, lambda *_: setattr(transport, 'stop', True))
+    signal.signal(signal.SIGINT, lambda *_: setattr(transport, 'stop', True))
+    loop = EpisodeLoop(world, transport, args.duration, args.progress, stderr_line)
     try:
-        if args.wait_for_subscriber:
-            sim.wait_for_subscriber(args.wait_for_subscriber, args.startup_timeout)
-        for k in range(steps):
-            if pacer is not None and k > 0:   # --realtime: tick k no earlier than its wall time (k = 0 waits below)
-                release = pacer.release_time(k)
-                while (now := time.monotonic()) < release and not stop['now']:
-                    sim.executor.spin_once(timeout_sec=release - now)
-            stamp_ns = s_to_ns(k * dt)
-            episode.record()
-            sim.publish_sensors(stamp_ns)
-            if args.free_run and k > 0:      # the first tick waits for every agent's first command, as in lockstep
-                target = (sim_wall_start or time.monotonic()) + k * dt
-                if sim_wall_start is None:
-                    sim_wall_start = time.monotonic()
-                while time.monotonic() < target and not stop['now']:
-                    sim.executor.spin_once(timeout_sec=max(0.0, target - time.monotonic()))
-            else:
-                wait_start = last_publish = time.monotonic()
-                limit = args.startup_timeout if k == 0 else args.command_timeout
-                # an agent whose sensors are dropped answers on /clock only once its input is stale (100 ms, the
-                # agents' contract): not awaited until then, awaited again after (lockstep keeps its timeline)
-                excused = {a for a in world.agents if world.sensor_fault(a) == 'dropout'
-                           and world.time_s - world.dropout_started_s(a) < DROPOUT_GRACE_S}
-                if sim.crashed:
-                    excused.add('leader')
-                while not stop['now']:
-                    waiting = [a for a in world.agents
-                               if a not in unresponsive and a not in excused
-                               and sim.commands.get(a, (-1,))[0] != stamp_ns]
-                    if not waiting:
-                        break
-                    sim.executor.spin_once(timeout_sec=0.01)
-                    now = time.monotonic()
-                    if now - last_publish > 0.5:        # discovery races: sensors are idempotent, resend
-                        sim.publish_sensors(stamp_ns)
-                        last_publish = now
-                    if now - wait_start > limit:
-                        if k == 0:
-                            episode.end_reason = f'no first command from {", ".join(waiting)} within {limit:.0f} s'
-                            stop['now'] = True
-                        else:
-                            sim.node.get_logger().error(
-                                f'{", ".join(waiting)}: no command for {limit} s; servos hold the last command')
-                            unresponsive.update(waiting)
-                if sim_wall_start is None:
-                    sim_wall_start = time.monotonic()
-            if stop['now']:
-                if episode.end_reason == 'completed':
-                    episode.end_reason = 'interrupted'
-                break
-            for started in world.apply_faults():
-                print(f'fault: {started} at t={world.time_s:.2f} s', file=sys.stderr, flush=True)
-                if started == 'leader_crash':
-                    sim.crashed = True
-                    world.hold_servos('leader')        # its drives hold where the joints are
-                    print('fault: leader_crash', flush=True)      # run_scenario kills the leader on this line
-            sim.apply_commands()
-            world.step()
-            if episode.check_end() is not None:
-                break
-            if args.progress and world.time_s + 1e-9 >= next_progress:
-                wall = time.monotonic() - (sim_wall_start or wall_start)
-                print(f'sim t={world.time_s:6.2f}/{sim.duration_s:.1f} s  realtime factor '
-                      f'{world.time_s / max(wall, 1e-9):.2f}', file=sys.stderr, flush=True)
-                next_progress += args.progress
-        episode.record()
-    finally:
-        wall_time = time.monotonic() - (sim_wall_start or wall_start)
-        sim.stop_telemetry()
-        extra = {'realtime_slip_s': pacer.slip_s} if pacer is not None else {}
-        metrics = episode.metrics(wall_time, unresponsive_agents=sorted(unresponsive),
-                                  rejected_commands=sim.rejected_commands, **extra)
-        if args.out is not None:
-            episode.save(args.out, metrics)
-        print(f'sim_node: {episode.end_reason}; sim {world.time_s:.2f} s in {wall_time:.1f} s wall '
+        metrics = loop.run(args.out)
+        print(f'sim_node: {loop.episode.end_reason}; sim {world.time_s:.2f} s in {metrics["wall_time_s"]:.1f} s wall '
               f'(realtime factor {metrics["realtime_factor"]:.2f})', file=sys.stderr)
-        sim.node.destroy_node()
-        sim.telemetry_node.destroy_node()
+    finally:
+        transport.destroy()
         rclpy.try_shutdown()
     return 0
 

@@ -1,0 +1,170 @@
+"""Launch a scenario as separate processes: sim, leader (a robot leader only), follower, and the recorder.
+
+ROS-free: it starts the installed executables, each in a session of its own on a ROS domain of its own
+with discovery limited to this machine, and stops every one of them on exit or interrupt (no orphans).
+The follower gets its own parameter file (:mod:`coop_sim.agent_files`); the sim writes ``metrics.json``
+and ``timeseries.npz`` into the output directory, ``processes.json`` holds each command line. A
+``leader_crash`` fault stops the leader's own process (the sim tells it on ``/leader/fault``); the
+launcher reports it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, write_follower_params
+from coop_sim.faults import CRASH_KINDS
+from coop_sim.scenario import Scenario
+
+EXPECTED_EXITS = (0, -signal.SIGINT, -signal.SIGKILL)      # a clean end, the launcher's stop, a crash fault
+
+
+def executable(package: str, name: str) -> str:
+    """The installed executable ``name`` of ``package`` (``<prefix>/lib/<package>/<name>``)."""
+    from ament_index_python.packages import get_package_prefix
+
+    return str(pathlib.Path(get_package_prefix(package)) / 'lib' / package / name)
+
+
+def record_available() -> bool:
+    try:
+        return pathlib.Path(executable('coop_sim', 'record_node')).exists()
+    except LookupError:
+        return False
+
+
+@dataclasses.dataclass(frozen=True)
+class LaunchOptions:
+    """How to run the processes (``scripts/run_scenario.sh``'s options)."""
+
+    duration_s: float | None = None
+    realtime: bool = False
+    free_run: bool = False
+    record: bool = True
+    domain_id: int | None = None
+    follower_params: pathlib.Path | None = None
+    timeout_s: float = 1800.0
+    task_topic: bool = False
+
+
+def process_env(domain_id: int | None) -> dict[str, str]:
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id if domain_id is not None else 101 + os.getpid() % 100)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('OMP_NUM_THREADS', '1')
+    env.setdefault('OPENBLAS_NUM_THREADS', '1')
+    return env
+
+
+def sim_command(scenario: Scenario, out: pathlib.Path, options: LaunchOptions) -> list[str]:
+    cmd = [executable('coop_sim', 'sim_node'), '--scenario', str(scenario.source), '--out', str(out)]
+    if options.duration_s is not None:
+        cmd += ['--duration', str(options.duration_s)]
+    if options.realtime:
+        cmd.append('--realtime')
+    if options.free_run:
+        cmd.append('--free-run')
+    return cmd
+
+
+def crash_faults(scenario: Scenario) -> dict[str, str]:
+    """Agent -> the scenario's fault kind that stops its process."""
+    return {CRASH_KINDS[f.kind]: f.kind for f in scenario.faults if f.kind in CRASH_KINDS}
+
+
+class ScenarioProcesses:
+    """The processes of one run; logs in ``out/<name>.log`` (the sim's output goes to stderr)."""
+
+    def __init__(self, scenario: Scenario, out: pathlib.Path, options: LaunchOptions):
+        self.scenario, self.out, self.options = scenario, out, options
+        self.env = process_env(options.domain_id)
+        self.procs: list[tuple[str, subprocess.Popen]] = []
+        self.commands: dict[str, list[str]] = {}
+        self.logs = {}
+        self._reported: set[str] = set()
+
+    def start(self, name: str, cmd: list[str]) -> None:
+        self.commands[name] = cmd
+        self.logs[name] = open(self.out / f'{name}.log', 'w')   # noqa: SIM115 - closed in stop_all
+        self.procs.append((name, subprocess.Popen(cmd, env=self.env, stdout=self.logs[name], stderr=subprocess.STDOUT,
+                                                  start_new_session=True)))
+
+    def check_exits(self) -> None:
+        """Report, once each, the agent processes that have ended."""
+        crashes = crash_faults(self.scenario)
+        for name, p in self.procs:
+            if name == 'sim' or name in self._reported or p.poll() is None:
+                continue
+            if p.returncode == -signal.SIGKILL and name in crashes:
+                print(f'run_scenario: {name} process killed ({crashes[name]} fault)', file=sys.stderr)
+                self._reported.add(name)
+            elif p.returncode not in EXPECTED_EXITS:
+                print(f'run_scenario: {name} exited with {p.returncode} (see {self.out}/{name}.log)', file=sys.stderr)
+                self._reported.add(name)
+
+    def stop_all(self) -> None:
+        for _, p in self.procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        deadline = time.monotonic() + 10
+        for _, p in self.procs:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+        for f in self.logs.values():
+            f.close()
+
+    def run(self) -> int:
+        """Start every process, forward the sim's output until it exits; returns its exit status (130: interrupted)."""
+        scenario, out, options = self.scenario, self.out, self.options
+        follower_params = options.follower_params
+        if follower_params is None:
+            follower_params = write_follower_params(scenario, out / FOLLOWER_PARAMS_FILE)
+        sim_cmd = sim_command(scenario, out, options)
+        wall0 = time.monotonic()
+        try:
+            if options.record and record_available():
+                # log times from /clock; the sim waits for the recorder before its first tick (nothing is missed)
+                self.start('record', [executable('coop_sim', 'record_node'), str(out / 'run.mcap'), '--force',
+                                      '--clock', 'sim'])
+                sim_cmd += ['--wait-for-subscriber', 'record']
+            if scenario.leader.kind == 'robot':
+                self.start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)]
+                           + (['--task-topic'] if options.task_topic else []))
+            # the same follower whatever leads: no argument tells it whether a robot or a human is on the other side
+            self.start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
+            self.commands['sim'] = sim_cmd
+            (out / 'processes.json').write_text(json.dumps(self.commands, indent=1))
+            sim = subprocess.Popen(sim_cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                   start_new_session=True)
+            self.procs.append(('sim', sim))
+            for line in sim.stdout:
+                sys.stderr.write(line)
+                sys.stderr.flush()
+                self.check_exits()
+                if time.monotonic() - wall0 > options.timeout_s:
+                    print('run_scenario: wall-clock limit reached', file=sys.stderr)
+                    break
+            rc = sim.wait()
+            self.check_exits()
+        except KeyboardInterrupt:
+            print('run_scenario: interrupted, stopping every process', file=sys.stderr)
+            rc = 130
+        finally:
+            self.stop_all()
+        return rc
+
+
+def launch_scenario(scenario: Scenario, out: pathlib.Path, options: LaunchOptions | None = None) -> int:
+    """Run ``scenario`` as separate processes into ``out``; returns the sim's exit status."""
+    out.mkdir(parents=True, exist_ok=True)
+    return ScenarioProcesses(scenario, out, options or LaunchOptions()).run()
