@@ -34,9 +34,7 @@ def test_human_leader_table_15_s_follower_walks_with_the_hands(tmp_path):
     follower = procs['follower']
     assert follower[0].endswith('/coop_follower/lib/coop_follower/follower_node')
     assert follower[1:] == ['--params', str(tmp_path / 'follower_params.yaml')]
-    sys.path.insert(0, str(REPO_ROOT / 'scripts'))
-    from run_scenario import write_follower_params
-
+    from coop_sim.agent_files import write_follower_params
     from coop_sim.scenario import load_scenario
 
     write_follower_params(load_scenario('s1'), tmp_path / 'robot_leader_params.yaml')

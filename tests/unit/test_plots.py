@@ -16,8 +16,7 @@ sys.path.insert(0, str(REPO_ROOT / 'scripts'))
 def short_run(tmp_path_factory):
     """2 s of s4 in one process (bar, obstacles, lift profile), the follower with its own params file."""
     os.environ.setdefault('MUJOCO_GL', 'egl')
-    from run_scenario import write_follower_params
-
+    from coop_sim.agent_files import write_follower_params
     from coop_sim.inprocess import run_inprocess
     from coop_sim.scenario import load_scenario
 
