@@ -85,9 +85,9 @@ class EpisodeLoop:
 
     def __init__(self, world: CoopWorld, transport: Transport, duration_s: float | None = None,
                  progress_s: float = 0.0, log: Callable[[str], None] | None = None,
-                 after_apply: Callable[[], None] | None = None, episode: Episode | None = None):
+                 after_apply: Callable[[], None] | None = None):
         self.world, self.transport = world, transport
-        self.episode = episode or Episode(world)
+        self.episode = Episode(world)
         self.faults = Faults(world)
         self.duration_s = duration_s if duration_s is not None else world.scenario.duration_s
         self.progress_s, self.log, self.after_apply = progress_s, log, after_apply

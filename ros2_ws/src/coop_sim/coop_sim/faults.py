@@ -36,11 +36,6 @@ class FaultEvent:
         """One line naming the event: ``kind agent`` (what ``/sim/faults`` carries)."""
         return f'{self.kind} {self.agent}'.strip()
 
-    @classmethod
-    def from_text(cls, text: str, t_s: float) -> FaultEvent:
-        kind, _, agent = text.partition(' ')
-        return cls(kind, agent, t_s)
-
 
 class Faults:
     """The scenario's fault schedule on ``world``: what acts now and what starts now."""

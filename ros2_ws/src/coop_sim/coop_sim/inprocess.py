@@ -47,15 +47,16 @@ def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -
 class InProcessTransport:
     """The role objects called directly, as the agent nodes call them (:mod:`coop_ros.agent_node`)."""
 
-    def __init__(self, roles: dict[str, CarrierRole], episode: Episode):
-        self.roles, self.episode = roles, episode
+    def __init__(self, roles: dict[str, CarrierRole]):
+        self.roles = roles
+        self.episode: Episode | None = None
         self.outputs: dict[str, RoleOutput] = {}      # this tick's output of every agent that answered
         self.started_wall_s: float | None = None
         self.stop_reason: str | None = None
         self._last_sensor_t: dict[str, float] = {}
 
     def start(self, loop: EpisodeLoop) -> None:
-        pass
+        self.episode = loop.episode        # where each tick's own report goes
 
     def fault(self, event: FaultEvent) -> None:
         if event.crashes is not None:
@@ -97,11 +98,9 @@ def inprocess_loop(scenario: Scenario, duration_s: float | None = None, follower
     roles = build_roles(world, follower_params)
     if configure is not None:
         configure(roles)
-    episode = Episode(world)
-    transport = InProcessTransport(roles, episode)
+    transport = InProcessTransport(roles)
     after_apply = (lambda: on_tick(world, transport.outputs)) if on_tick is not None else None
-    return EpisodeLoop(world, transport, duration_s, progress_s, stderr_line if progress_s else None, after_apply,
-                       episode)
+    return EpisodeLoop(world, transport, duration_s, progress_s, stderr_line if progress_s else None, after_apply)
 
 
 def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: pathlib.Path | None = None,

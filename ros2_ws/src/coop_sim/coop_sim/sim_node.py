@@ -1,9 +1,11 @@
 """sim_node: the MuJoCo world of a scenario, the only thing coupling the agents.
 
-Publishes ``/clock``, per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the
-ground-truth ``/object/pose``; applies each agent's ``joint_command`` as joint servos at every physics
-step. With a human leader (``leader.kind: human``) the sim moves the human's compliant hands itself,
-from the scenario's profile or from ``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives.
+The episode loop (:mod:`coop_sim.episode_loop`) over ROS 2: :class:`RosTransport` publishes ``/clock``,
+per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the ground-truth
+``/object/pose``, takes each agent's ``joint_command`` back (applied as joint servos at every physics
+step), and tells a crashed agent on its ``fault`` topic. With a human leader (``leader.kind: human``) the
+sim moves the human's compliant hands itself, from the scenario's profile or from
+``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives.
 Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every agent,
 then advances one control period, as fast as the agents answer. ``--realtime``: the same lockstep, paced
 so that sim time never runs ahead of the wall clock (what a person at the keyboard needs); when the agents
