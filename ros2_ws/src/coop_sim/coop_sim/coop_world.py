@@ -135,7 +135,7 @@ class CoopWorld(World):
             return
         self.hands_opened_s: dict[str, float] = {}   # agent -> sim time its hands let go of the object
         self.data.eq_active[:] = 1
-        if hasattr(self, '_nominal_object_mass'):        # the object's own mass (set_object_mass undone)
+        if hasattr(self, '_nominal_object_mass'):        # back to the object's nominal mass and inertia
             self.model.body_mass[self.object_body] = self._nominal_object_mass[0]
             self.model.body_inertia[self.object_body] = self._nominal_object_mass[1]
         m, d = self.model, self.data
