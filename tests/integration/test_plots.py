@@ -9,8 +9,6 @@ import numpy as np
 import pytest
 from conftest import REPO_ROOT
 
-sys.path.insert(0, str(REPO_ROOT / 'scripts'))
-
 
 @pytest.fixture(scope='module')
 def short_run(tmp_path_factory):
