@@ -26,7 +26,7 @@ def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[di
     import numpy as np
 
     from coop_control.rotations import yaw_of_quat_wxyz
-    from coop_sim import mcap_io
+    from coop_ros import mcap_io
 
     com: dict[str, list] = {'leader': [], 'follower': []}
     delta_p: list = []
@@ -71,7 +71,7 @@ def main(argv=None) -> int:
     if not args.recording.is_file():
         print(f'plot_run: {args.recording}: no such file', file=sys.stderr)
         return 2
-    from coop_sim.mcap_io import McapReadError
+    from coop_ros.mcap_io import McapReadError
 
     try:
         series, steps = series_from_recording(args.recording, args.salvage)

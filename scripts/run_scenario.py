@@ -113,7 +113,9 @@ def main(argv=None) -> int:
                              '--clock', 'sim'])
             sim_cmd += ['--wait-for-subscriber', 'record']
         if scenario.leader.kind == 'robot':
-            start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)]
+            leader_params = args.out / 'leader_params.yaml'
+            write_leader_params(scenario, leader_params)
+            start('leader', [executable('coop_leader', 'leader_node'), '--params', str(leader_params)]
                   + (['--task-topic'] if args.task_topic else []))
         # the same follower whatever leads: no argument tells it whether a robot or a human is on the other side
         start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
@@ -172,14 +174,23 @@ def write_follower_params(scenario, path: pathlib.Path) -> None:
     """The follower's own parameter file: its admittance overrides and the obstacles on its side only."""
     import yaml
 
+    from coop_control.admittance import FOLLOWER_ADMITTANCE
+
     data = {}
-    if scenario.follower_admittance:
-        data['admittance'] = {k: list(v) if isinstance(v, list | tuple) else v
-                              for k, v in scenario.follower_admittance.items()}
+    if scenario.follower_admittance != FOLLOWER_ADMITTANCE:
+        data['admittance'] = scenario.follower_admittance.to_dict()
     obstacles = scenario.planner_map('follower')
     if obstacles:
         data['obstacles'] = obstacles
     path.write_text(yaml.safe_dump(data))
+
+
+def write_leader_params(scenario, path: pathlib.Path) -> None:
+    """The leader's own parameter file: the scenario's task, the world's stance distance, its own map."""
+    from coop_control.robot_model import load_robot
+    from coop_sim.coop_world import stance_distance_m
+
+    scenario.leader_params(stance_distance_m(load_robot('g1'))).to_yaml(path)
 
 
 if __name__ == '__main__':

@@ -14,7 +14,7 @@ TICKS = 200
 
 
 def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_file_alone(tmp_path):
-    from coop_sim import mcap_io
+    from coop_ros import mcap_io
 
     env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
     run = tmp_path / 'run'

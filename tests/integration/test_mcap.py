@@ -1,4 +1,4 @@
-"""MCAP record and replay with real nodes and processes: record_node, replay_node, coop_sim.mcap_io.
+"""MCAP record and replay with real nodes and processes: record_node, replay_node, coop_ros.mcap_io.
 
 A synthetic lockstep-like run (this process publishes /clock then six topics of five types stamped
 with the sim time) is recorded once per module; the tests replay it, truncate it, corrupt it.
@@ -125,7 +125,7 @@ def recording(tmp_path_factory, ros_domain_id) -> pathlib.Path:
 
 
 def _by_topic(path, salvage=False) -> dict[str, list[tuple[int, object]]]:
-    from coop_sim import mcap_io
+    from coop_ros import mcap_io
 
     out: dict[str, list[tuple[int, object]]] = {}
     for topic, log_time_ns, msg in mcap_io.read_messages(path, salvage=salvage):
@@ -233,7 +233,7 @@ def _count_replayed(executor, node, topics, cmd, min_expected) -> tuple[subproce
 
 
 def test_truncated_recording_names_file_and_offset_and_salvage_replays_prefix(recording, tmp_path, executor):
-    from coop_sim import mcap_io
+    from coop_ros import mcap_io
 
     data = recording.read_bytes()
     truncated = tmp_path / 'truncated.mcap'
@@ -263,7 +263,7 @@ def test_truncated_recording_names_file_and_offset_and_salvage_replays_prefix(re
 def test_corrupted_chunk_is_reported_with_its_offset(recording, tmp_path):
     from mcap.reader import make_reader
 
-    from coop_sim import mcap_io
+    from coop_ros import mcap_io
 
     with open(recording, 'rb') as f:
         chunk = make_reader(f).get_summary().chunk_indexes[2]
@@ -318,7 +318,7 @@ def test_unknown_type_is_skipped_with_one_warning_per_topic(tmp_path, executor):
     from geometry_msgs.msg import Twist
     from rclpy.serialization import serialize_message
 
-    from coop_sim import mcap_io
+    from coop_ros import mcap_io
 
     path = tmp_path / 'mystery.mcap'
     with mcap_io.RecordingWriter(path) as writer:

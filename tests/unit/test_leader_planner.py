@@ -120,7 +120,7 @@ def test_params():
 
 
 def test_steps_are_pushed_out_of_the_obstacles_of_its_own_map():
-    from coop_control.follower_planner import Obstacle
+    from coop_control.obstacles import Obstacle
 
     params = LeaderPlannerParams()
     obstacle = Obstacle(0.8, 0.22, 0.05)          # beside the path, over the left foot's line

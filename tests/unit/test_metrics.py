@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from coop_control.obstacles import Obstacle
 from coop_sim.metrics import (
     follower_velocity_rmse_mps,
     min_obstacle_clearance_m,
@@ -15,7 +16,7 @@ from coop_sim.metrics import (
     rectangle_corners,
     rigid_point_reference_velocity,
 )
-from coop_sim.scenario import ObstacleSpec, load_scenario, parse_scenario
+from coop_sim.scenario import load_scenario, parse_scenario
 
 
 def test_path_rmse_zero_on_reference_and_equal_to_offset():
@@ -54,8 +55,8 @@ def test_rigid_point_velocity_includes_rotation():
 
 
 def test_footprint_clearance_cylinder_and_box():
-    cylinder = ObstacleSpec(kind='cylinder', x=1.0, y=0.0, radius_m=0.2, height_m=0.05)
-    box = ObstacleSpec(kind='box', x=0.0, y=1.0, size_m=(0.4, 0.4, 1.0), height_m=1.0)
+    cylinder = Obstacle(kind='cylinder', x=1.0, y=0.0, radius_m=0.2, height_m=0.05)
+    box = Obstacle(kind='box', x=0.0, y=1.0, size_m=(0.4, 0.4, 1.0), height_m=1.0)
     foot = (0.2, 0.0, 2.0, 0.1)  # foot 0.2 x 0.1 m
     # foot centred at the origin: front edge at x = 0.1, cylinder surface at x = 0.8
     assert min_obstacle_clearance_m([(0.0, 0.0, 0.0)], [cylinder], 0.2, 0.1) == pytest.approx(0.7)

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from coop_sim.scenario import ScenarioError, bundled_scenarios, load_scenario, parse_scenario, reference_pose
+from coop_control.task import reference_pose, velocity_at
+from coop_sim.scenario import ScenarioError, bundled_scenarios, load_scenario, parse_scenario
 
 MINIMAL = {'name': 't', 'duration': 5.0, 'leader': {'velocity_profile': [[0.0, 0.1, 0.0, 0.0]]}}
 
@@ -84,8 +85,6 @@ def test_reference_path_integrates_arcs_exactly():
 def test_reference_path_matches_fine_numerical_integration():
     profile = [[0.0, 0.1, 0.0, 0.0], [3.0, 0.08, 0.03, 0.12], [7.0, 0.0, -0.05, -0.1]]
     dt, x, y, yaw = 1e-4, 0.0, 0.0, 0.0
-    from coop_sim.scenario import velocity_at
-
     for k in range(int(10.0 / dt)):
         vx, vy, wz = velocity_at(profile, (k + 0.5) * dt)
         ym = yaw + 0.5 * wz * dt

@@ -51,7 +51,7 @@ def test_s4_lifts_a_bar_over_a_protrusion_that_the_unlifted_bar_would_hit():
 
     s = load_scenario('s4')
     assert s.object.kind == 'bar'
-    assert s.follower_admittance['stiffness_npm'][2] == 10.0
+    assert s.follower_admittance.stiffness_npm[2] == 10.0
     bar_bottom_m = load_robot('g1').spec.hand_target_m[2] - 0.025
     tallest = max(o.height_m for o in s.obstacles)
     lift = max(h for _, h in s.leader.lift_profile)

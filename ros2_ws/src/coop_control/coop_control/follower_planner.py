@@ -52,19 +52,11 @@ import numpy as np
 from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
 from coop_control.leader_planner import fixed_prefix, shift_plan
 from coop_control.local_frame import LocalFrame
+from coop_control.obstacles import Obstacle
 from coop_control.params import ParameterError, Params, require_non_negative, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle
 
 _FAR_M = 100.0      # where unused obstacle slots are parked, from the support foot
-
-
-@dataclasses.dataclass(frozen=True)
-class Obstacle:
-    """A circular region forbidden to footstep centres (m, world). The planner adds its margin."""
-
-    x: float
-    y: float
-    radius_m: float
 
 
 @dataclasses.dataclass(frozen=True)
@@ -318,7 +310,7 @@ class FollowerFootstepPlanner:
         """(k, 3) array of obstacle centre and inflated radius."""
         if not self.obstacles:
             return np.zeros((0, 3))
-        return np.array([[o.x, o.y, o.radius_m + self.params.obstacle_margin_m] for o in self.obstacles])
+        return np.array([[o.x, o.y, o.footprint_radius_m + self.params.obstacle_margin_m] for o in self.obstacles])
 
     def _warm_start(self, shifted: FootstepPlan, nominal: np.ndarray, circles: np.ndarray) -> np.ndarray:
         """Previous plan's future steps (it is ``current`` shifted), its tail from ``nominal``; points inside

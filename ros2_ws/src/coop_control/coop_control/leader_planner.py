@@ -163,8 +163,8 @@ class LeaderFootstepPlanner:
     def __init__(self, params: LeaderPlannerParams, gait: GaitParams, obstacles=()):
         self.params = params
         self.gait = gait
-        self.obstacles = tuple(obstacles)     # follower_planner.Obstacle: the leader's own map
-        self._circles = np.array([[o.x, o.y, o.radius_m + params.obstacle_margin_m] for o in self.obstacles]
+        self.obstacles = tuple(obstacles)     # coop_control.obstacles.Obstacle: the leader's own map
+        self._circles = np.array([[o.x, o.y, o.footprint_radius_m + params.obstacle_margin_m] for o in self.obstacles]
                                  ).reshape(-1, 3)
 
     def plan(self, t_s: float, current: FootstepPlan, velocity_xy_yaw_world: np.ndarray) -> FootstepPlan:

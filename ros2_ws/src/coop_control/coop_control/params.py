@@ -6,6 +6,8 @@ object exists with bad values, whether it comes from the constructor, :meth:`Par
 ``dataclasses.replace``. Loading from a mapping or a YAML file also checks, for each key, that it
 exists and that its value has the declared type; every problem is raised as a
 :class:`ParameterError` whose message starts with the dotted key, e.g. ``mpc.horizon_samples``.
+A class whose file keys differ from its field names (``mass`` for ``mass_kg``) lists them in
+:attr:`Params.KEYS`; errors then name the file key.
 """
 
 from __future__ import annotations
@@ -13,10 +15,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
+import re
 import types
 import typing
 from collections.abc import Mapping
-from typing import Any, Self
+from typing import Any, ClassVar, Self
 
 import yaml
 
@@ -27,6 +30,7 @@ class ParameterError(ValueError):
     def __init__(self, key: str, message: str):
         super().__init__(f'{key}: {message}' if key else message)
         self.key = key
+        self.message = message
 
 
 def read_yaml(path: str | pathlib.Path, error: type[ParameterError] = ParameterError) -> Any:
@@ -40,8 +44,11 @@ def read_yaml(path: str | pathlib.Path, error: type[ParameterError] = ParameterE
         raise error('', f'{path}: not valid YAML ({exc})') from None
 
 
-def _coerce(value: Any, annotation: Any, key: str) -> Any:
-    """Check ``value`` against a dataclass field annotation; convert lists to tuples and ints to floats."""
+def _coerce(value: Any, annotation: Any, key: str, keys: Mapping[str, str] | None = None) -> Any:
+    """Check ``value`` against a dataclass field annotation; convert lists to tuples and ints to floats.
+
+    ``keys`` (file key -> field name) applies to a nested :class:`Params` in place of its own :attr:`Params.KEYS`.
+    """
     origin = typing.get_origin(annotation)
     if annotation is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
@@ -84,13 +91,21 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
                 errors.append(str(exc))
         raise ParameterError(key, f'no allowed type matches {value!r}')
     if isinstance(annotation, type) and issubclass(annotation, Params):
-        return annotation.from_dict(value, prefix=key)
+        return annotation.from_dict(value, prefix=key, keys=keys)
     return value
 
 
 @dataclasses.dataclass(frozen=True)
 class Params:
-    """Base of every parameter dataclass. Subclasses override :meth:`validate`."""
+    """Base of every parameter dataclass. Subclasses override :meth:`validate`.
+
+    ``KEYS`` maps each file key to its field (None: the field names); fields it leaves out are not read from
+    files. ``REQUIRED`` lists file keys a mapping must hold although their fields have defaults. A field's
+    ``metadata['keys']`` is the ``KEYS`` of the nested :class:`Params` it holds.
+    """
+
+    KEYS: ClassVar[Mapping[str, str] | None] = None
+    REQUIRED: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         self.validate()
@@ -99,26 +114,37 @@ class Params:
         """Raise :class:`ParameterError` (naming the field) when a value is out of range."""
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | None, prefix: str = '') -> Self:
-        """Build from a mapping; keys not given keep the paper defaults."""
+    def from_dict(cls, data: Mapping[str, Any] | None, prefix: str = '',
+                  keys: Mapping[str, str] | None = None) -> Self:
+        """Build from a mapping; keys not given keep the defaults. ``keys`` replaces :attr:`KEYS`."""
         if data is None:
             data = {}
         if not isinstance(data, Mapping):
             raise ParameterError(prefix, f'expected a mapping, got {type(data).__name__}')
         hints = typing.get_type_hints(cls)
-        fields = {f.name for f in dataclasses.fields(cls)}
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        keys = keys if keys is not None else cls.KEYS if cls.KEYS is not None else {name: name for name in fields}
+
+        def dotted(key: str) -> str:
+            return f'{prefix}.{key}' if prefix and key else prefix or str(key)
+
+        for key in (*cls.REQUIRED, *(k for k, name in keys.items() if _required(fields[name]))):
+            if key not in data:
+                raise ParameterError(dotted(key), 'required key is missing')
         kwargs = {}
         for key, value in data.items():
-            dotted = f'{prefix}.{key}' if prefix else str(key)
-            if key not in fields:
-                raise ParameterError(dotted, f'unknown key (known keys: {", ".join(sorted(fields))})')
-            kwargs[key] = _coerce(value, hints[key], dotted)
+            if key not in keys:
+                raise ParameterError(dotted(key), f'unknown key (known keys: {", ".join(sorted(keys))})')
+            name = keys[key]
+            kwargs[name] = _coerce(value, hints[name], dotted(key), fields[name].metadata.get('keys'))
         try:
             return cls(**kwargs)
         except ParameterError as exc:
-            if prefix and not exc.key.startswith(prefix):
-                raise ParameterError(f'{prefix}.{exc.key}', str(exc).split(': ', 1)[-1]) from None
-            raise
+            if prefix and exc.key.startswith(prefix):
+                raise
+            field_key = {name: key for key, name in keys.items()}
+            head = re.match(r'[^.[]*', exc.key).group(0)
+            raise ParameterError(dotted(field_key.get(head, head) + exc.key[len(head):]), exc.message) from None
 
     @classmethod
     def from_yaml(cls, path: str | pathlib.Path, section: str | None = None) -> Self:
@@ -135,6 +161,14 @@ class Params:
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
+    def to_yaml(self, path: str | pathlib.Path) -> None:
+        """Write the fields to a YAML file that :meth:`from_yaml` reads back (for classes without ``KEYS``)."""
+        pathlib.Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+
+def _required(field: dataclasses.Field) -> bool:
+    return field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING
+
 
 def require_positive(params: Params, *names: str) -> None:
     """Raise a :class:`ParameterError` naming the first field that is not > 0 (elementwise for tuples)."""
@@ -143,6 +177,17 @@ def require_positive(params: Params, *names: str) -> None:
         values = value if isinstance(value, tuple) else (value,)
         if any(v <= 0 for v in values):
             raise ParameterError(name, f'must be positive, got {value!r}')
+
+
+def require_choice(params: Params, name: str, choices: typing.Iterable[str]) -> None:
+    """Raise a :class:`ParameterError` naming field ``name`` (each element for tuples) when not one of ``choices``."""
+    value = getattr(params, name)
+    choices = tuple(choices)
+    items = enumerate(value) if isinstance(value, tuple) else [(None, value)]
+    for i, v in items:
+        if v not in choices:
+            raise ParameterError(name if i is None else f'{name}[{i}]',
+                                 f'expected one of {", ".join(choices)}, got {v!r}')
 
 
 def require_non_negative(params: Params, *names: str) -> None:

@@ -24,7 +24,7 @@ from coop_control.admittance import FOLLOWER_ADMITTANCE, LEADER_ADMITTANCE, Admi
 from coop_control.agent import Agent, AgentParams, SensorData, TickOutput
 from coop_control.constants import GRAVITY_MPS2
 from coop_control.filters import LowPassFilter
-from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
+from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams
 from coop_control.footstep import Foot, FootstepPlan, GaitParams
 from coop_control.grasp_guard import GraspGuard, GraspGuardParams
 from coop_control.leader_planner import (
@@ -34,6 +34,7 @@ from coop_control.leader_planner import (
     rigid_point_velocity,
 )
 from coop_control.local_frame import LocalFrame, local_frame
+from coop_control.obstacles import Obstacle
 from coop_control.params import Params, require_positive
 from coop_control.robot_model import RobotModel
 from coop_control.rotations import rotation_2d, yaw_of_matrix

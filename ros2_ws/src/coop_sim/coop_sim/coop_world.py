@@ -20,7 +20,7 @@ from coop_control.robot_model import RobotModel, grasp_posture, load_robot, one_
 from coop_control.rotations import yaw_of_quat_wxyz
 from coop_control.wbc import ServoCommand
 from coop_sim.scenario import Scenario
-from coop_sim.world import Obstacle, RobotPlacement, World
+from coop_sim.world import RobotPlacement, World
 
 AGENT_YAW_RAD = {'follower': 0.0, 'leader': math.pi}
 AGENT_SIDE = {'follower': -1.0, 'leader': 1.0}
@@ -38,16 +38,6 @@ OBJECT_HALF_LENGTH_M = 0.5
 def stance_distance_m(robot: RobotModel) -> float:
     """Distance from each robot's stance centre to the object centre at t = 0."""
     return OBJECT_HALF_LENGTH_M + float(robot.spec.hand_target_m[0])
-
-
-def obstacles_from_scenario(scenario: Scenario) -> list[Obstacle]:
-    out = []
-    for o in scenario.obstacles:
-        if o.kind == 'cylinder':
-            out.append(Obstacle('cylinder', o.x, o.y, (o.radius_m, 0.5 * o.height_m), o.yaw_rad))
-        else:
-            out.append(Obstacle('box', o.x, o.y, tuple(0.5 * s for s in o.size_m), o.yaw_rad))
-    return out
 
 
 class CoopWorld(World):
@@ -70,7 +60,7 @@ class CoopWorld(World):
             for a in self.agents
         ]
         self._rng = np.random.default_rng(scenario.seed)
-        super().__init__(placements, obstacles_from_scenario(scenario))
+        super().__init__(placements, scenario.obstacles)
         m = self.model
         self.object_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.OBJECT)
         joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, 'object_root')

@@ -7,8 +7,9 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from coop_control.obstacles import Obstacle
 from coop_control.rotations import rotation_2d
-from coop_sim.scenario import ObstacleSpec, Scenario
+from coop_sim.scenario import Scenario
 
 
 def percentiles_ms(samples_ms: Iterable[float],
@@ -111,7 +112,7 @@ def polygon_distance(p: np.ndarray, q: np.ndarray) -> float:
     return best
 
 
-def footprint_clearance_m(footprint: np.ndarray, obstacle: ObstacleSpec) -> float:
+def footprint_clearance_m(footprint: np.ndarray, obstacle: Obstacle) -> float:
     """Distance from a foot footprint (4x2 corners) to an obstacle's surface; <= 0 means contact.
 
     For a cylinder the result is negative by the penetration depth of the circle into the footprint.
@@ -135,7 +136,7 @@ def _point_in_convex(p: np.ndarray, poly: np.ndarray) -> bool:
 
 def min_obstacle_clearance_m(
     placements: Sequence[tuple[float, float, float]],
-    obstacles: Sequence[ObstacleSpec],
+    obstacles: Sequence[Obstacle],
     foot_length_m: float,
     foot_width_m: float,
 ) -> float | None:

@@ -1,6 +1,6 @@
 """record_node: records ROS 2 topics to an MCAP file (ros2 profile, ros2msg schemas, zstd chunks).
 
-Thin node over :mod:`coop_sim.mcap_io`: raw (still serialized) subscriptions, one per topic,
+Thin node over :mod:`coop_ros.mcap_io`: raw (still serialized) subscriptions, one per topic,
 discovered periodically from the graph; each message is written as is, so recording costs no
 deserialization. Log times come from ``/clock`` when the graph has a sim clock (``--clock auto``),
 else from the wall clock; publish times are always the wall-clock receive times. SIGINT, SIGTERM
@@ -28,7 +28,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
-from coop_sim import mcap_io
+from coop_ros import mcap_io
 
 CLOCK_TOPIC = '/clock'
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')

@@ -29,7 +29,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
-from coop_sim import mcap_io
+from coop_ros import mcap_io
 
 CLOCK_TOPIC = '/clock'
 

@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from coop_control.agent import SensorData
+from coop_control.obstacles import Obstacle
 from coop_control.robot_model import RobotModel
 from coop_control.rotations import matrix_from_quat_xyzw
 from coop_control.wbc import ServoCommand
@@ -44,17 +45,6 @@ class RobotPlacement:
     y_m: float = 0.0
     yaw_rad: float = 0.0
     posture: np.ndarray | None = None      # Pinocchio q in the robot's own frame; None: robot.q_standing
-
-
-@dataclasses.dataclass(frozen=True)
-class Obstacle:
-    """A static obstacle: ``cylinder`` (size = (radius, half height)) or ``box`` (size = half extents)."""
-
-    kind: str
-    x_m: float
-    y_m: float
-    size_m: tuple[float, ...]
-    yaw_rad: float = 0.0
 
 
 @dataclasses.dataclass
@@ -182,16 +172,16 @@ class World:
                                 contype=1, conaffinity=1, friction=FLOOR_FRICTION, rgba=[0.9, 0.9, 0.9, 1])
         spec.worldbody.add_light(pos=[0, 0, 5], dir=[0, 0, -1])
         for k, ob in enumerate(obstacles):
+            if ob.height_m <= 0:
+                raise ValueError(f'obstacle {k}: a body in the world needs a height, got {ob.height_m!r}')
             quat = [math.cos(ob.yaw_rad / 2), 0, 0, math.sin(ob.yaw_rad / 2)]
+            half_height_m = 0.5 * ob.height_m
             if ob.kind == 'cylinder':
-                r, hh = ob.size_m
-                spec.worldbody.add_geom(name=f'obstacle{k}', type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                                        size=[r, hh, 0], pos=[ob.x_m, ob.y_m, hh], quat=quat)
-            elif ob.kind == 'box':
-                spec.worldbody.add_geom(name=f'obstacle{k}', type=mujoco.mjtGeom.mjGEOM_BOX,
-                                        size=list(ob.size_m), pos=[ob.x_m, ob.y_m, ob.size_m[2]], quat=quat)
+                geom, size = mujoco.mjtGeom.mjGEOM_CYLINDER, [ob.radius_m, half_height_m, 0]
             else:
-                raise ValueError(f'obstacle {k}: unknown kind {ob.kind!r}')
+                geom, size = mujoco.mjtGeom.mjGEOM_BOX, [0.5 * s for s in ob.size_m]
+            spec.worldbody.add_geom(name=f'obstacle{k}', type=geom, size=size, pos=[ob.x, ob.y, half_height_m],
+                                    quat=quat)
         for r in robots:
             frame = spec.worldbody.add_frame(pos=[r.x_m, r.y_m, 0.0],
                                              quat=[math.cos(r.yaw_rad / 2), 0, 0, math.sin(r.yaw_rad / 2)])

@@ -40,7 +40,7 @@ from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
 PROFILE = 'ros2'
-LIBRARY = 'coop_sim.mcap_io'
+LIBRARY = 'coop_ros.mcap_io'
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'
 DEFAULT_CHUNK_SIZE_BYTES = 256 * 1024

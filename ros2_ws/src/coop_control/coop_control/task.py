@@ -1,0 +1,103 @@
+"""The leader's task (velocity and lift profiles, the reference path they define) and its own parameter file.
+
+The velocity profile is piecewise constant: rows ``(t_s, vx, vy, yaw_rate)``, the object's twist from
+``t_s`` on, expressed in the object's own frame like a ``cmd_vel`` Twist: ``yaw' = yaw_rate``,
+``p' = R(yaw) (vx, vy)``. The lift profile, rows ``(t_s, dz_m)``, is the object's height offset, linear
+between its points. The leader's own file (:class:`LeaderParams`) holds its task, its stance distance
+and the obstacles of its own map, as the follower's holds its gains and map.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from coop_control.obstacles import Obstacle
+from coop_control.params import ParameterError, Params, require_positive
+
+VelocityRow = tuple[float, float, float, float]
+LiftRow = tuple[float, float]
+
+
+def velocity_at(profile: Sequence[Sequence[float]], t_s: float) -> tuple[float, float, float]:
+    """The profile's twist (vx, vy, yaw rate) at ``t_s``; zero before its first row."""
+    current = (0.0, 0.0, 0.0)
+    for t0, vx, vy, wz in profile:
+        if t_s >= t0:
+            current = (vx, vy, wz)
+        else:
+            break
+    return current
+
+
+def reference_pose(profile: Sequence[Sequence[float]], t_s: float) -> np.ndarray:
+    """Object pose (x, y, yaw) at ``t_s``: the profile integrated in the moving frame, arcs exactly."""
+    x = y = yaw = 0.0
+    breaks = [p[0] for p in profile] + [math.inf]
+    for k, (t0, vx, vy, wz) in enumerate(profile):
+        if t_s <= t0:
+            break
+        dt = min(t_s, breaks[k + 1]) - t0
+        if abs(wz) < 1e-12:
+            c, s = math.cos(yaw), math.sin(yaw)
+            x += (c * vx - s * vy) * dt
+            y += (s * vx + c * vy) * dt
+        else:
+            # integral of R(yaw + wz tau) (vx, vy) over tau in [0, dt]
+            y1 = yaw + wz * dt
+            sx = (math.sin(y1) - math.sin(yaw)) / wz
+            cx = (math.cos(yaw) - math.cos(y1)) / wz
+            x += vx * sx - vy * cx
+            y += vx * cx + vy * sx
+        yaw += wz * dt
+    return np.array([x, y, yaw])
+
+
+def _require_increasing_times(rows: tuple[tuple[float, ...], ...], name: str) -> None:
+    times = [r[0] for r in rows]
+    if any(b <= a for a, b in zip(times, times[1:], strict=False)) or (times and times[0] < 0):
+        raise ParameterError(name, f'start times must be >= 0 and strictly increasing, got {times}')
+
+
+@dataclasses.dataclass(frozen=True)
+class Task(Params):
+    """The leader's task: the object's velocity profile and its lift profile (see the module docstring)."""
+
+    velocity_profile: tuple[VelocityRow, ...] = ((0.0, 0.0, 0.0, 0.0),)
+    lift_profile: tuple[LiftRow, ...] = ()
+
+    def validate(self) -> None:
+        if not self.velocity_profile:
+            raise ParameterError('velocity_profile', 'expected at least one [t, vx, vy, yaw_rate] row')
+        _require_increasing_times(self.velocity_profile, 'velocity_profile')
+        _require_increasing_times(self.lift_profile, 'lift_profile')
+
+    def velocity_at(self, t_s: float) -> tuple[float, float, float]:
+        """Commanded object twist (vx, vy in the object frame, yaw rate) at ``t_s``."""
+        return velocity_at(self.velocity_profile, t_s)
+
+    def lift_at(self, t_s: float) -> float:
+        """Commanded object height offset (m) at ``t_s``, linear between the profile's points."""
+        if not self.lift_profile:
+            return 0.0
+        return float(np.interp(t_s, [p[0] for p in self.lift_profile], [p[1] for p in self.lift_profile]))
+
+    def reference_pose(self, t_s: float) -> np.ndarray:
+        """Reference object pose (x, y, yaw) at ``t_s``: the exact integral of the velocity profile."""
+        return reference_pose(self.velocity_profile, t_s)
+
+
+@dataclasses.dataclass(frozen=True)
+class LeaderParams(Params):
+    """The leader's own parameter file: its task, the distance from its stance centre to the object centre
+    at t = 0 (where the world placed it), and the obstacles of its own footstep map."""
+
+    stance_distance_m: float
+    task: Task = Task()
+    obstacles: tuple[Obstacle, ...] = ()
+
+    def validate(self) -> None:
+        require_positive(self, 'stance_distance_m')
