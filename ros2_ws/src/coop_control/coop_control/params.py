@@ -70,6 +70,8 @@ def _coerce(value: Any, annotation: Any, key: str, keys: Mapping[str, str] | Non
         return value
     if origin is tuple:
         args = typing.get_args(annotation)
+        if value is None and len(args) == 2 and args[1] is Ellipsis:
+            return ()
         if not isinstance(value, list | tuple):
             raise ParameterError(key, f'expected a list, got {value!r}')
         if len(args) == 2 and args[1] is Ellipsis:
