@@ -1,6 +1,6 @@
 # A human in place of the leader (design card): compliant human hands on the leader-side handles of the
 # table: the human waits 1 s (the follower stands up to the load and starts stepping), then walks at the
-# paper's slow speed, 0.05 m/s, for 14 s. (At 0.10 m/s the follower falls today: see the issue note.)
+# paper's slow speed, 0.05 m/s, for 14 s (at 0.10 m/s the follower falls).
 # The follower runs unchanged and is not told. With sim_node, a geometry_msgs/Twist on /human/cmd_vel
 # (scripts/teleop.sh human) takes over from the profile.
 name: h1_human_leader_table

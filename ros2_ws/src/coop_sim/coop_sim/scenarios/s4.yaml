@@ -12,8 +12,8 @@
 #   The low cylinder (r 0.08 m, 0.04 m high) stands at (-1.0, 0.6), just behind the follower's feet
 #   (nominally at x = -0.75, drifting back a few cm): its planner circle (radius + 0.12 m margin, the
 #   foot's half-diagonal and a bit) reaches x = -0.80 and the follower's footstep NLP is active while it
-#   passes (about 9.6-21.6 s). A cylinder further in (x = -0.9, r 0.1) made the NLP detour 0.2 m and the
-#   follower fell (measured while sizing this file).
+#   passes (about 9.6-21.6 s). A cylinder further in (x = -0.9, r 0.1) makes the NLP detour 0.2 m and the
+#   follower falls.
 # The wall is known to neither footstep planner (nobody walks towards it; its footprint is far from
 # both robots' feet); the obstacles and the bar are MuJoCo collision bodies, so a bar that was not
 # lifted would hit the protrusion. Changed from the paper: distances, heights, speed; the follower's
