@@ -92,3 +92,20 @@ def test_reference_path_matches_fine_numerical_integration():
         y += (math.sin(ym) * vx + math.cos(ym) * vy) * dt
         yaw += wz * dt
     assert reference_pose(profile, 10.0) == pytest.approx(np.array([x, y, yaw]), abs=1e-6)
+
+
+def test_the_leader_file_holds_the_task_the_stance_and_its_own_map(tmp_path):
+    from coop_control.task import LeaderParams
+
+    s2 = load_scenario('s2')
+    path = tmp_path / 'leader.yaml'
+    s2.leader_params(0.7).to_yaml(path)
+    leader = LeaderParams.from_yaml(path)
+    assert leader == s2.leader_params(0.7)
+    assert leader.stance_distance_m == 0.7
+    assert [leader.task.velocity_at(t) for t in (5.0, 15.0, 35.0)] == [s2.velocity_at(t) for t in (5.0, 15.0, 35.0)]
+    mapped = s2.obstacles_for('leader')
+    assert [(o.x, o.y, o.footprint_radius_m) for o in leader.obstacles] == [
+        (o.x, o.y, o.footprint_radius_m) for o in mapped]
+    assert mapped[0].kind == 'box' and mapped[0].footprint_radius_m == pytest.approx(0.5 * math.hypot(0.4, 0.6))
+    assert not load_scenario('s4').leader_params(0.7).obstacles       # s4's obstacles are nobody's or the follower's

@@ -60,10 +60,6 @@ class TwistCommand:
     linear_z: float = 0.0
     angular_z: float = 0.0
 
-    @property
-    def is_zero(self) -> bool:
-        return not (self.linear_x or self.linear_y or self.linear_z or self.angular_z)
-
 
 ZERO = TwistCommand()
 

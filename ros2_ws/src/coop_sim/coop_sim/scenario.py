@@ -74,7 +74,8 @@ class ScenarioObstacle(Obstacle):
     def from_dict(cls, data: Mapping[str, Any] | None, prefix: str = '',
                   keys: Mapping[str, str] | None = None) -> Self:
         """The keys of the entry's own ``kind``: ``radius`` and ``height`` for a cylinder, ``size`` for a box."""
-        shape = cls.SHAPE_KEYS.get(data.get('kind')) if isinstance(data, Mapping) else None
+        kind = data.get('kind') if isinstance(data, Mapping) else None
+        shape = cls.SHAPE_KEYS.get(kind) if isinstance(kind, str) else None
         if shape is not None and keys is None:
             keys = {k: name for k, name in cls.KEYS.items() if k not in ('radius', 'height', 'size') or k in shape}
         return super().from_dict(data, prefix, keys)
@@ -107,7 +108,7 @@ class FaultSpec(Params):
                   keys: Mapping[str, str] | None = None) -> Self:
         """The keys of the entry's own ``kind`` (:data:`FAULT_KEYS`), each of them required."""
         kind = data.get('kind') if isinstance(data, Mapping) else None
-        if kind in FAULT_KEYS and keys is None:
+        if isinstance(kind, str) and kind in FAULT_KEYS and keys is None:
             keys = {k: cls.KEYS[k] for k in ('t', 'kind', *FAULT_KEYS[kind])}
             for k in keys:
                 if k not in data:
