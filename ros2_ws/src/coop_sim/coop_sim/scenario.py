@@ -112,7 +112,7 @@ class FaultSpec(Params):
             keys = {k: cls.KEYS[k] for k in ('t', 'kind', *FAULT_KEYS[kind])}
             for k in keys:
                 if k not in data:
-                    raise ParameterError(f'{prefix}.{k}', f'required for a {kind} fault')
+                    raise ParameterError(f'{prefix}.{k}' if prefix else k, f'required for a {kind} fault')
         return super().from_dict(data, prefix, keys)
 
     def validate(self) -> None:
