@@ -24,7 +24,7 @@ def main(argv=None) -> int:
     if not args.recording.is_file():
         print(f'plot_run: {args.recording}: no such file', file=sys.stderr)
         return 2
-    from coop_sim.mcap_io import McapReadError
+    from coop_ros.mcap_io import McapReadError
     from coop_sim.recording_plots import recording_figures, series_from_recording
 
     try:

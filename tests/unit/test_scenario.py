@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from coop_sim.scenario import ScenarioError, bundled_scenarios, load_scenario, parse_scenario, reference_pose
+from coop_control.task import reference_pose, velocity_at
+from coop_sim.scenario import ScenarioError, bundled_scenarios, load_scenario, parse_scenario
 
 MINIMAL = {'name': 't', 'duration': 5.0, 'leader': {'velocity_profile': [[0.0, 0.1, 0.0, 0.0]]}}
 
@@ -84,8 +85,6 @@ def test_reference_path_integrates_arcs_exactly():
 def test_reference_path_matches_fine_numerical_integration():
     profile = [[0.0, 0.1, 0.0, 0.0], [3.0, 0.08, 0.03, 0.12], [7.0, 0.0, -0.05, -0.1]]
     dt, x, y, yaw = 1e-4, 0.0, 0.0, 0.0
-    from coop_sim.scenario import velocity_at
-
     for k in range(int(10.0 / dt)):
         vx, vy, wz = velocity_at(profile, (k + 0.5) * dt)
         ym = yaw + 0.5 * wz * dt
@@ -93,3 +92,20 @@ def test_reference_path_matches_fine_numerical_integration():
         y += (math.sin(ym) * vx + math.cos(ym) * vy) * dt
         yaw += wz * dt
     assert reference_pose(profile, 10.0) == pytest.approx(np.array([x, y, yaw]), abs=1e-6)
+
+
+def test_the_leader_file_holds_the_task_the_stance_and_its_own_map(tmp_path):
+    from coop_control.task import LeaderParams
+
+    s2 = load_scenario('s2')
+    path = tmp_path / 'leader.yaml'
+    s2.leader_params(0.7).to_yaml(path)
+    leader = LeaderParams.from_yaml(path)
+    assert leader == s2.leader_params(0.7)
+    assert leader.stance_distance_m == 0.7
+    assert [leader.task.velocity_at(t) for t in (5.0, 15.0, 35.0)] == [s2.velocity_at(t) for t in (5.0, 15.0, 35.0)]
+    mapped = s2.obstacles_for('leader')
+    assert [(o.x, o.y, o.footprint_radius_m) for o in leader.obstacles] == [
+        (o.x, o.y, o.footprint_radius_m) for o in mapped]
+    assert mapped[0].kind == 'box' and mapped[0].footprint_radius_m == pytest.approx(0.5 * math.hypot(0.4, 0.6))
+    assert not load_scenario('s4').leader_params(0.7).obstacles       # s4's obstacles are nobody's or the follower's

@@ -16,11 +16,10 @@ from collections.abc import Callable
 import numpy as np
 
 from coop_control.agent import SensorData
-from coop_control.follower_planner import Obstacle
 from coop_control.robot_model import RobotModel
 from coop_control.roles import CarrierRole, LeaderRole, RoleOutput, load_follower_config
-from coop_sim.agent_files import follower_config
-from coop_sim.coop_world import CoopWorld, stance_distance_m
+from coop_sim.agent_files import follower_config, leader_params
+from coop_sim.coop_world import CoopWorld
 from coop_sim.episode import Episode
 from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
 from coop_sim.faults import FaultEvent
@@ -36,9 +35,10 @@ def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -
     scenario = world.scenario
     roles: dict[str, CarrierRole] = {}
     if 'leader' in world.agents:
-        roles['leader'] = LeaderRole(robot, scenario.velocity_at, np.array([stance_distance_m(robot), 0.0]),
-                                     lift=scenario.lift_at if scenario.leader.lift_profile else None,
-                                     obstacles=[Obstacle(**o) for o in scenario.planner_map('leader')])
+        params = leader_params(scenario, robot)
+        roles['leader'] = LeaderRole(robot, params.task.velocity_at, np.array([params.stance_distance_m, 0.0]),
+                                     lift=params.task.lift_at if params.task.lift_profile else None,
+                                     obstacles=params.obstacles)
     config = load_follower_config(follower_params) if follower_params is not None else follower_config(scenario)
     roles['follower'] = config.role(robot)
     return roles

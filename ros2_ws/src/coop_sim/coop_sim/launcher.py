@@ -19,7 +19,8 @@ import subprocess
 import sys
 import time
 
-from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, write_follower_params
+from coop_control.robot_model import load_robot
+from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, LEADER_PARAMS_FILE, write_follower_params, write_leader_params
 from coop_sim.faults import CRASH_KINDS
 from coop_sim.scenario import Scenario
 
@@ -138,7 +139,8 @@ class ScenarioProcesses:
                                       '--clock', 'sim'])
                 sim_cmd += ['--wait-for-subscriber', 'record']
             if scenario.leader.kind == 'robot':
-                self.start('leader', [executable('coop_leader', 'leader_node'), '--scenario', str(scenario.source)]
+                leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)
+                self.start('leader', [executable('coop_leader', 'leader_node'), '--params', str(leader_file)]
                            + (['--task-topic'] if options.task_topic else []))
             # the same follower whatever leads: no argument tells it whether a robot or a human is on the other side
             self.start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])

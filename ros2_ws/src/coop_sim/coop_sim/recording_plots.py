@@ -14,7 +14,7 @@ import pathlib
 import numpy as np
 
 from coop_control.rotations import yaw_of_quat_wxyz
-from coop_sim import mcap_io
+from coop_ros import mcap_io
 from coop_sim.plots import footsteps_figure, velocity_figure
 
 
@@ -25,7 +25,7 @@ def _stamp_s(msg) -> float:
 def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[dict, dict]:
     """(arrays in the ``timeseries.npz`` layout, support footsteps per agent) from an MCAP file.
 
-    Raises :class:`coop_sim.mcap_io.McapReadError` for an unreadable file, ``ValueError`` for one without
+    Raises :class:`coop_ros.mcap_io.McapReadError` for an unreadable file, ``ValueError`` for one without
     gait states.
     """
     com: dict[str, list] = {'leader': [], 'follower': []}
