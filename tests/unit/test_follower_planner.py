@@ -13,8 +13,7 @@ from coop_control.follower_planner import (
     pivot_shift,
     transportation_angle,
 )
-from coop_control.footstep import Foot, Footstep, GaitParams
-from coop_control.leader_planner import initial_plan
+from coop_control.footstep import Foot, Footstep, GaitParams, initial_plan
 from coop_control.local_frame import LocalFrame
 from coop_control.params import ParameterError
 from coop_control.rotations import rotation_2d

@@ -5,11 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from coop_control.footstep import Foot, Footstep, GaitParams
+from coop_control.footstep import Foot, Footstep, GaitParams, initial_plan
 from coop_control.leader_planner import (
     LeaderFootstepPlanner,
     LeaderPlannerParams,
-    initial_plan,
     rigid_point_velocity,
     swing_progress,
 )

@@ -14,8 +14,8 @@ import numpy as np
 
 from coop_control.admittance import FOLLOWER_ADMITTANCE, LEADER_ADMITTANCE, HandAdmittance, nominal_vertical_force
 from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase
-from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams, initial_plan, rigid_point_velocity
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase, initial_plan
+from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams, rigid_point_velocity
 from coop_control.local_frame import LocalFrame, local_frame
 from coop_control.rotations import rotation_2d
 from coop_control.swing import swing_trajectory

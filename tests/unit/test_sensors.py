@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coop_control.agent import SensorData
 from coop_control.params import ParameterError
-from coop_control.sensors import InputGate, InputGateParams
+from coop_control.sensors import InputGate, InputGateParams, SensorData
 
 
 def _frame(t: float, force_left=(1.0, 2.0, -24.5), joints: int = 4) -> SensorData:

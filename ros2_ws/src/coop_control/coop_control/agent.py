@@ -1,31 +1,38 @@
 """One control tick of a walking humanoid: sensors in, joint command out (no ROS).
 
 Pipeline per tick (paper Sect. V): footstep plan (a planner object, duck-typed
-``.plan(t_s, current_plan, *planner_args) -> FootstepPlan``) -> IS-MPC (CoM/ZMP reference) ->
-swing-foot trajectory -> whole-body QP. The MPC is fed its own reference state (CoM, CoM velocity,
-ZMP) as in the paper ("the resulting CoM position and velocity are used as references"); the WBC
-closes the loop on the measured state.
+``.plan(t_s, current_plan, *planner_args) -> FootstepPlan``) -> IS-MPC (CoM/ZMP reference; the DCM
+generator of :mod:`coop_control.dcm` as its fallback) -> swing-foot trajectory -> whole-body QP. The MPC
+is fed its own reference state (CoM, CoM velocity, ZMP) as in the paper ("the resulting CoM position and
+velocity are used as references"); the WBC closes the loop on the measured state. :meth:`Agent.tick`
+runs the steps in order: measure, standing reference or (plan, MPC start state, CoM generator, WBC CoM
+reference, swing), hand targets, WBC solve.
 
 Modes: *standing* (no plan; CoM held above where it was, both feet in contact) and *walking*
 (after :meth:`Agent.start_walking`). Every landed footstep is recorded with its plan
-(:attr:`Agent.landings`) for metrics.
+(:attr:`Agent.landings`) for metrics. The agent ticks every :data:`coop_control.constants.CONTROL_PERIOD_S`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from coop_control.constants import GRAVITY_MPS2
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase
+from coop_control.constants import CONTROL_PERIOD_S, GRAVITY_MPS2
+from coop_control.dcm import DcmGenerator
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase, initial_plan, shift_plan
+from coop_control.ismpc import IsMpc, MpcParams, MpcState
+from coop_control.lip import pendulum_frequency
+from coop_control.observer import DisturbanceObserver, ObserverParams
 from coop_control.params import ParameterError, Params, require_positive
 from coop_control.robot_model import RobotModel
 from coop_control.rotations import mean_yaw, rotation_z, yaw_of_matrix
+from coop_control.sensors import q_from_sensors
+from coop_control.swing import swing_pose
 from coop_control.wbc import JointCommand, WbcParams, WbcTargets, WholeBodyController
 
 MPC_STATES = ('reference', 'measured', 'blend', 'observer')
@@ -33,35 +40,41 @@ MPC_STATES = ('reference', 'measured', 'blend', 'observer')
 
 @dataclasses.dataclass(frozen=True)
 class AgentParams(Params):
-    """Agent-level settings."""
+    """Agent-level settings.
 
-    control_period_s: float = 0.01
-    vertical_hand_force_n: float = 0.0     # nominal f_z of the object on the hands (negative: hanging load)
-    hands_follow_body: bool = True         # default hand targets: standing offset carried with the CoM/yaw ref
-    com_generator: str = 'auto'            # 'ismpc', 'dcm' (ZMP on the moving-box centre), 'auto' (dcm if MPC fails)
-    dcm_preview_s: float = 2.5
-    # what the MPC starts from each tick: 'reference' (its own previous output, open loop), 'measured' (the
-    # measured CoM position and velocity), 'blend' (the reference moved by mpc_feedback_gain towards the measured
-    # state each tick) or 'observer' (the disturbance observer's CoM estimate from the measured CoM, and w_hat in
-    # the stability constraint) [13]. In the closed-loop modes the WBC is given the MPC state at t_k (not its
-    # prediction at t_k + delta) with the LIP acceleration of the ZMP planned over [t_k, t_k + delta], and its CoM
-    # task weight is raised to closed_loop_com_weight: at the default w_com = 100 the QP realises only ~7 % of the
-    # commanded CoM acceleration while walking (the LIP model the MPC relies on then does not hold).
-    mpc_state: str = 'reference'
-    # the known object load (hand_forces_world) enters the MPC as the disturbance it causes (eq. 1), so the CoM
-    # plans to lean against it; without it the whole-body QP has to find that offset within the soles alone
-    load_feedforward: bool = True
-    posture_from_start: bool = True        # posture task reference: the joint angles of the first tick
-    load_feedforward_ramp_s: float = 0.5   # standing from t = 0: the CoM leans back against the load this gradually
+    ``mpc_state`` is what the MPC starts from each tick: ``'reference'`` (its own previous output, open loop),
+    ``'measured'`` (the measured CoM position and velocity), ``'blend'`` (the reference moved by
+    ``mpc_feedback_gain`` towards the measured state each tick) or ``'observer'`` (the disturbance observer's CoM
+    estimate from the measured CoM, and w_hat in the stability constraint) [13]. In the closed-loop modes the
+    WBC is given the MPC state at t_k (not its prediction at t_k + delta) with the LIP acceleration of the ZMP
+    planned over [t_k, t_k + delta], and its CoM task weight is raised to ``closed_loop_com_weight``: at the
+    default w_com = 100 the QP realises only ~7 % of the commanded CoM acceleration while walking (the LIP model
+    the MPC relies on then does not hold).
+
+    ``load_feedforward``: the known object load (``hand_forces_world``) enters the MPC as the disturbance it
+    causes (eq. 1), so the CoM plans to lean against it; without it the whole-body QP has to find that offset
+    within the soles alone. Standing from t = 0, the CoM reaches that lean over ``load_feedforward_ramp_s``.
+
+    ``ankle_centred_zmp`` centres the IS-MPC ZMP box (``MpcParams.zmp_offset_x_m``) in the CoP range of each sole
+    where the ankle pitch torque of the robot's weight plus the nominal load stays within its limit
+    (:meth:`Agent.ankle_zmp_offset_m`): 2 mm towards the heel unloaded, 12 mm with 7.5 kg on the hands (the G1's
+    ankle axis is 3.5 cm behind the sole centre, 35 N m).
+    """
+
+    vertical_hand_force_n: float = 0.0      # nominal f_z of the object on the hands (negative: hanging load)
+    hands_follow_body: bool = True          # default hand targets: standing offset carried with the CoM/yaw ref
+    com_generator: str = 'auto'             # 'ismpc', 'dcm' (ZMP on the moving-box centre), 'auto' (dcm if MPC fails)
+    dcm_preview_s: float = 2.5              # horizon of the DCM generator's reference
+    mpc_state: str = 'reference'            # the MPC's start state: one of MPC_STATES (class docstring)
+    load_feedforward: bool = True           # the known object load enters the MPC as a disturbance (eq. 1)
+    posture_from_start: bool = True         # posture task reference: the joint angles of the first tick
+    load_feedforward_ramp_s: float = 0.5    # standing from t = 0: the CoM leans back against the load this gradually
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
     closed_loop_com_weight: float = 1000.0  # WbcParams.w_com in the closed-loop modes (0: leave it)
-    # centre the IS-MPC ZMP box (MpcParams.zmp_offset_x_m) in the CoP range of each sole where the ankle pitch
-    # torque of the robot's weight plus the nominal load stays within its limit: 2 mm towards the heel unloaded,
-    # 12 mm with 7.5 kg on the hands (the G1's ankle axis is 3.5 cm behind the sole centre, 35 N m)
-    ankle_centred_zmp: bool = True
+    ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
 
     def validate(self) -> None:
-        require_positive(self, 'control_period_s', 'dcm_preview_s')
+        require_positive(self, 'dcm_preview_s')
         if self.com_generator not in ('ismpc', 'dcm', 'auto'):
             raise ParameterError('com_generator', f"must be 'ismpc', 'dcm' or 'auto', got {self.com_generator!r}")
         if self.mpc_state not in MPC_STATES:
@@ -70,60 +83,6 @@ class AgentParams(Params):
             raise ParameterError('mpc_feedback_gain', f'must be in (0, 1], got {self.mpc_feedback_gain!r}')
         if self.closed_loop_com_weight < 0:
             raise ParameterError('closed_loop_com_weight', f'must not be negative, got {self.closed_loop_com_weight!r}')
-
-
-class DcmGenerator:
-    """Fallback CoM generator (used when IS-MPC reports a failure): DCM tracking on the moving box.
-
-    The reference divergent component ``xi_ref = eta int_t^inf exp(-eta (tau - t)) z_mb(tau) d tau`` is the
-    bounded LIP solution for a ZMP on the moving-box centre ``z_mb`` (the IS-MPC stability condition with a
-    zero-size box). The ZMP ``z = z_mb + (1 + k / eta) (xi - xi_ref)``, clipped to the box, makes ``xi``
-    converge to ``xi_ref``; the LIP is integrated exactly over one period with that constant ZMP.
-    """
-
-    def __init__(self, eta: float, timestep_s: float, preview_s: float, double_support_s: float,
-                 half_box_m: tuple[float, float] = (0.035, 0.035), gain: float = 3.0):
-        self.eta, self.dt, self.ds = eta, timestep_s, double_support_s
-        self.n = int(round(preview_s / timestep_s))
-        decay = math.exp(-eta * timestep_s)
-        self.w = decay ** np.arange(self.n) * (1.0 - decay)
-        self.w_tail = decay**self.n
-        self.half_box = np.asarray(half_box_m)
-        self.gain = gain
-
-    def step(self, t_s: float, com_xy: np.ndarray, com_velocity_xy: np.ndarray,
-             plan: FootstepPlan) -> tuple[np.ndarray, ...]:
-        """(com, com velocity, com acceleration, zmp) at t + delta from the reference state at t."""
-        from coop_control.ismpc import moving_box
-
-        eta, dt = self.eta, self.dt
-        z, yaws = moving_box(plan, t_s, self.n + 1, dt, self.ds)
-        xi_ref = self.w @ (0.5 * (z[:-1] + z[1:])) + self.w_tail * z[-1]
-        xi = com_xy + com_velocity_xy / eta
-        zmp = z[0] + (1.0 + self.gain / eta) * (xi - xi_ref)
-        R = np.array([[math.cos(yaws[0]), -math.sin(yaws[0])], [math.sin(yaws[0]), math.cos(yaws[0])]])
-        zmp = z[0] + R @ np.clip(R.T @ (zmp - z[0]), -self.half_box, self.half_box)
-        a = 0.5 * (xi - zmp)
-        b = 0.5 * (com_xy - zmp - com_velocity_xy / eta)
-        e_p, e_m = math.exp(eta * dt), math.exp(-eta * dt)
-        com = zmp + a * e_p + b * e_m
-        vel = eta * (a * e_p - b * e_m)
-        return com, vel, eta**2 * (com - zmp), zmp
-
-
-@dataclasses.dataclass
-class SensorData:
-    """What a real robot (or the sim) gives each tick (``coop_sim.world.RobotState`` extends it with ground truth)."""
-
-    t_s: float
-    joint_positions: np.ndarray             # RobotModel.joint_names order
-    joint_velocities: np.ndarray
-    base_position_m: np.ndarray
-    base_quat_xyzw: np.ndarray
-    base_linear_velocity_mps: np.ndarray    # world frame
-    base_angular_velocity_rps: np.ndarray   # base frame
-    wrist_force_n: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
-    wrist_torque_nm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
 
 
 @dataclasses.dataclass
@@ -151,14 +110,54 @@ class TickOutput:
     mpc_ok: bool
 
 
-def q_from_sensors(robot: RobotModel, s: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio (q, v) from sensor fields (base twist: linear world, angular base frame)."""
-    qb = np.asarray(s.base_quat_xyzw, dtype=float)
-    R = pin.Quaternion(qb[3], qb[0], qb[1], qb[2]).toRotationMatrix()
-    q = np.concatenate([s.base_position_m, qb, s.joint_positions])
-    v = np.concatenate([R.T @ np.asarray(s.base_linear_velocity_mps), s.base_angular_velocity_rps,
-                        s.joint_velocities])
-    return q, v
+@dataclasses.dataclass
+class Measurement:
+    """The measured CoM and soles of one tick (world frame)."""
+
+    com_m: np.ndarray               # (3,)
+    com_velocity_mps: np.ndarray    # (3,)
+    sole_position_m: np.ndarray     # (2, 3) left, right
+    sole_yaw_rad: np.ndarray        # (2,)
+
+
+@dataclasses.dataclass
+class ComReference:
+    """What the WBC's CoM and orientation tasks track this tick, and the ZMP behind it."""
+
+    position_m: np.ndarray          # (3,)
+    velocity_mps: np.ndarray        # (3,)
+    acceleration_mps2: np.ndarray   # (3,)
+    zmp_xy: np.ndarray              # (2,)
+    yaw_rad: float = 0.0            # torso, pelvis and default hand orientation
+
+
+@dataclasses.dataclass
+class GeneratorOutput:
+    """One step of the CoM generator (IS-MPC or DCM): the reference state at t + delta."""
+
+    com_xy: np.ndarray
+    com_velocity_xy: np.ndarray
+    com_acceleration_xy: np.ndarray
+    zmp_xy: np.ndarray
+    mpc_ok: bool
+    mpc_ms: float
+
+
+@dataclasses.dataclass
+class FootTargets:
+    """The WBC's foot references: which soles are in contact, and the pose and motion of a swinging one."""
+
+    contact: tuple[bool, bool]
+    position_m: np.ndarray          # (2, 3)
+    rotation: np.ndarray            # (2, 3, 3)
+    velocity: np.ndarray            # (2, 6) linear, angular
+    acceleration: np.ndarray        # (2, 6)
+
+    @classmethod
+    def standing(cls, m: Measurement) -> FootTargets:
+        """Both soles in contact where they are."""
+        return cls((True, True), m.sole_position_m.copy(), np.array([rotation_z(y) for y in m.sole_yaw_rad]),
+                   np.zeros((2, 6)), np.zeros((2, 6)))
 
 
 class Agent:
@@ -166,20 +165,16 @@ class Agent:
 
     def __init__(self, robot: RobotModel, gait: GaitParams | None = None, planner: Any = None,
                  params: AgentParams | None = None, wbc_params: WbcParams | None = None,
-                 mpc_params: Any = None, observer_params: Any = None):
-        from coop_control.ismpc import MpcParams
-        from coop_control.observer import ObserverParams
-
+                 mpc_params: MpcParams | None = None, observer_params: ObserverParams | None = None):
         self.robot = robot
         self.p = params or AgentParams()
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
         self.planner = planner
-        self.wbc = WholeBodyController(robot, wbc_params or WbcParams(control_period_s=self.p.control_period_s))
-        self._mpc_params = mpc_params or MpcParams(timestep_s=self.p.control_period_s)
+        self.wbc = WholeBodyController(robot, wbc_params or WbcParams())
+        self._mpc_params = mpc_params or MpcParams()
         self._observer_params = observer_params or ObserverParams()
         self.set_vertical_hand_force(self.p.vertical_hand_force_n)
         self.generator_used = ''
-        self.disturbance_xy = np.zeros(2)      # w_hat (m/s^2) of the last tick
         self._data = robot.model.createData()
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
         self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
@@ -199,46 +194,32 @@ class Agent:
         self._swing_key: float | None = None
         self._swing_start: tuple[np.ndarray, float] | None = None
         self._landed_key: float | None = None
-        self._feet_now: tuple[np.ndarray, np.ndarray] = (np.zeros((2, 3)), np.zeros(2))
+        self._measured: Measurement | None = None
         self._walking_com_weight: float | None = None     # w_com to restore when walking starts after a stop
         self._stop_com_weight: float | None = None        # w_com to stand with after the requested stop
-        self._com_now: np.ndarray | None = None
-        self._vcom_now: np.ndarray | None = None
         self._stop_requested = False
         self._last_tick_s: float | None = None
         self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
 
-    # ----------------------------------------------------------------- helpers
-    def _measure(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        m, d = self.robot.model, self._data
-        pin.forwardKinematics(m, d, q, v)
-        pin.updateFramePlacements(m, d)
-        com = pin.centerOfMass(m, d, q, v, False).copy()
-        vcom = d.vcom[0].copy()
-        pos = np.array([d.oMf[f].translation for f in self._sole_ids])
-        yaw = np.array([yaw_of_matrix(d.oMf[f].rotation) for f in self._sole_ids])
-        self._feet_now = (pos, yaw)
-        self._com_now, self._vcom_now = com, vcom
-        return com, vcom, pos, yaw
-
+    # ----------------------------------------------------------------- configuration and mode
     def footsteps_now(self, t_s: float) -> tuple[Footstep, Footstep]:
-        """Measured feet as footsteps (left, right)."""
-        pos, yaw = self._feet_now
+        """Measured feet as footsteps (left, right); at the origin before the first tick."""
+        m = self._measured
+        pos, yaw = (m.sole_position_m, m.sole_yaw_rad) if m is not None else (np.zeros((2, 3)), np.zeros(2))
         return (Footstep(float(pos[0, 0]), float(pos[0, 1]), float(yaw[0]), Foot.LEFT, t_s, self.gait.step_duration_s),
                 Footstep(float(pos[1, 0]), float(pos[1, 1]), float(yaw[1]), Foot.RIGHT, t_s,
                          self.gait.step_duration_s))
 
     def start_walking(self, t_s: float, first_support: Foot = Foot.RIGHT, lead_s: float = 0.6) -> None:
         """Switch to walking: an initial plan (steps in place) from the measured feet whose first support
-        starts ``lead_s`` later, so the CoM can start moving with the ZMP still between the feet."""
-        from coop_control.leader_planner import initial_plan
-
+        starts ``lead_s`` later, so the CoM can start moving with the ZMP still between the feet. The MPC
+        starts from the measured CoM (after a stop it need not be where it was told to stand)."""
         left, right = self.footsteps_now(t_s)
         self.plan = initial_plan(left, right, t_s + lead_s, self.gait, first_support)
-        # the MPC starts from where the CoM is (after a stop it need not be where it was told to stand)
-        com = self._com_now if self._com_now is not None else np.zeros(3)
-        vel = self._vcom_now if self._vcom_now is not None else np.zeros(3)
+        m = self._measured
+        com = m.com_m if m is not None else np.zeros(3)
+        vel = m.com_velocity_mps if m is not None else np.zeros(3)
         self._mpc_state = np.stack([com[:2], vel[:2], com[:2]])
         self._stop_requested = False
         self.mpc.reset()
@@ -258,8 +239,8 @@ class Agent:
         s_n = np.array([n[1], -n[0]])                   # S: rotation by -pi/2
         return (s_n + z_c * f[:, :2].sum(axis=0)) / (self.robot.mass_kg * z_c)
 
-    def set_mpc_params(self, params: Any) -> None:
-        """New IS-MPC parameters (MpcParams); the MPC is rebuilt (kept across :meth:`set_vertical_hand_force`)."""
+    def set_mpc_params(self, params: MpcParams) -> None:
+        """New IS-MPC parameters; the MPC is rebuilt (kept across :meth:`set_vertical_hand_force`)."""
         self._mpc_params = params
         self.set_vertical_hand_force(self.p.vertical_hand_force_n)
 
@@ -267,10 +248,6 @@ class Agent:
         """The nominal vertical force of a carried object on both hands (negative: hanging), f_bar_z of eq. (2):
         it sets eta (``eta^2 = (m g - f_z) / (m z_c)``), so the IS-MPC, the fallback generator and the observer
         are rebuilt (while standing: their state is reset at :meth:`start_walking`)."""
-        from coop_control.ismpc import IsMpc
-        from coop_control.lip import pendulum_frequency
-        from coop_control.observer import DisturbanceObserver
-
         self.p = dataclasses.replace(self.p, vertical_hand_force_n=float(force_z_n))
         self.eta = pendulum_frequency(self.robot.mass_kg, self.robot.com_height_m, self.p.vertical_hand_force_n)
         mpc_params = self._mpc_params
@@ -278,9 +255,9 @@ class Agent:
             mpc_params = dataclasses.replace(mpc_params, zmp_offset_x_m=self.ankle_zmp_offset_m(force_z_n))
         self.mpc = IsMpc(mpc_params, self.gait, self.eta)
         mp = self.mpc.params
-        self.dcm = DcmGenerator(self.eta, self.p.control_period_s, self.p.dcm_preview_s, self.gait.double_support_s,
+        self.dcm = DcmGenerator(self.eta, CONTROL_PERIOD_S, self.p.dcm_preview_s, self.gait.double_support_s,
                                 (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
-        self.observer = DisturbanceObserver(self._observer_params, self.eta, self.p.control_period_s)
+        self.observer = DisturbanceObserver(self._observer_params, self.eta, CONTROL_PERIOD_S)
 
     def ankle_zmp_offset_m(self, force_z_n: float) -> float:
         """Middle of the CoP range along a sole (from its centre, + ahead) that both the WBC's CoP box and the ankle
@@ -313,12 +290,68 @@ class Agent:
     def walking(self) -> bool:
         return self.plan is not None
 
+    # ----------------------------------------------------------------- tick
+    def tick(self, sensors: Any, planner_args: tuple = (), hand_targets_world: np.ndarray | None = None,
+             hand_velocities_world: np.ndarray | None = None,
+             hand_forces_world: np.ndarray | None = None) -> TickOutput:
+        """One control period. ``sensors`` has the :class:`~coop_control.sensors.SensorData` fields;
+        ``hand_forces_world`` (2, 3), the measured force of a carried object on each hand, enters the WBC
+        dynamics as a known load."""
+        t0 = time.perf_counter()
+        t = float(sensors.t_s)
+        last_tick_s, self._last_tick_s = self._last_tick_s, t
+        q, v = q_from_sensors(sensors)
+        m = self._measure(q, v)
+        self._init_from_first_tick(q, m)
+        self._stop_if_requested(t)
+        z_com = self._ground_z + self.robot.com_height_m
+        mpc_ms, mpc_ok = 0.0, True
+        if self.plan is None:
+            ref = self._standing_reference(t, m, hand_forces_world, z_com)
+            feet = FootTargets.standing(m)
+        else:
+            plan = self._update_plan(t, planner_args)
+            start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, hand_forces_world)
+            gen = self._generate_com(t, start, plan, w_hat)
+            mpc_ms, mpc_ok = gen.mpc_ms, gen.mpc_ok
+            ref = self._walking_reference(start, gen, w_hat, z_com)
+            ref.yaw_rad, feet = self._swing(t, plan, m)
+        hand_targets_world, hand_velocities_world = self._hand_targets(ref, hand_targets_world, hand_velocities_world)
+        cmd = self._solve_wbc(q, v, ref, feet, hand_targets_world, hand_velocities_world, hand_forces_world)
+        return TickOutput(command=cmd, plan=self.plan, com_ref_m=ref.position_m, com_m=m.com_m, zmp_ref_xy=ref.zmp_xy,
+                          contact=feet.contact, mpc_ms=mpc_ms, wbc_ms=cmd.total_ms,
+                          tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok)
+
+    def _measure(self, q: np.ndarray, v: np.ndarray) -> Measurement:
+        """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``."""
+        model, d = self.robot.model, self._data
+        pin.forwardKinematics(model, d, q, v)
+        pin.updateFramePlacements(model, d)
+        com = pin.centerOfMass(model, d, q, v, False).copy()
+        vcom = d.vcom[0].copy()
+        pos = np.array([d.oMf[f].translation for f in self._sole_ids])
+        yaw = np.array([yaw_of_matrix(d.oMf[f].rotation) for f in self._sole_ids])
+        self._measured = Measurement(com, vcom, pos, yaw)
+        return self._measured
+
+    def _init_from_first_tick(self, q: np.ndarray, m: Measurement) -> None:
+        """On the first tick: the ground height and the standing CoM from the measured feet and CoM, and (with
+        ``posture_from_start``) the posture task reference, so that the arms stay as they took the grasp."""
+        if self._stand_com is not None:
+            return
+        self._ground_z = float(m.sole_position_m[:, 2].mean())
+        self._stand_com = m.com_m.copy()
+        if self.p.posture_from_start:
+            self._posture_q = q.copy()
+
     def _stop_if_requested(self, t_s: float) -> None:
+        """A requested stop happens at the first double support: stand centred over the feet where they are (as
+        in the standing posture), with the standing CoM weight if one was asked for."""
         if not self._stop_requested or self.plan is None:
             return
         if gait_phase(self.plan, t_s, self.gait.double_support_s).double_support:
-            # stand centred over the feet where they are, as in the standing posture
-            pos, yaw = self._feet_now
+            m = self._measured
+            pos, yaw = m.sole_position_m, m.sole_yaw_rad
             mid = 0.5 * (pos[0, :2] + pos[1, :2])
             offset = rotation_z(mean_yaw(float(yaw[0]), float(yaw[1])))[:2, :2] @ self._com_offset0[:2]
             self._stand_com = np.array([mid[0] + offset[0], mid[1] + offset[1], self._stand_com[2]])
@@ -329,143 +362,154 @@ class Agent:
                 self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self._stop_com_weight)
             self._swing_key = None
 
-    # ----------------------------------------------------------------- tick
-    def tick(self, sensors: Any, planner_args: tuple = (), hand_targets_world: np.ndarray | None = None,
-             hand_velocities_world: np.ndarray | None = None,
-             hand_forces_world: np.ndarray | None = None) -> TickOutput:
-        """One control period. ``sensors`` has the :class:`SensorData` fields; ``hand_forces_world`` (2, 3),
-        the measured force of a carried object on each hand, enters the WBC dynamics as a known load."""
-        t0 = time.perf_counter()
-        t = float(sensors.t_s)
-        last_tick_s, self._last_tick_s = self._last_tick_s, t
-        q, v = q_from_sensors(self.robot, sensors)
-        com, vcom, feet_pos, feet_yaw = self._measure(q, v)
-        gait = self.gait
-        if self._stand_com is None:
-            self._ground_z = float(feet_pos[:, 2].mean())
-            self._stand_com = com.copy()
-            if self.p.posture_from_start:        # the posture task holds the arms as they took the grasp
-                self._posture_q = q.copy()
-        self._stop_if_requested(t)
-        z_com = self._ground_z + self.robot.com_height_m
-        mpc_ms, mpc_ok = 0.0, True
-        contact = (True, True)
-        foot_p = feet_pos.copy()
-        foot_R = np.array([rotation_z(y) for y in feet_yaw])
-        foot_v = np.zeros((2, 6))
-        foot_a = np.zeros((2, 6))
-        if self.plan is None:
-            yaw_ref = mean_yaw(float(feet_yaw[0]), float(feet_yaw[1]))
-            zmp = self._stand_com[:2].copy()
-            lean = np.zeros(2)
-            if self.p.load_feedforward and hand_forces_world is not None:
-                # static balance with the load: 0 = eta^2 (c - z) + w, so the CoM stands w / eta^2 behind the ZMP;
-                # reached gradually from the start, so walking begins from the leaning posture
-                ramp = min(1.0, t / self.p.load_feedforward_ramp_s)
-                lean = -ramp * self.load_disturbance(hand_forces_world, yaw_ref) / self.eta**2
-            com_ref = np.array([zmp[0] + lean[0], zmp[1] + lean[1], z_com])
-            com_vel, com_acc = np.zeros(3), np.zeros(3)
+    def _standing_reference(self, t_s: float, m: Measurement, hand_forces_world: np.ndarray | None,
+                            z_com: float) -> ComReference:
+        """Standing reference: the CoM at rest above the standing point, the ZMP there; with ``load_feedforward``
+        the CoM leans ``w / eta^2`` back against the known load (static balance ``0 = eta^2 (c - z) + w``),
+        reached over ``load_feedforward_ramp_s`` from the start so that walking begins from the leaning posture."""
+        yaw_ref = mean_yaw(float(m.sole_yaw_rad[0]), float(m.sole_yaw_rad[1]))
+        zmp = self._stand_com[:2].copy()
+        lean = np.zeros(2)
+        if self.p.load_feedforward and hand_forces_world is not None:
+            ramp = min(1.0, t_s / self.p.load_feedforward_ramp_s)
+            lean = -ramp * self.load_disturbance(hand_forces_world, yaw_ref) / self.eta**2
+        com_ref = np.array([zmp[0] + lean[0], zmp[1] + lean[1], z_com])
+        return ComReference(com_ref, np.zeros(3), np.zeros(3), zmp, yaw_ref)
+
+    def _update_plan(self, t_s: float, planner_args: tuple) -> FootstepPlan:
+        """Plan: the planner's replan (if there is a planner), then the timeline shifted to ``t_s``."""
+        if self.planner is not None:
+            self.plan = self.planner.plan(t_s, self.plan, *planner_args)
+        self.plan = shift_plan(self.plan, t_s)
+        return self.plan
+
+    def _mpc_start_state(self, t_s: float, last_tick_s: float | None, m: Measurement, plan: FootstepPlan,
+                         hand_forces_world: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+        """MPC state: the (3, 2) state (com, com velocity, zmp) the CoM generator starts from, per ``mpc_state``,
+        and the disturbance ``w_hat`` it plans against (the observer's estimate, or the known object load with
+        ``load_feedforward``; None: none). After skipped ticks (real-time mode on a slow host) the reference state
+        has lost its timeline, so it restarts from the measured CoM, as at the start of walking."""
+        com, vcom = m.com_m, m.com_velocity_mps
+        st = self._mpc_state.copy()
+        if last_tick_s is not None and t_s - last_tick_s > 1.5 * CONTROL_PERIOD_S:
+            st[0], st[1] = com[:2], vcom[:2]
+            self.skipped_tick_resets += 1
+        w_hat = None
+        w_closed = self.p.closed_loop_com_weight
+        if self._closed_loop and w_closed > 0 and self.wbc.p.w_com != w_closed:
+            self.wbc.p = dataclasses.replace(self.wbc.p, w_com=w_closed)
+        if self.p.mpc_state == 'measured':
+            st[0], st[1] = com[:2], vcom[:2]
+        elif self.p.mpc_state == 'blend':
+            g = self.p.mpc_feedback_gain
+            st[0] += g * (com[:2] - st[0])
+            st[1] += g * (vcom[:2] - st[1])
+        elif self.p.mpc_state == 'observer':
+            # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors
+            w_hat = self.observer.update(com[:2], vcom[:2], st[2])
+            est = self.observer.state
+            st[0], st[1] = est[0], est[1]
+        elif self.p.load_feedforward and hand_forces_world is not None:
+            # the moment and horizontal push of the nominal object load (eq. 1), with the hands where the
+            # standing posture holds them (not where the admittance moved them)
+            w_hat = self.load_disturbance(hand_forces_world, plan.steps[0].theta)
+        return st, w_hat
+
+    @property
+    def _closed_loop(self) -> bool:
+        return self.p.mpc_state != 'reference'
+
+    def _generate_com(self, t_s: float, start: np.ndarray, plan: FootstepPlan,
+                      w_hat: np.ndarray | None) -> GeneratorOutput:
+        """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
+        ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state."""
+        tm = time.perf_counter()
+        res = None
+        mpc_ok = True
+        if self.p.com_generator != 'dcm':
+            res = self.mpc.step(t_s, MpcState(start[0].copy(), start[1].copy(), start[2].copy()), plan, w_hat)
+            mpc_ok = res.ok
+        if res is not None and (res.ok or self.p.com_generator == 'ismpc'):
+            c, cv, ca, zmp = res.com, res.com_velocity, res.com_acceleration, res.zmp.copy()
+            self.generator_used = 'ismpc'
         else:
-            if self.planner is not None:
-                self.plan = self.planner.plan(t, self.plan, *planner_args)
-            from coop_control.leader_planner import shift_plan
+            c, cv, ca, zmp = self.dcm.step(t_s, start[0], start[1], plan)
+            self.generator_used = 'dcm'
+        mpc_ms = (time.perf_counter() - tm) * 1e3
+        self._mpc_state = np.stack([c, cv, zmp])
+        return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms)
 
-            self.plan = shift_plan(self.plan, t)
-            plan = self.plan
-            from coop_control.ismpc import MpcState
+    def _walking_reference(self, start: np.ndarray, gen: GeneratorOutput, w_hat: np.ndarray | None,
+                           z_com: float) -> ComReference:
+        """WBC reference while walking. Open loop (``mpc_state = 'reference'``): the generator's prediction at
+        t_k + delta. Closed loop: the state at t_k the MPC started from and the LIP acceleration of the mean
+        ZMP of [t_k, t_k + delta] (the prediction at t_k + delta compared with the measured state at t_k would
+        give the PD a positive CoM velocity feedback, kp delta v)."""
+        if not self._closed_loop:
+            c, cv, ca = gen.com_xy, gen.com_velocity_xy, gen.com_acceleration_xy
+            return ComReference(np.array([c[0], c[1], z_com]), np.array([cv[0], cv[1], 0.0]),
+                                np.array([ca[0], ca[1], 0.0]), gen.zmp_xy)
+        a2 = self.eta**2 * (start[0] - 0.5 * (start[2] + gen.zmp_xy)) + (np.zeros(2) if w_hat is None else w_hat)
+        return ComReference(np.array([start[0][0], start[0][1], z_com]), np.array([start[1][0], start[1][1], 0.0]),
+                            np.array([a2[0], a2[1], 0.0]), gen.zmp_xy)
 
-            st = self._mpc_state.copy()
-            if last_tick_s is not None and t - last_tick_s > 1.5 * self.p.control_period_s:
-                # ticks were skipped (real-time mode, a slow host): the reference state lost its timeline,
-                # so the MPC starts again from the measured CoM (as at the start of walking)
-                st[0], st[1] = com[:2], vcom[:2]
-                self.skipped_tick_resets += 1
-            w_hat = None
-            closed_loop = self.p.mpc_state != 'reference'
-            if closed_loop and self.p.closed_loop_com_weight > 0 and self.wbc.p.w_com != self.p.closed_loop_com_weight:
-                self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self.p.closed_loop_com_weight)
-            if self.p.mpc_state == 'measured':
-                st[0], st[1] = com[:2], vcom[:2]
-            elif self.p.mpc_state == 'blend':
-                g = self.p.mpc_feedback_gain
-                st[0] += g * (com[:2] - st[0])
-                st[1] += g * (vcom[:2] - st[1])
-            elif self.p.mpc_state == 'observer':
-                # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors
-                w_hat = self.observer.update(com[:2], vcom[:2], st[2])
-                est = self.observer.state
-                st[0], st[1] = est[0], est[1]
-                self.disturbance_xy = w_hat
-            elif self.p.load_feedforward and hand_forces_world is not None:
-                # the known part of w (eq. 1): the moment and horizontal push of the nominal object load, with
-                # the hands where the standing posture holds them (not where the admittance moved them)
-                w_hat = self.load_disturbance(hand_forces_world, plan.steps[0].theta)
-                self.disturbance_xy = w_hat
-            tm = time.perf_counter()
-            res = None
-            if self.p.com_generator != 'dcm':
-                res = self.mpc.step(t, MpcState(st[0].copy(), st[1].copy(), st[2].copy()), plan, w_hat)
-                mpc_ok = res.ok
-            if res is not None and (res.ok or self.p.com_generator == 'ismpc'):
-                c, cv, ca, zmp = res.com, res.com_velocity, res.com_acceleration, res.zmp.copy()
-                self.generator_used = 'ismpc'
-            else:
-                c, cv, ca, zmp = self.dcm.step(t, st[0], st[1], plan)
-                self.generator_used = 'dcm'
-            mpc_ms = (time.perf_counter() - tm) * 1e3
-            self._mpc_state = np.stack([c, cv, zmp])
-            if not closed_loop:
-                # open loop: the prediction at t_k + delta (the reference the WBC PD tracks, as before)
-                com_ref = np.array([c[0], c[1], z_com])
-                com_vel = np.array([cv[0], cv[1], 0.0])
-                com_acc = np.array([ca[0], ca[1], 0.0])
-            else:
-                # closed loop: the state at t_k the MPC started from (the measured one: the PD adds nothing)
-                # and the LIP acceleration of the mean ZMP of [t_k, t_k + delta]. The prediction at t_k + delta
-                # compared with the state at t_k gave the PD a positive CoM velocity feedback (kp delta v).
-                a2 = self.eta**2 * (st[0] - 0.5 * (st[2] + zmp)) + (np.zeros(2) if w_hat is None else w_hat)
-                com_ref = np.array([st[0][0], st[0][1], z_com])
-                com_vel = np.array([st[1][0], st[1][1], 0.0])
-                com_acc = np.array([a2[0], a2[1], 0.0])
-            ph = gait_phase(plan, t, gait.double_support_s)
-            sup = plan.steps[0]
-            nxt = plan.steps[1] if len(plan.steps) > 1 else sup
-            yaw_ref = mean_yaw(sup.theta, nxt.theta)
-            if ph.double_support:
-                self._swing_key = None
-            else:
-                k_sw = int(sup.foot.other)
-                if self._landed_key != sup.t_start_s:       # the support foot has settled: record it
-                    self._landed_key = sup.t_start_s
-                    k_sup = int(sup.foot)
-                    self.landings.append(Landing(sup, feet_pos[k_sup, :2].copy(), float(feet_yaw[k_sup])))
-                if self._swing_key != sup.t_start_s:
-                    self._swing_key = sup.t_start_s
-                    self._swing_start = (feet_pos[k_sw].copy(), float(feet_yaw[k_sw]))
-                if nxt is not sup:
-                    from coop_control.swing import swing_pose
+    def _swing(self, t_s: float, plan: FootstepPlan, m: Measurement) -> tuple[float, FootTargets]:
+        """Swing: the torso yaw reference (halfway between the support and the next footstep) and the foot
+        targets; in single support the swing foot follows :func:`~coop_control.swing.swing_pose` from where it
+        lifted off to the next footstep, and the support foot's landing is recorded."""
+        gait = self.gait
+        feet = FootTargets.standing(m)
+        ph = gait_phase(plan, t_s, gait.double_support_s)
+        sup = plan.steps[0]
+        nxt = plan.steps[1] if len(plan.steps) > 1 else sup
+        yaw_ref = mean_yaw(sup.theta, nxt.theta)
+        if ph.double_support:
+            self._swing_key = None
+            return yaw_ref, feet
+        k_sw = int(sup.foot.other)
+        self._record_landing(sup, m)
+        if self._swing_key != sup.t_start_s:
+            self._swing_key = sup.t_start_s
+            self._swing_start = (m.sole_position_m[k_sw].copy(), float(m.sole_yaw_rad[k_sw]))
+        if nxt is not sup:
+            start, start_yaw = self._swing_start
+            end = np.array([nxt.x, nxt.y, self._ground_z])
+            ss = sup.duration_s - gait.double_support_s
+            p3, v3, a3, yw = swing_pose(start, start_yaw, end, nxt.theta, ph.phase, ss, gait.swing_height_m)
+            feet.contact = (k_sw != 0, k_sw != 1)
+            feet.position_m[k_sw] = p3
+            feet.rotation[k_sw] = rotation_z(float(yw[0]))
+            feet.velocity[k_sw] = np.concatenate([v3, [0.0, 0.0, yw[1]]])
+            feet.acceleration[k_sw] = np.concatenate([a3, [0.0, 0.0, yw[2]]])
+        return yaw_ref, feet
 
-                    start, start_yaw = self._swing_start
-                    end = np.array([nxt.x, nxt.y, self._ground_z])
-                    ss = sup.duration_s - gait.double_support_s
-                    p3, v3, a3, yw = swing_pose(start, start_yaw, end, nxt.theta, ph.phase, ss, gait.swing_height_m)
-                    contact = (k_sw != 0, k_sw != 1)
-                    foot_p[k_sw] = p3
-                    foot_R[k_sw] = rotation_z(float(yw[0]))
-                    foot_v[k_sw] = np.concatenate([v3, [0.0, 0.0, yw[1]]])
-                    foot_a[k_sw] = np.concatenate([a3, [0.0, 0.0, yw[2]]])
-        R_yaw = rotation_z(yaw_ref)
+    def _record_landing(self, support: Footstep, m: Measurement) -> None:
+        """The first single-support tick of a support foot (it has settled): record it with its measured sole."""
+        if self._landed_key == support.t_start_s:
+            return
+        self._landed_key = support.t_start_s
+        k_sup = int(support.foot)
+        self.landings.append(Landing(support, m.sole_position_m[k_sup, :2].copy(), float(m.sole_yaw_rad[k_sup])))
+
+    def _hand_targets(self, ref: ComReference, hand_targets_world: np.ndarray | None,
+                      hand_velocities_world: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Hand targets: those given, or (``hands_follow_body``) the standing hand offsets carried with the CoM
+        reference and turned by its yaw."""
         if hand_targets_world is None and self.p.hands_follow_body:
-            hand_targets_world = com_ref * np.array([1.0, 1.0, 0.0]) + self._hand_offset0 @ R_yaw.T
-            hand_velocities_world = np.tile(com_vel * np.array([1.0, 1.0, 0.0]), (2, 1))
-        targets = WbcTargets(
-            com_position_m=com_ref, com_velocity_mps=com_vel, com_acceleration_mps2=com_acc, contact=contact,
-            foot_position_m=foot_p, foot_rotation=foot_R, foot_velocity=foot_v, foot_acceleration=foot_a,
-            torso_rotation=R_yaw, hand_position_m=hand_targets_world, hand_velocity_mps=hand_velocities_world,
-            hand_forces_world_n=hand_forces_world, posture_q=self._posture_q,
-        )
-        cmd = self.wbc.solve(q, v, targets)
-        return TickOutput(command=cmd, plan=self.plan, com_ref_m=com_ref, com_m=com, zmp_ref_xy=zmp,
-                          contact=contact, mpc_ms=mpc_ms, wbc_ms=cmd.total_ms,
-                          tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok)
+            R_yaw = rotation_z(ref.yaw_rad)
+            hand_targets_world = ref.position_m * np.array([1.0, 1.0, 0.0]) + self._hand_offset0 @ R_yaw.T
+            hand_velocities_world = np.tile(ref.velocity_mps * np.array([1.0, 1.0, 0.0]), (2, 1))
+        return hand_targets_world, hand_velocities_world
 
+    def _solve_wbc(self, q: np.ndarray, v: np.ndarray, ref: ComReference, feet: FootTargets,
+                   hand_targets_world: np.ndarray | None, hand_velocities_world: np.ndarray | None,
+                   hand_forces_world: np.ndarray | None) -> JointCommand:
+        """WBC solve: the whole-body QP at the measured state with this tick's references."""
+        targets = WbcTargets(
+            com_position_m=ref.position_m, com_velocity_mps=ref.velocity_mps,
+            com_acceleration_mps2=ref.acceleration_mps2, contact=feet.contact, foot_position_m=feet.position_m,
+            foot_rotation=feet.rotation, foot_velocity=feet.velocity, foot_acceleration=feet.acceleration,
+            torso_rotation=rotation_z(ref.yaw_rad), hand_position_m=hand_targets_world,
+            hand_velocity_mps=hand_velocities_world, hand_forces_world_n=hand_forces_world, posture_q=self._posture_q,
+        )
+        return self.wbc.solve(q, v, targets)

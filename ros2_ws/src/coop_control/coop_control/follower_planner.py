@@ -49,8 +49,8 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
-from coop_control.leader_planner import fixed_prefix, shift_plan
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, shift_plan
+from coop_control.leader_planner import fixed_prefix
 from coop_control.local_frame import LocalFrame
 from coop_control.params import ParameterError, Params, require_non_negative, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle

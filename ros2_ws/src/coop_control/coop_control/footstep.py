@@ -13,7 +13,7 @@ Conventions (used everywhere in coop_control):
   then **single support** on ``s[j]`` while the other foot swings to ``s[j+1]`` (from ``s[j-1]``,
   or for ``s0`` from wherever that foot lifted off, which the agent measures).
 * Replanning keeps the timeline: when ``t`` passes ``s1.t_start_s`` the next plan starts at ``s1``
-  with ``previous = s0``.
+  with ``previous = s0`` (:func:`shift_plan`); walking starts from :func:`initial_plan`.
 * Positions are sole centres in the world frame, ``theta`` the foot yaw (rad).
 """
 
@@ -131,6 +131,35 @@ def gait_phase(plan: FootstepPlan, t_s: float, double_support_s: float) -> GaitP
         return GaitPhase(j, True, max(0.0, elapsed / double_support_s))
     ss_len = max(step.duration_s - double_support_s, 1e-9)
     return GaitPhase(j, False, min(1.0, (elapsed - double_support_s) / ss_len))
+
+
+def shift_plan(plan: FootstepPlan, t_s: float) -> FootstepPlan:
+    """Apply the timeline convention: drop supports that ``t_s`` has left behind."""
+    steps, previous = plan.steps, plan.previous
+    while len(steps) > 1 and t_s >= steps[1].t_start_s:
+        previous, steps = steps[0], steps[1:]
+    if steps is plan.steps:
+        return plan
+    return FootstepPlan(tuple(steps), previous)
+
+
+def initial_plan(left: Footstep, right: Footstep, t_s: float, gait: GaitParams | None = None,
+                 first_support: Foot = Foot.RIGHT) -> FootstepPlan:
+    """Start from standing: ``previous`` is the feet midpoint, ``steps[0]`` the first support (from ``t_s``),
+    then F steps in place alternating feet (a planner replans them)."""
+    gait = GaitParams() if gait is None else gait
+    feet = {Foot.LEFT: left, Foot.RIGHT: right}
+    yaw_mid = math.atan2(math.sin(left.theta) + math.sin(right.theta), math.cos(left.theta) + math.cos(right.theta))
+    t_step = gait.step_duration_s
+    mid = Footstep(0.5 * (left.x + right.x), 0.5 * (left.y + right.y), yaw_mid, first_support.other,
+                   t_s - t_step, t_step)
+    steps = []
+    foot = first_support
+    for j in range(gait.planned_steps + 1):
+        f = feet[foot]
+        steps.append(Footstep(f.x, f.y, f.theta, foot, t_s + j * t_step, t_step))
+        foot = foot.other
+    return FootstepPlan(tuple(steps), mid)
 
 
 def scripted_walk(gait: GaitParams, duration_s: float, speed_mps: float = 0.1, yaw_rate_radps: float = 0.0,

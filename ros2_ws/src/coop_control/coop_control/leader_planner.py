@@ -14,17 +14,16 @@ Timeline (see ``footstep``): ``steps[0]`` is the current support; when ``t`` pas
 the swing towards it has progressed beyond ``freeze_swing_fraction`` (it is never moved mid-air).
 
 Also here: :func:`rigid_point_velocity` (object twist -> velocity of a point carried with the object)
-and the timeline helpers shared with the follower planner.
+and the replanning-freeze helpers shared with the follower planner.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, shift_plan
 from coop_control.params import ParameterError, Params, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle
 
@@ -77,16 +76,6 @@ def feasible_twist_scale(velocity_xy_yaw_world: np.ndarray, heading_rad: float, 
     return float(min([1.0] + [lim / n for lim, n in zip(limits, needed, strict=True) if n > lim]))
 
 
-def shift_plan(plan: FootstepPlan, t_s: float) -> FootstepPlan:
-    """Apply the timeline convention: drop supports that ``t_s`` has left behind."""
-    steps, previous = plan.steps, plan.previous
-    while len(steps) > 1 and t_s >= steps[1].t_start_s:
-        previous, steps = steps[0], steps[1:]
-    if steps is plan.steps:
-        return plan
-    return FootstepPlan(tuple(steps), previous)
-
-
 def swing_progress(plan: FootstepPlan, t_s: float, double_support_s: float) -> float:
     """Progress in [0, 1] of the swing towards ``steps[1]`` (0 during the double support)."""
     s0 = plan.steps[0]
@@ -104,25 +93,6 @@ def fixed_prefix(plan: FootstepPlan, t_s: float, double_support_s: float, freeze
 def stance_centre(step: Footstep, step_width_m: float) -> np.ndarray:
     """The virtual centre a footstep belongs to: ``p - R(theta) (0, +-ell/2)``."""
     return step.position - rotation_2d(step.theta) @ np.array([0.0, step.foot.lateral_sign * 0.5 * step_width_m])
-
-
-def initial_plan(left: Footstep, right: Footstep, t_s: float, gait: GaitParams | None = None,
-                 first_support: Foot = Foot.RIGHT) -> FootstepPlan:
-    """Start from standing: ``previous`` is the feet midpoint, ``steps[0]`` the first support (from ``t_s``),
-    then F steps in place alternating feet (a planner replans them)."""
-    gait = GaitParams() if gait is None else gait
-    feet = {Foot.LEFT: left, Foot.RIGHT: right}
-    yaw_mid = math.atan2(math.sin(left.theta) + math.sin(right.theta), math.cos(left.theta) + math.cos(right.theta))
-    t_step = gait.step_duration_s
-    mid = Footstep(0.5 * (left.x + right.x), 0.5 * (left.y + right.y), yaw_mid, first_support.other,
-                   t_s - t_step, t_step)
-    steps = []
-    foot = first_support
-    for j in range(gait.planned_steps + 1):
-        f = feet[foot]
-        steps.append(Footstep(f.x, f.y, f.theta, foot, t_s + j * t_step, t_step))
-        foot = foot.other
-    return FootstepPlan(tuple(steps), mid)
 
 
 def clip_step(prev: Footstep, target_xy: np.ndarray, foot: Foot, step_width_m: float,

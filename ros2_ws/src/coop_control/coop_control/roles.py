@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from coop_control.admittance import FOLLOWER_ADMITTANCE, LEADER_ADMITTANCE, AdmittanceParams, HandAdmittance
-from coop_control.agent import Agent, AgentParams, SensorData, TickOutput
+from coop_control.agent import Agent, AgentParams, TickOutput
 from coop_control.constants import GRAVITY_MPS2
 from coop_control.filters import LowPassFilter
 from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
@@ -37,7 +37,7 @@ from coop_control.local_frame import LocalFrame, local_frame
 from coop_control.params import Params, require_positive
 from coop_control.robot_model import RobotModel
 from coop_control.rotations import rotation_2d, yaw_of_matrix
-from coop_control.sensors import InputGate, InputGateParams
+from coop_control.sensors import InputGate, InputGateParams, SensorData, q_from_sensors
 
 # what a tick reports of itself (the values of coop_msgs/GaitState's STATUS_* constants)
 STATUS_OK, STATUS_FALLBACK, STATUS_HOLD, STATUS_LET_GO = 0, 1, 2, 3
@@ -119,7 +119,7 @@ class CarrierRole:
         dt = self.params.control_period_s
         f_z = -0.5 * self.params.nominal_object_mass_kg * GRAVITY_MPS2          # on both hands of this robot (eta)
         self.agent = Agent(robot, self.gait, planner=None,
-                           params=AgentParams(control_period_s=dt, vertical_hand_force_n=f_z))
+                           params=AgentParams(vertical_hand_force_n=f_z))
         self._data = robot.model.createData()
         self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
@@ -161,7 +161,7 @@ class CarrierRole:
         The sensor reports the force its parent (the wrist) exerts on the hand; at the hand
         f_object = -R f_sensor - m_hand g (the hand's own weight is compensated).
         """
-        q = np.concatenate([sensors.base_position_m, sensors.base_quat_xyzw, sensors.joint_positions])
+        q, _ = q_from_sensors(sensors)
         m, d = self.robot.model, self._data
         pin.framesForwardKinematics(m, d, q)
         out = np.empty((2, 3))

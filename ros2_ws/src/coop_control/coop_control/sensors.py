@@ -1,8 +1,8 @@
-"""The gate that keeps bad measurements out of the controllers.
+"""The measurements of one control tick and the gate that keeps bad ones out of the controllers.
 
-The input of one control tick is :class:`coop_control.agent.SensorData` (joint encoders,
-floating-base odometry, the two wrist force/torque sensors). :class:`InputGate` sits before every
-controller:
+:class:`SensorData` is what a robot (or the simulator) gives each tick: joint encoders, floating-base
+odometry, the two wrist force/torque sensors. :func:`q_from_sensors` is the one conversion of those
+fields to Pinocchio's free-flyer ``(q, v)``. :class:`InputGate` sits before every controller:
 non-finite or implausible values are rejected and counted, the last good value is held, and a
 stream that has not delivered anything new for ``stale_after_s`` is reported stale so that the
 agent stops stepping and holds balance.
@@ -11,14 +11,42 @@ agent stops stepping and holds balance.
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from coop_control.params import Params, require_positive
 
-if TYPE_CHECKING:
-    from coop_control.agent import SensorData
+
+@dataclasses.dataclass
+class SensorData:
+    """What a real robot (or the sim) gives each tick (``coop_sim.world.RobotState`` extends it with ground truth)."""
+
+    t_s: float
+    joint_positions: np.ndarray             # RobotModel.joint_names order
+    joint_velocities: np.ndarray
+    base_position_m: np.ndarray
+    base_quat_xyzw: np.ndarray
+    base_linear_velocity_mps: np.ndarray    # world frame
+    base_angular_velocity_rps: np.ndarray   # base frame
+    wrist_force_n: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
+    wrist_torque_nm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
+
+
+def q_from_sensors(sensors: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio free-flyer ``(q, v)`` from the :class:`SensorData` fields of ``sensors``.
+
+    ``q = (base position, base quaternion xyzw, joints)``; ``v = (base linear velocity, base angular
+    velocity, joint velocities)`` with both base velocities in the base frame (the sensors give the
+    linear one in the world frame).
+    """
+    qb = np.asarray(sensors.base_quat_xyzw, dtype=float)
+    R = pin.Quaternion(qb[3], qb[0], qb[1], qb[2]).toRotationMatrix()
+    q = np.concatenate([sensors.base_position_m, qb, sensors.joint_positions])
+    v = np.concatenate([R.T @ np.asarray(sensors.base_linear_velocity_mps), sensors.base_angular_velocity_rps,
+                        sensors.joint_velocities])
+    return q, v
 
 
 @dataclasses.dataclass(frozen=True)

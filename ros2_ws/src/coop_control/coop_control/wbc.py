@@ -11,11 +11,13 @@ acceleration = 0 (plus a small velocity damping); swing: wrench = 0.
 Inequalities (nv - 6 + 22): torque limits; per foot, fz >= 0, linearised friction pyramid
 |fx|, |fy| <= mu fz, CoP inside the sole box shrunk by ``cop_margin`` (|tx| <= w/2 fz,
 |ty| <= l/2 fz), |tz| <= mu_yaw fz.
-Weighted tasks (least squares on accelerations, PD + feed-forward): CoM (from IS-MPC), swing-foot
-pose, centroidal angular momentum damping, torso and pelvis orientation, both hand positions (world
-frame, position error saturated so an unreachable target cannot pull the CoM), joint posture; small
-regularisation of qdd and wrenches. The paper (Sect. V) sends the CoM reference from IS-MPC and the hand
-references from the admittance to this controller.
+Weighted tasks (least squares on accelerations, PD + feed-forward; one object each in
+:mod:`coop_control.wbc_tasks`), assembled in this order: CoM (from IS-MPC), centroidal angular momentum
+damping, swing-foot pose, torso and pelvis orientation, both hand positions (world frame, position error
+saturated so an unreachable target cannot pull the CoM), joint posture; then a small regularisation of
+qdd and wrenches. The paper (Sect. V) sends the CoM reference from IS-MPC and the hand references from the
+admittance to this controller. The servo references are taken at mid-period of
+:data:`coop_control.constants.CONTROL_PERIOD_S`.
 """
 
 from __future__ import annotations
@@ -27,13 +29,29 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.params import Params, require_non_negative, require_positive
 from coop_control.robot_model import RobotModel
+from coop_control.wbc_tasks import (
+    AngularMomentumTask,
+    ComTask,
+    HandPositionTask,
+    OrientationTask,
+    PostureTask,
+    SwingFootTask,
+    Task,
+    WbcState,
+)
 
 
 @dataclasses.dataclass(frozen=True)
 class WbcParams(Params):
-    """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains."""
+    """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains, solver settings.
+
+    ``yaw_friction_mu`` bounds the yaw torque of each sole, ``|tz| <= yaw_friction_mu fz`` (m): the simulator's
+    box feet resist yaw only through friction at their contact points, and without this row the QP is free to
+    ask for internal yaw torques between the feet in double support that spin them. 0 drops the row.
+    """
 
     w_com: float = 100.0
     kp_com: float = 100.0
@@ -58,14 +76,9 @@ class WbcParams(Params):
     w_wrench_reg: float = 1e-5
     contact_damping: float = 10.0
     friction_mu: float = 0.6
-    # |tz| <= yaw_friction_mu fz per sole (m). The sim's box feet resist yaw only through friction at their
-    # contact points (condim 3); without this row the QP is free to ask for internal yaw torques between the
-    # feet in double support (up to +-130 N m seen in scenario 1), the feet spin and the robot falls.
-    # 0 drops the row (the old behaviour).
-    yaw_friction_mu: float = 0.02
+    yaw_friction_mu: float = 0.02   # |tz| <= yaw_friction_mu fz per sole (m); 0: no row
     cop_margin: float = 0.85        # fraction of the half sole size the CoP may use
     min_normal_force_n: float = 5.0
-    control_period_s: float = 0.01
     servo_kp_nm_per_rad: float = 40.0
     servo_kd_nms_per_rad: float = 2.0
     eps_abs: float = 1e-5
@@ -73,7 +86,7 @@ class WbcParams(Params):
     max_iter: int = 200
 
     def validate(self) -> None:
-        require_positive(self, 'friction_mu', 'control_period_s', 'eps_abs', 'max_iter')
+        require_positive(self, 'friction_mu', 'eps_abs', 'max_iter')
         require_non_negative(self, 'w_com', 'w_foot', 'w_torso', 'w_pelvis', 'w_hand', 'w_posture',
                              'servo_kp_nm_per_rad', 'servo_kd_nms_per_rad', 'min_normal_force_n')
 
@@ -120,19 +133,19 @@ class JointCommand(ServoCommand):
     total_ms: float
 
 
-def _rot_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """World-frame rotation error log(R_des R^T)."""
-    return pin.log3(R_des @ R.T)
-
-
 class WholeBodyController:
-    """Builds the QP once; :meth:`solve` updates it from the state and the targets and returns a command."""
+    """Builds the QP once; :meth:`solve` updates it from the state and the targets and returns a command.
+
+    Setting :attr:`p` rebuilds the tasks from its weights and gains (taken from the next solve on); the contact
+    model and the solver settings stay those the controller was built with.
+    """
 
     N_FEET = 2
     N_CONE = 11     # wrench inequality rows per foot
 
     def __init__(self, robot: RobotModel, params: WbcParams | None = None):
-        self.robot, self.p = robot, params or WbcParams()
+        self.robot = robot
+        self._p = params or WbcParams()
         m = robot.model
         self.model, self.data = m, m.createData()
         self.nv = nv = m.nv
@@ -146,6 +159,8 @@ class WholeBodyController:
         self.torso_id = robot.frame_id(robot.torso_frame)
         self.pelvis_id = next(i for i, f in enumerate(m.frames) if f.parentJoint == 1 and f.type == pin.BODY)
         self.tau_max = robot.effort_limit_nm.copy()
+        self.tasks: tuple[Task, ...] = ()
+        self._build_tasks()
         self.H = np.zeros((n, n))
         self.g = np.zeros(n)
         self.A = np.zeros((self.n_eq, n))
@@ -166,6 +181,29 @@ class WholeBodyController:
         self.last_wrenches = np.zeros((2, 6))
         self.retries = 0
         self.failures = 0
+
+    @property
+    def p(self) -> WbcParams:
+        return self._p
+
+    @p.setter
+    def p(self, params: WbcParams) -> None:
+        self._p = params
+        self._build_tasks()
+
+    def _build_tasks(self) -> None:
+        """The weighted tasks from :attr:`p`, in the order the cost is assembled."""
+        p, robot = self._p, self.robot
+        self.tasks = (
+            ComTask(p.w_com, p.kp_com, p.kd_com),
+            AngularMomentumTask(p.w_angular_momentum, p.kd_angular_momentum),
+            *(SwingFootTask(k, fid, p.w_foot, p.kp_foot, p.kd_foot) for k, fid in enumerate(self.sole_ids)),
+            OrientationTask(self.torso_id, p.w_torso, p.kp_orientation, p.kd_orientation),
+            OrientationTask(self.pelvis_id, p.w_pelvis, p.kp_orientation, p.kd_orientation),
+            *(HandPositionTask(k, fid, p.w_hand, p.kp_hand, p.kd_hand, p.hand_error_clip_m)
+              for k, fid in enumerate(self.hand_ids)),
+            PostureTask(robot.q_standing, p.w_posture, p.kp_posture, p.kd_posture),
+        )
 
     def _build_contact_rows(self) -> None:
         """The wrench rows of the inequalities are constant in the sole frame."""
@@ -204,12 +242,6 @@ class WholeBodyController:
 
     def _frame_jacobian(self, fid: int, ref: pin.ReferenceFrame) -> np.ndarray:
         return pin.getFrameJacobian(self.model, self.data, fid, ref)
-
-    def _add_task(self, J: np.ndarray, b: np.ndarray, w: float) -> None:
-        """Add w ||J qdd - b||^2 to the cost (qdd block only)."""
-        nv = self.nv
-        self.H[:nv, :nv] += w * (J.T @ J)
-        self.g[:nv] -= w * (J.T @ b)
 
     def solve(self, q: np.ndarray, v: np.ndarray, targets: WbcTargets) -> JointCommand:
         """One QP solve at state (q, v) (Pinocchio free flyer). Never raises on a failed solve."""
@@ -263,47 +295,10 @@ class WholeBodyController:
         u[:nj] = self.tau_max - h[6:] + tau_ext[6:]
         for k in range(self.N_FEET):
             l[nj + self.N_CONE * k] = p.min_normal_force_n if targets.contact[k] else 0.0
-        # --- tasks
-        a_com = (targets.com_acceleration_mps2 + p.kp_com * (targets.com_position_m - com)
-                 + p.kd_com * (targets.com_velocity_mps - vcom) - acom0)
-        self._add_task(Jcom, a_com, p.w_com)
-        self._add_task(Ag_ang, -p.kd_angular_momentum * L_ang - dAg_v, p.w_angular_momentum)
-        for k, fid in enumerate(self.sole_ids):
-            if targets.contact[k]:
-                continue
-            J = self._frame_jacobian(fid, WLA)
-            oMf = d.oMf[fid]
-            vel = pin.getFrameVelocity(m, d, fid, WLA).vector
-            drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).vector
-            err = np.concatenate([targets.foot_position_m[k] - oMf.translation,
-                                  _rot_error(targets.foot_rotation[k], oMf.rotation)])
-            a = targets.foot_acceleration[k] + p.kp_foot * err + p.kd_foot * (targets.foot_velocity[k] - vel) - drift
-            self._add_task(J, a, p.w_foot)
-        for fid, w in ((self.torso_id, p.w_torso), (self.pelvis_id, p.w_pelvis)):
-            J = self._frame_jacobian(fid, WLA)[3:]
-            wv = pin.getFrameVelocity(m, d, fid, WLA).angular
-            drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).angular
-            err = _rot_error(targets.torso_rotation, d.oMf[fid].rotation)
-            a = p.kp_orientation * err - p.kd_orientation * wv - drift
-            self._add_task(J, a, w)
-        if targets.hand_position_m is not None:
-            hv = targets.hand_velocity_mps if targets.hand_velocity_mps is not None else np.zeros((2, 3))
-            for k, fid in enumerate(self.hand_ids):
-                J = self._frame_jacobian(fid, WLA)[:3]
-                vel = pin.getFrameVelocity(m, d, fid, WLA).linear
-                drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).linear
-                e = targets.hand_position_m[k] - d.oMf[fid].translation
-                n_e = float(np.linalg.norm(e))
-                if n_e > p.hand_error_clip_m:
-                    e *= p.hand_error_clip_m / n_e
-                a = (p.kp_hand * e
-                     + p.kd_hand * (hv[k] - vel) - drift)
-                self._add_task(J, a, p.w_hand)
-        q_ref = targets.posture_q if targets.posture_q is not None else self.robot.q_standing
-        a_post = p.kp_posture * (q_ref[7:] - q[7:]) - p.kd_posture * v[6:]
-        idx = np.arange(6, nv)
-        H[idx, idx] += p.w_posture
-        g[6:nv] -= p.w_posture * a_post
+        # --- tasks, then the regularisation of qdd and wrenches
+        state = WbcState(m, d, q, v, com, vcom, Jcom, acom0, Ag_ang, dAg_v, L_ang)
+        for task in self.tasks:
+            task.add_to_cost(H, g, state, targets)
         H[np.arange(nv), np.arange(nv)] += p.w_qdd_reg
         H[np.arange(nv, self.n), np.arange(nv, self.n)] += p.w_wrench_reg
         # --- solve
@@ -338,7 +333,7 @@ class WholeBodyController:
         self.last_wrenches = w
         tau = M[6:] @ qdd + h[6:] - Jc[0][:, 6:].T @ w[0] - Jc[1][:, 6:].T @ w[1] - tau_ext[6:]
         tau = np.clip(tau, -self.tau_max, self.tau_max)
-        dt = p.control_period_s
+        dt = CONTROL_PERIOD_S
         # servo references at mid-period so the PD term averages to zero along the planned motion
         q_ref_j = q[7:] + 0.5 * dt * v[6:] + 0.125 * dt * dt * qdd[6:]
         v_ref_j = v[6:] + 0.5 * dt * qdd[6:]

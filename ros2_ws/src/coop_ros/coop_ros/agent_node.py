@@ -22,8 +22,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from coop_control.agent import SensorData
 from coop_control.roles import RoleOutput
+from coop_control.sensors import SensorData
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import GaitState, JointCommand
 from coop_ros.conversions import (

@@ -16,10 +16,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from coop_control.agent import SensorData
 from coop_control.follower_planner import Obstacle
 from coop_control.robot_model import RobotModel
 from coop_control.roles import CarrierRole, LeaderRole, load_follower_config
+from coop_control.sensors import SensorData
 from coop_sim.coop_world import CoopWorld, stance_distance_m
 from coop_sim.episode import Episode
 from coop_sim.scenario import Scenario

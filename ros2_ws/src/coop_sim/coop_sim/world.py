@@ -26,9 +26,9 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from coop_control.agent import SensorData
 from coop_control.robot_model import RobotModel
 from coop_control.rotations import matrix_from_quat_xyzw
+from coop_control.sensors import SensorData, q_from_sensors
 from coop_control.wbc import ServoCommand
 
 FLOOR_FRICTION = (1.0, 0.005, 0.0001)
@@ -59,7 +59,7 @@ class Obstacle:
 
 @dataclasses.dataclass
 class RobotState(SensorData):
-    """Sensor readout of one robot: what a controller gets (:class:`coop_control.agent.SensorData`; wrist wrenches
+    """Sensor readout of one robot: what a controller gets (:class:`coop_control.sensors.SensorData`; wrist wrenches
     in the sensor frame, left then right) plus the simulator's ground truth of the feet (see the module docstring)."""
 
     joint_names: tuple[str, ...] = ()
@@ -68,13 +68,11 @@ class RobotState(SensorData):
 
     def q_pinocchio(self) -> np.ndarray:
         """Pinocchio free-flyer configuration (base xyz, quat xyzw, joints)."""
-        return np.concatenate([self.base_position_m, self.base_quat_xyzw, self.joint_positions])
+        return q_from_sensors(self)[0]
 
     def v_pinocchio(self) -> np.ndarray:
         """Pinocchio free-flyer velocity (base linear and angular in the base frame, joints)."""
-        R = matrix_from_quat_xyzw(self.base_quat_xyzw)
-        return np.concatenate([R.T @ self.base_linear_velocity_mps, self.base_angular_velocity_rps,
-                               self.joint_velocities])
+        return q_from_sensors(self)[1]
 
 
 def robot_spec(robot: RobotModel) -> mujoco.MjSpec:
