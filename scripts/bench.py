@@ -25,6 +25,7 @@ import time
 import numpy as np
 import proxsuite
 
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, scripted_walk
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
 from coop_control.lip import ExtendedLip, pendulum_frequency
@@ -63,7 +64,7 @@ class DenseBaseline:
     def __init__(self, params: MpcParams, gait: GaitParams, eta: float):
         self.params, self.gait, self.eta = params, gait, eta
         self.n = params.horizon_samples
-        delta = params.timestep_s
+        delta = CONTROL_PERIOD_S
         self.tail_n = max(1, math.ceil(params.tail_time_constants / (eta * delta)))
         # the same exact stability integral (piecewise-linear ZMP) and anticipative tail as IsMpc
         e = math.exp(-eta * delta)
@@ -87,7 +88,7 @@ class DenseBaseline:
     def solve(self, t_s: float, state: MpcState, plan: FootstepPlan, w_hat: np.ndarray):
         """Returns (first planned ZMP (2,), build_ms, solve_ms, status)."""
         t0 = time.perf_counter()
-        n, eta, delta, prm = self.n, self.eta, self.params.timestep_s, self.params
+        n, eta, delta, prm = self.n, self.eta, CONTROL_PERIOD_S, self.params
         centres, yaws = moving_box(plan, t_s, n + self.tail_n + 1, delta, self.gait.double_support_s)
         mb, yaw = centres[1:n + 1], yaws[1:n + 1]
         tail_c = self.tail_w @ centres[n:]
@@ -135,7 +136,7 @@ class DenseBaseline:
 
 def bench_mpc(ticks: int, with_baseline: bool, yaw_rate_radps: float, label: str) -> dict:
     gait, params = GaitParams(), MpcParams()
-    delta = params.timestep_s
+    delta = CONTROL_PERIOD_S
     eta = pendulum_frequency(38.0, 0.75, -49.05)
     window = PlanWindow(scripted_walk(gait, ticks * delta + 1.0, yaw_rate_radps=yaw_rate_radps), gait)
     mpc = IsMpc(params, gait, eta)

@@ -238,5 +238,5 @@ def test_parameter_validation():
         MpcParams.from_dict({'horizon_sample': 100})
     assert exc.value.key == 'horizon_sample'
     with pytest.raises(ParameterError) as exc:
-        MpcParams.from_dict({'timestep_s': 0.0}, prefix='mpc')
-    assert exc.value.key == 'mpc.timestep_s'
+        MpcParams.from_dict({'eps_abs': 0.0}, prefix='mpc')
+    assert exc.value.key == 'mpc.eps_abs'

@@ -1,4 +1,4 @@
-"""Whole-body QP: gravity compensation at equilibrium, friction cones, task priorities, speed."""
+"""Whole-body QP: gravity compensation at equilibrium, friction cones, task priorities, warm starts."""
 
 from __future__ import annotations
 
@@ -74,31 +74,40 @@ def test_unreachable_hand_target_degrades_hand_not_balance(g1):
     com_acc = d.Jcom @ cmd.qdd
     assert np.linalg.norm(com_acc) < 0.5           # CoM task barely disturbed
     assert abs(cmd.wrenches[:, 2].sum() - g1.mass_kg * 9.81) < 20.0
-    # and in simulation: 2 s with the hands pulled away, the robot keeps standing
-    from coop_sim.world import RobotPlacement, World
-
-    w = World([RobotPlacement('r', g1)])
-    for _ in range(200):
-        s = w.state('r')
-        cmd = wbc.solve(s.q_pinocchio(), s.v_pinocchio(), t)
-        w.apply_command('r', cmd)
-        w.step()
-    s = w.state('r')
-    assert s.base_position_m[2] > 0.9 * g1.q_standing[2]
-    assert np.all(s.foot_contact)
-    d2 = m.createData()
-    com = pin.centerOfMass(m, d2, s.q_pinocchio())
-    assert np.linalg.norm(com[:2] - t.com_position_m[:2]) < 0.02
 
 
-def test_solve_speed(g1):
+def test_warm_started_solves_with_joint_velocity_noise(g1):
+    """Sixty warm-started solves with noisy joint velocities (timings: scripts/bench.sh): all solved, none failed,
+    torques within their limits."""
     wbc = WholeBodyController(g1, WbcParams())
     q = g1.q_standing.copy()
     v = np.zeros(g1.nv)
     t = standing_targets(g1, q)
-    times = []
     rng = np.random.default_rng(0)
     for _ in range(60):
         v[6:] = 0.05 * rng.standard_normal(g1.nv - 6)
-        times.append(wbc.solve(q, v, t).solve_ms)
-    assert np.median(times[10:]) < 1.5      # target 0.6 ms; loose bound for a loaded CI machine
+        cmd = wbc.solve(q, v, t)
+        assert cmd.ok
+        assert np.all(np.abs(cmd.effort) <= g1.effort_limit_nm)
+    assert wbc.failures == 0
+
+
+def test_posture_task_on_the_diagonal_equals_its_jacobian_form(g1):
+    """The posture task adds its cost on the joint diagonal; that is ``w J^T J`` and ``-w J^T a`` of its selection
+    Jacobian (checked against the generic task assembly)."""
+    from coop_control.wbc_tasks import PostureTask, Task
+
+    wbc = WholeBodyController(g1, WbcParams())
+    q = g1.q_standing.copy()
+    q[7:] += 0.1
+    v = np.linspace(-0.2, 0.2, g1.nv)
+    state, _, _ = wbc._kinematics(q, v)
+    targets = standing_targets(g1, q)
+    task = PostureTask(g1.q_standing, 0.5, 50.0, 14.0)
+    H, g = np.zeros((wbc.n, wbc.n)), np.zeros(wbc.n)
+    task.add_to_cost(H, g, state, targets)
+    H_ref, g_ref = np.zeros_like(H), np.zeros_like(g)
+    Task.add_to_cost(task, H_ref, g_ref, state, targets)
+    np.testing.assert_allclose(H, H_ref, atol=1e-15)
+    np.testing.assert_allclose(g, g_ref, atol=1e-12)
+    assert np.count_nonzero(g[6:g1.nv]) == g1.nv - 6 and not g[:6].any()

@@ -31,6 +31,7 @@ import numpy as np
 import proxsuite
 import scipy.sparse as sp
 
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import FootstepPlan, GaitParams
 from coop_control.lip import ExtendedLip
 from coop_control.params import ParameterError, Params, require_positive
@@ -41,9 +42,12 @@ _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 @dataclasses.dataclass(frozen=True)
 class MpcParams(Params):
-    """IS-MPC parameters (paper defaults: delta = 0.01 s, C = 166, d_z = 0.07 x 0.07 m, alpha = 1e3)."""
+    """IS-MPC parameters (paper defaults: C = 166, d_z = 0.07 x 0.07 m, alpha = 1e3).
 
-    timestep_s: float = 0.01            # delta
+    The sampling time delta is the control period, :data:`coop_control.constants.CONTROL_PERIOD_S` (0.01 s as in
+    the paper): the agent steps the MPC once per tick and starts the next tick from its state at t_k + delta.
+    """
+
     horizon_samples: int = 166          # C
     zmp_box_x_m: float = 0.07           # d_z,x
     zmp_box_y_m: float = 0.07           # d_z,y
@@ -57,7 +61,7 @@ class MpcParams(Params):
     max_iter: int = 100                 # ProxSuite iterations per solve (warm solves take a few)
 
     def validate(self) -> None:
-        require_positive(self, 'timestep_s', 'horizon_samples', 'zmp_box_x_m', 'zmp_box_y_m',
+        require_positive(self, 'horizon_samples', 'zmp_box_x_m', 'zmp_box_y_m',
                          'tail_time_constants', 'eps_abs', 'max_iter')
         if self.zmp_centre_weight < 0:
             raise ParameterError('zmp_centre_weight', f'must not be negative, got {self.zmp_centre_weight!r}')
@@ -153,7 +157,7 @@ class IsMpc:
     def __init__(self, params: MpcParams, gait: GaitParams, eta: float):
         if not (eta > 0 and math.isfinite(eta)):
             raise ParameterError('eta', f'must be positive and finite, got {eta!r}')
-        delta = params.timestep_s
+        delta = CONTROL_PERIOD_S
         plan_samples = int(math.floor(gait.planned_steps * gait.step_duration_s / delta + 1e-9))
         if params.horizon_samples > plan_samples:
             raise ParameterError('horizon_samples', f'C = {params.horizon_samples} exceeds P = F T_step / delta = '
@@ -333,7 +337,7 @@ class IsMpc:
 
     def _result(self, state3: np.ndarray, z_world: np.ndarray, w: np.ndarray, ok: bool, fallback: bool, status: str,
                 solve_ms: float, build_ms: float, t0: float) -> MpcResult:
-        delta = self.params.timestep_s
+        delta = CONTROL_PERIOD_S
         u = (z_world[0] - state3[2]) / delta
         nxt = self.lip.step(state3, u, w)
         self._last_state = nxt

@@ -129,7 +129,6 @@ class JointCommand(ServoCommand):
     qdd: np.ndarray               # (nv,) QP joint accelerations
     wrenches: np.ndarray          # (2, 6) sole wrenches (sole frame)
     ok: bool
-    solve_ms: float
     total_ms: float
 
 
@@ -246,8 +245,21 @@ class WholeBodyController:
     def solve(self, q: np.ndarray, v: np.ndarray, targets: WbcTargets) -> JointCommand:
         """One QP solve at state (q, v) (Pinocchio free flyer). Never raises on a failed solve."""
         t0 = time.perf_counter()
-        m, d, p, nv = self.model, self.data, self.p, self.nv
-        WLA, LOCAL = pin.LOCAL_WORLD_ALIGNED, pin.LOCAL
+        state, M, h = self._kinematics(q, v)
+        self.H[:] = 0.0
+        self.g[:] = 0.0
+        self.A[:] = 0.0
+        tau_ext = self._external_torques(targets)
+        Jc = self._dynamics_and_contacts(M, h, tau_ext, targets)
+        self._torque_limits(M, h, Jc, tau_ext, targets)
+        self._cost(state, targets)
+        x, ok = self._solve_qp()
+        return self._command(q, v, M, h, Jc, tau_ext, x, ok, t0)
+
+    def _kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[WbcState, np.ndarray, np.ndarray]:
+        """Pinocchio pass at (q, v): the mass matrix M, the nonlinear effects h, the CoM and centroidal terms, and the
+        frame placements, velocities and drift accelerations (qdd = 0) that the tasks read."""
+        m, d = self.model, self.data
         pin.computeAllTerms(m, d, q, v)          # M, nle, joint Jacobians, com, Jcom
         M, h = d.M, d.nle
         com, vcom, Jcom = d.com[0].copy(), d.vcom[0].copy(), d.Jcom.copy()
@@ -258,17 +270,22 @@ class WholeBodyController:
         pin.updateFramePlacements(m, d)
         pin.centerOfMass(m, d, pin.ACCELERATION, False)
         acom0 = d.acom[0].copy()
+        return WbcState(m, d, q, v, com, vcom, Jcom, acom0, Ag_ang, dAg_v, L_ang), M, h
 
-        H, g, A, b, C, l, u = self.H, self.g, self.A, self.b, self.C, self.l, self.u
-        H[:] = 0.0
-        g[:] = 0.0
-        A[:] = 0.0
-        # --- dynamics (floating base rows) and contacts; measured hand forces enter as known external forces
-        if targets.hand_forces_world_n is not None:
-            tau_ext = sum(self._frame_jacobian(fid, WLA)[:3].T @ targets.hand_forces_world_n[k]
-                          for k, fid in enumerate(self.hand_ids))
-        else:
-            tau_ext = self._zero_nv
+    def _external_torques(self, targets: WbcTargets) -> np.ndarray:
+        """Generalised forces of the measured hand forces (known external forces), ``sum_k J_hand,k^T f_k``."""
+        if targets.hand_forces_world_n is None:
+            return self._zero_nv
+        return sum(self._frame_jacobian(fid, pin.LOCAL_WORLD_ALIGNED)[:3].T @ targets.hand_forces_world_n[k]
+                   for k, fid in enumerate(self.hand_ids))
+
+    def _dynamics_and_contacts(self, M: np.ndarray, h: np.ndarray, tau_ext: np.ndarray,
+                               targets: WbcTargets) -> list[np.ndarray]:
+        """Equalities: the floating-base rows ``M_b qdd + h_b = J_c,b^T w + tau_ext,b``; per sole in contact,
+        sole acceleration ``J qdd + Jdot v = -contact_damping * (sole velocity)``, per swinging sole, ``w = 0``.
+        Returns the sole Jacobians (LOCAL)."""
+        m, d, nv, A, b = self.model, self.data, self.nv, self.A, self.b
+        LOCAL = pin.LOCAL
         A[:6, :nv] = M[:6]
         b[:6] = -h[:6] + tau_ext[:6]
         Jc = []
@@ -282,27 +299,37 @@ class WholeBodyController:
                 drift = pin.getFrameAcceleration(m, d, fid, LOCAL).vector
                 vel = pin.getFrameVelocity(m, d, fid, LOCAL).vector
                 A[r0:r0 + 6, :nv] = J
-                b[r0:r0 + 6] = -drift - p.contact_damping * vel
+                b[r0:r0 + 6] = -drift - self.p.contact_damping * vel
             else:
                 A[r0:r0 + 6, c0:c0 + 6] = np.eye(6)
                 b[r0:r0 + 6] = 0.0
-        # --- torque limits: tau = M_j qdd + h_j - Jc_j^T w
-        nj = self.nj
+        return Jc
+
+    def _torque_limits(self, M: np.ndarray, h: np.ndarray, Jc: list[np.ndarray], tau_ext: np.ndarray,
+                       targets: WbcTargets) -> None:
+        """Inequalities that change per tick: ``|M_j qdd + h_j - J_c,j^T w - tau_ext,j| <= tau_max`` and the
+        minimum normal force of a sole in contact (the cone rows are constant)."""
+        nv, nj, C, l, u = self.nv, self.nj, self.C, self.l, self.u
         C[:nj, :nv] = M[6:]
         for k in range(self.N_FEET):
             C[:nj, nv + 6 * k:nv + 6 * k + 6] = -Jc[k][:, 6:].T
         l[:nj] = -self.tau_max - h[6:] + tau_ext[6:]
         u[:nj] = self.tau_max - h[6:] + tau_ext[6:]
         for k in range(self.N_FEET):
-            l[nj + self.N_CONE * k] = p.min_normal_force_n if targets.contact[k] else 0.0
-        # --- tasks, then the regularisation of qdd and wrenches
-        state = WbcState(m, d, q, v, com, vcom, Jcom, acom0, Ag_ang, dAg_v, L_ang)
+            l[nj + self.N_CONE * k] = self.p.min_normal_force_n if targets.contact[k] else 0.0
+
+    def _cost(self, state: WbcState, targets: WbcTargets) -> None:
+        """The tasks in order, then the regularisation of qdd and wrenches."""
+        H, nv, p = self.H, self.nv, self.p
         for task in self.tasks:
-            task.add_to_cost(H, g, state, targets)
+            task.add_to_cost(H, self.g, state, targets)
         H[np.arange(nv), np.arange(nv)] += p.w_qdd_reg
         H[np.arange(nv, self.n), np.arange(nv, self.n)] += p.w_wrench_reg
-        # --- solve
-        t1 = time.perf_counter()
+
+    def _solve_qp(self) -> tuple[np.ndarray, bool]:
+        """ProxSuite solve, warm-started; on failure a cold retry, then one without torque limits (the torques are
+        clipped afterwards); if still unsolved, zero acceleration with the last wrenches (gravity-compensating)."""
+        H, g, A, b, C, l, u, nj = self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.nj
         if not self._initialised:
             self.qp.init(H, g, A, b, C, l, u)
             self._initialised = True
@@ -315,32 +342,36 @@ class WholeBodyController:
             self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
             self.qp.init(H, g, A, b, C, l, u)
             self.qp.solve()
-            if self.qp.results.info.status != solved:     # still infeasible: drop the torque limits (clipped below)
+            if self.qp.results.info.status != solved:
                 l[:nj], u[:nj] = -1e20, 1e20
                 self.qp.init(H, g, A, b, C, l, u)
                 self.qp.solve()
             self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             self.retries += 1
-        t2 = time.perf_counter()
         x = self.qp.results.x
         ok = self.qp.results.info.status == solved and np.all(np.isfinite(x))
-        if not ok:       # keep the last wrenches, zero acceleration: a safe, gravity-compensating fallback
-            x = np.concatenate([np.zeros(nv), self.last_wrenches.ravel()])
+        if not ok:
+            x = np.concatenate([np.zeros(self.nv), self.last_wrenches.ravel()])
             self._initialised = False
             self.failures += 1
+        return x, bool(ok)
+
+    def _command(self, q: np.ndarray, v: np.ndarray, M: np.ndarray, h: np.ndarray, Jc: list[np.ndarray],
+                 tau_ext: np.ndarray, x: np.ndarray, ok: bool, t0: float) -> JointCommand:
+        """Torques from the equations of motion (clipped to their limits) and servo references at mid-period, so
+        that the PD term averages to zero along the planned motion."""
+        p, nv, nj = self.p, self.nv, self.nj
         qdd = x[:nv].copy()
         w = x[nv:].reshape(2, 6).copy()
         self.last_wrenches = w
         tau = M[6:] @ qdd + h[6:] - Jc[0][:, 6:].T @ w[0] - Jc[1][:, 6:].T @ w[1] - tau_ext[6:]
         tau = np.clip(tau, -self.tau_max, self.tau_max)
         dt = CONTROL_PERIOD_S
-        # servo references at mid-period so the PD term averages to zero along the planned motion
         q_ref_j = q[7:] + 0.5 * dt * v[6:] + 0.125 * dt * dt * qdd[6:]
         v_ref_j = v[6:] + 0.5 * dt * qdd[6:]
         nj_ones = np.ones(nj)
         return JointCommand(
             names=self.robot.joint_names, position=q_ref_j, velocity=v_ref_j, effort=tau,
             kp=p.servo_kp_nm_per_rad * nj_ones, kd=p.servo_kd_nms_per_rad * nj_ones,
-            qdd=qdd, wrenches=w, ok=bool(ok), solve_ms=(t2 - t1) * 1e3,
-            total_ms=(time.perf_counter() - t0) * 1e3,
+            qdd=qdd, wrenches=w, ok=ok, total_ms=(time.perf_counter() - t0) * 1e3,
         )
