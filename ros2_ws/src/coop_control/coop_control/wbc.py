@@ -176,7 +176,6 @@ class WholeBodyController:
         s.eps_primal_inf = self.p.eps_primal_inf
         self._initialised = False
         self._a0 = np.zeros(nv)
-        self._J6 = np.zeros((6, nv))
         self.last_wrenches = np.zeros((2, 6))
         self.retries = 0
         self.failures = 0
