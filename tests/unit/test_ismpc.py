@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from lip_walks import DELTA, ETA, GAIT, HALF_BOX, W_TRUE, plan_at, walked_state, walking_steps
 
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
 from coop_control.lip import ExtendedLip
@@ -144,8 +145,8 @@ def test_parameter_validation():
         MpcParams.from_dict({'horizon_sample': 100})
     assert exc.value.key == 'horizon_sample'
     with pytest.raises(ParameterError) as exc:
-        MpcParams.from_dict({'timestep_s': 0.0}, prefix='mpc')
-    assert exc.value.key == 'mpc.timestep_s'
+        MpcParams.from_dict({'eps_abs': 0.0}, prefix='mpc')
+    assert exc.value.key == 'mpc.eps_abs'
 
 
 def _reference_optimum(state: MpcState, plan: FootstepPlan, t_s: float, w: np.ndarray, params: MpcParams):
@@ -159,7 +160,7 @@ def _reference_optimum(state: MpcState, plan: FootstepPlan, t_s: float, w: np.nd
     """
     import casadi as ca
 
-    n, d, alpha = params.horizon_samples, params.timestep_s, params.zmp_centre_weight
+    n, d, alpha = params.horizon_samples, CONTROL_PERIOD_S, params.zmp_centre_weight
     half = np.array([params.zmp_box_x_m, params.zmp_box_y_m]) / 2.0
     z0 = np.asarray(state.zmp_xy, dtype=float)
     mb, yaw = moving_box(plan, t_s + d, n, d, GAIT.double_support_s)

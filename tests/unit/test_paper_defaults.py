@@ -54,7 +54,7 @@ def test_mpc_and_gait():
     assert mpc.zmp_centre_weight == pytest.approx(PAPER_ALPHA)
     assert (mpc.zmp_box_x_m, mpc.zmp_box_y_m) == pytest.approx(PAPER_D_Z_M)
     assert mpc.horizon_samples == PAPER_C
-    assert mpc.timestep_s == pytest.approx(PAPER_DELTA_S)
+    assert CONTROL_PERIOD_S == pytest.approx(PAPER_DELTA_S)
     assert CONTROL_PERIOD_S == pytest.approx(PAPER_DELTA_S)          # "The simulation runs at a 100 Hz"
     assert gait.planned_steps == PAPER_F
     assert gait.step_duration_s == pytest.approx(PAPER_T_STEP_S)

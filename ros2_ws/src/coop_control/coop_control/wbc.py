@@ -11,11 +11,13 @@ acceleration = 0 (plus a small velocity damping); swing: wrench = 0.
 Inequalities (nv - 6 + 22): torque limits; per foot, fz >= 0, linearised friction pyramid
 |fx|, |fy| <= mu fz, CoP inside the sole box shrunk by ``cop_margin`` (|tx| <= w/2 fz,
 |ty| <= l/2 fz), |tz| <= mu_yaw fz.
-Weighted tasks (least squares on accelerations, PD + feed-forward): CoM (from IS-MPC), swing-foot
-pose, centroidal angular momentum damping, torso and pelvis orientation, both hand positions (world
-frame, position error saturated so an unreachable target cannot pull the CoM), joint posture; small
-regularisation of qdd and wrenches. The paper (Sect. V) sends the CoM reference from IS-MPC and the hand
-references from the admittance to this controller.
+Weighted tasks (least squares on accelerations, PD + feed-forward; one object each in
+:mod:`coop_control.wbc_tasks`), assembled in this order: CoM (from IS-MPC), centroidal angular momentum
+damping, swing-foot pose, torso and pelvis orientation, both hand positions (world frame, position error
+saturated so an unreachable target cannot pull the CoM), joint posture; then a small regularisation of
+qdd and wrenches. The paper (Sect. V) sends the CoM reference from IS-MPC and the hand references from the
+admittance to this controller. The servo references are taken at mid-period of
+:data:`coop_control.constants.CONTROL_PERIOD_S`.
 """
 
 from __future__ import annotations
@@ -27,13 +29,29 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.params import Params, require_non_negative, require_positive
 from coop_control.robot_model import RobotModel
+from coop_control.wbc_tasks import (
+    AngularMomentumTask,
+    ComTask,
+    HandPositionTask,
+    OrientationTask,
+    PostureTask,
+    SwingFootTask,
+    Task,
+    WbcState,
+)
 
 
 @dataclasses.dataclass(frozen=True)
 class WbcParams(Params):
-    """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains."""
+    """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains, solver settings.
+
+    ``yaw_friction_mu`` bounds the yaw torque of each sole, ``|tz| <= yaw_friction_mu fz`` (m): the simulator's
+    box feet resist yaw only through friction at their contact points, and without this row the QP is free to
+    ask for internal yaw torques between the feet in double support that spin them. 0 drops the row.
+    """
 
     w_com: float = 100.0
     kp_com: float = 100.0
@@ -58,14 +76,9 @@ class WbcParams(Params):
     w_wrench_reg: float = 1e-5
     contact_damping: float = 10.0
     friction_mu: float = 0.6
-    # |tz| <= yaw_friction_mu fz per sole (m). The sim's box feet resist yaw only through friction at their
-    # contact points (condim 3); without this row the QP is free to ask for internal yaw torques between the
-    # feet in double support (up to +-130 N m seen in scenario 1), the feet spin and the robot falls.
-    # 0 drops the row (the old behaviour).
-    yaw_friction_mu: float = 0.02
+    yaw_friction_mu: float = 0.02   # |tz| <= yaw_friction_mu fz per sole (m); 0: no row
     cop_margin: float = 0.85        # fraction of the half sole size the CoP may use
     min_normal_force_n: float = 5.0
-    control_period_s: float = 0.01
     servo_kp_nm_per_rad: float = 40.0
     servo_kd_nms_per_rad: float = 2.0
     eps_abs: float = 1e-5
@@ -73,7 +86,7 @@ class WbcParams(Params):
     max_iter: int = 200
 
     def validate(self) -> None:
-        require_positive(self, 'friction_mu', 'control_period_s', 'eps_abs', 'max_iter')
+        require_positive(self, 'friction_mu', 'eps_abs', 'max_iter')
         require_non_negative(self, 'w_com', 'w_foot', 'w_torso', 'w_pelvis', 'w_hand', 'w_posture',
                              'servo_kp_nm_per_rad', 'servo_kd_nms_per_rad', 'min_normal_force_n')
 
@@ -116,23 +129,22 @@ class JointCommand(ServoCommand):
     qdd: np.ndarray               # (nv,) QP joint accelerations
     wrenches: np.ndarray          # (2, 6) sole wrenches (sole frame)
     ok: bool
-    solve_ms: float
     total_ms: float
 
 
-def _rot_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """World-frame rotation error log(R_des R^T)."""
-    return pin.log3(R_des @ R.T)
-
-
 class WholeBodyController:
-    """Builds the QP once; :meth:`solve` updates it from the state and the targets and returns a command."""
+    """Builds the QP once; :meth:`solve` updates it from the state and the targets and returns a command.
+
+    Setting :attr:`p` rebuilds the tasks from its weights and gains (taken from the next solve on); the contact
+    model and the solver settings stay those the controller was built with.
+    """
 
     N_FEET = 2
     N_CONE = 11     # wrench inequality rows per foot
 
     def __init__(self, robot: RobotModel, params: WbcParams | None = None):
-        self.robot, self.p = robot, params or WbcParams()
+        self.robot = robot
+        self._p = params or WbcParams()
         m = robot.model
         self.model, self.data = m, m.createData()
         self.nv = nv = m.nv
@@ -146,6 +158,8 @@ class WholeBodyController:
         self.torso_id = robot.frame_id(robot.torso_frame)
         self.pelvis_id = next(i for i, f in enumerate(m.frames) if f.parentJoint == 1 and f.type == pin.BODY)
         self.tau_max = robot.effort_limit_nm.copy()
+        self.tasks: tuple[Task, ...] = ()
+        self._build_tasks()
         self.H = np.zeros((n, n))
         self.g = np.zeros(n)
         self.A = np.zeros((self.n_eq, n))
@@ -162,10 +176,32 @@ class WholeBodyController:
         s.eps_primal_inf = self.p.eps_primal_inf
         self._initialised = False
         self._a0 = np.zeros(nv)
-        self._J6 = np.zeros((6, nv))
         self.last_wrenches = np.zeros((2, 6))
         self.retries = 0
         self.failures = 0
+
+    @property
+    def p(self) -> WbcParams:
+        return self._p
+
+    @p.setter
+    def p(self, params: WbcParams) -> None:
+        self._p = params
+        self._build_tasks()
+
+    def _build_tasks(self) -> None:
+        """The weighted tasks from :attr:`p`, in the order the cost is assembled."""
+        p, robot = self._p, self.robot
+        self.tasks = (
+            ComTask(p.w_com, p.kp_com, p.kd_com),
+            AngularMomentumTask(p.w_angular_momentum, p.kd_angular_momentum),
+            *(SwingFootTask(k, fid, p.w_foot, p.kp_foot, p.kd_foot) for k, fid in enumerate(self.sole_ids)),
+            OrientationTask(self.torso_id, p.w_torso, p.kp_orientation, p.kd_orientation),
+            OrientationTask(self.pelvis_id, p.w_pelvis, p.kp_orientation, p.kd_orientation),
+            *(HandPositionTask(k, fid, p.w_hand, p.kp_hand, p.kd_hand, p.hand_error_clip_m)
+              for k, fid in enumerate(self.hand_ids)),
+            PostureTask(robot.q_standing, p.w_posture, p.kp_posture, p.kd_posture),
+        )
 
     def _build_contact_rows(self) -> None:
         """The wrench rows of the inequalities are constant in the sole frame."""
@@ -205,17 +241,24 @@ class WholeBodyController:
     def _frame_jacobian(self, fid: int, ref: pin.ReferenceFrame) -> np.ndarray:
         return pin.getFrameJacobian(self.model, self.data, fid, ref)
 
-    def _add_task(self, J: np.ndarray, b: np.ndarray, w: float) -> None:
-        """Add w ||J qdd - b||^2 to the cost (qdd block only)."""
-        nv = self.nv
-        self.H[:nv, :nv] += w * (J.T @ J)
-        self.g[:nv] -= w * (J.T @ b)
-
     def solve(self, q: np.ndarray, v: np.ndarray, targets: WbcTargets) -> JointCommand:
         """One QP solve at state (q, v) (Pinocchio free flyer). Never raises on a failed solve."""
         t0 = time.perf_counter()
-        m, d, p, nv = self.model, self.data, self.p, self.nv
-        WLA, LOCAL = pin.LOCAL_WORLD_ALIGNED, pin.LOCAL
+        state, M, h = self._kinematics(q, v)
+        self.H[:] = 0.0
+        self.g[:] = 0.0
+        self.A[:] = 0.0
+        tau_ext = self._external_torques(targets)
+        Jc = self._dynamics_and_contacts(M, h, tau_ext, targets)
+        self._torque_limits(M, h, Jc, tau_ext, targets)
+        self._cost(state, targets)
+        x, ok = self._solve_qp()
+        return self._command(q, v, M, h, Jc, tau_ext, x, ok, t0)
+
+    def _kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[WbcState, np.ndarray, np.ndarray]:
+        """Pinocchio pass at (q, v): the mass matrix M, the nonlinear effects h, the CoM and centroidal terms, and the
+        frame placements, velocities and drift accelerations (qdd = 0) that the tasks read."""
+        m, d = self.model, self.data
         pin.computeAllTerms(m, d, q, v)          # M, nle, joint Jacobians, com, Jcom
         M, h = d.M, d.nle
         com, vcom, Jcom = d.com[0].copy(), d.vcom[0].copy(), d.Jcom.copy()
@@ -226,17 +269,22 @@ class WholeBodyController:
         pin.updateFramePlacements(m, d)
         pin.centerOfMass(m, d, pin.ACCELERATION, False)
         acom0 = d.acom[0].copy()
+        return WbcState(m, d, q, v, com, vcom, Jcom, acom0, Ag_ang, dAg_v, L_ang), M, h
 
-        H, g, A, b, C, l, u = self.H, self.g, self.A, self.b, self.C, self.l, self.u
-        H[:] = 0.0
-        g[:] = 0.0
-        A[:] = 0.0
-        # --- dynamics (floating base rows) and contacts; measured hand forces enter as known external forces
-        if targets.hand_forces_world_n is not None:
-            tau_ext = sum(self._frame_jacobian(fid, WLA)[:3].T @ targets.hand_forces_world_n[k]
-                          for k, fid in enumerate(self.hand_ids))
-        else:
-            tau_ext = self._zero_nv
+    def _external_torques(self, targets: WbcTargets) -> np.ndarray:
+        """Generalised forces of the measured hand forces (known external forces), ``sum_k J_hand,k^T f_k``."""
+        if targets.hand_forces_world_n is None:
+            return self._zero_nv
+        return sum(self._frame_jacobian(fid, pin.LOCAL_WORLD_ALIGNED)[:3].T @ targets.hand_forces_world_n[k]
+                   for k, fid in enumerate(self.hand_ids))
+
+    def _dynamics_and_contacts(self, M: np.ndarray, h: np.ndarray, tau_ext: np.ndarray,
+                               targets: WbcTargets) -> list[np.ndarray]:
+        """Equalities: the floating-base rows ``M_b qdd + h_b = J_c,b^T w + tau_ext,b``; per sole in contact,
+        sole acceleration ``J qdd + Jdot v = -contact_damping * (sole velocity)``, per swinging sole, ``w = 0``.
+        Returns the sole Jacobians (LOCAL)."""
+        m, d, nv, A, b = self.model, self.data, self.nv, self.A, self.b
+        LOCAL = pin.LOCAL
         A[:6, :nv] = M[:6]
         b[:6] = -h[:6] + tau_ext[:6]
         Jc = []
@@ -250,64 +298,37 @@ class WholeBodyController:
                 drift = pin.getFrameAcceleration(m, d, fid, LOCAL).vector
                 vel = pin.getFrameVelocity(m, d, fid, LOCAL).vector
                 A[r0:r0 + 6, :nv] = J
-                b[r0:r0 + 6] = -drift - p.contact_damping * vel
+                b[r0:r0 + 6] = -drift - self.p.contact_damping * vel
             else:
                 A[r0:r0 + 6, c0:c0 + 6] = np.eye(6)
                 b[r0:r0 + 6] = 0.0
-        # --- torque limits: tau = M_j qdd + h_j - Jc_j^T w
-        nj = self.nj
+        return Jc
+
+    def _torque_limits(self, M: np.ndarray, h: np.ndarray, Jc: list[np.ndarray], tau_ext: np.ndarray,
+                       targets: WbcTargets) -> None:
+        """Inequalities that change per tick: ``|M_j qdd + h_j - J_c,j^T w - tau_ext,j| <= tau_max`` and the
+        minimum normal force of a sole in contact (the cone rows are constant)."""
+        nv, nj, C, l, u = self.nv, self.nj, self.C, self.l, self.u
         C[:nj, :nv] = M[6:]
         for k in range(self.N_FEET):
             C[:nj, nv + 6 * k:nv + 6 * k + 6] = -Jc[k][:, 6:].T
         l[:nj] = -self.tau_max - h[6:] + tau_ext[6:]
         u[:nj] = self.tau_max - h[6:] + tau_ext[6:]
         for k in range(self.N_FEET):
-            l[nj + self.N_CONE * k] = p.min_normal_force_n if targets.contact[k] else 0.0
-        # --- tasks
-        a_com = (targets.com_acceleration_mps2 + p.kp_com * (targets.com_position_m - com)
-                 + p.kd_com * (targets.com_velocity_mps - vcom) - acom0)
-        self._add_task(Jcom, a_com, p.w_com)
-        self._add_task(Ag_ang, -p.kd_angular_momentum * L_ang - dAg_v, p.w_angular_momentum)
-        for k, fid in enumerate(self.sole_ids):
-            if targets.contact[k]:
-                continue
-            J = self._frame_jacobian(fid, WLA)
-            oMf = d.oMf[fid]
-            vel = pin.getFrameVelocity(m, d, fid, WLA).vector
-            drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).vector
-            err = np.concatenate([targets.foot_position_m[k] - oMf.translation,
-                                  _rot_error(targets.foot_rotation[k], oMf.rotation)])
-            a = targets.foot_acceleration[k] + p.kp_foot * err + p.kd_foot * (targets.foot_velocity[k] - vel) - drift
-            self._add_task(J, a, p.w_foot)
-        for fid, w in ((self.torso_id, p.w_torso), (self.pelvis_id, p.w_pelvis)):
-            J = self._frame_jacobian(fid, WLA)[3:]
-            wv = pin.getFrameVelocity(m, d, fid, WLA).angular
-            drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).angular
-            err = _rot_error(targets.torso_rotation, d.oMf[fid].rotation)
-            a = p.kp_orientation * err - p.kd_orientation * wv - drift
-            self._add_task(J, a, w)
-        if targets.hand_position_m is not None:
-            hv = targets.hand_velocity_mps if targets.hand_velocity_mps is not None else np.zeros((2, 3))
-            for k, fid in enumerate(self.hand_ids):
-                J = self._frame_jacobian(fid, WLA)[:3]
-                vel = pin.getFrameVelocity(m, d, fid, WLA).linear
-                drift = pin.getFrameClassicalAcceleration(m, d, fid, WLA).linear
-                e = targets.hand_position_m[k] - d.oMf[fid].translation
-                n_e = float(np.linalg.norm(e))
-                if n_e > p.hand_error_clip_m:
-                    e *= p.hand_error_clip_m / n_e
-                a = (p.kp_hand * e
-                     + p.kd_hand * (hv[k] - vel) - drift)
-                self._add_task(J, a, p.w_hand)
-        q_ref = targets.posture_q if targets.posture_q is not None else self.robot.q_standing
-        a_post = p.kp_posture * (q_ref[7:] - q[7:]) - p.kd_posture * v[6:]
-        idx = np.arange(6, nv)
-        H[idx, idx] += p.w_posture
-        g[6:nv] -= p.w_posture * a_post
+            l[nj + self.N_CONE * k] = self.p.min_normal_force_n if targets.contact[k] else 0.0
+
+    def _cost(self, state: WbcState, targets: WbcTargets) -> None:
+        """The tasks in order, then the regularisation of qdd and wrenches."""
+        H, nv, p = self.H, self.nv, self.p
+        for task in self.tasks:
+            task.add_to_cost(H, self.g, state, targets)
         H[np.arange(nv), np.arange(nv)] += p.w_qdd_reg
         H[np.arange(nv, self.n), np.arange(nv, self.n)] += p.w_wrench_reg
-        # --- solve
-        t1 = time.perf_counter()
+
+    def _solve_qp(self) -> tuple[np.ndarray, bool]:
+        """ProxSuite solve, warm-started; on failure a cold retry, then one without torque limits (the torques are
+        clipped afterwards); if still unsolved, zero acceleration with the last wrenches (gravity-compensating)."""
+        H, g, A, b, C, l, u, nj = self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.nj
         if not self._initialised:
             self.qp.init(H, g, A, b, C, l, u)
             self._initialised = True
@@ -320,32 +341,36 @@ class WholeBodyController:
             self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
             self.qp.init(H, g, A, b, C, l, u)
             self.qp.solve()
-            if self.qp.results.info.status != solved:     # still infeasible: drop the torque limits (clipped below)
+            if self.qp.results.info.status != solved:
                 l[:nj], u[:nj] = -1e20, 1e20
                 self.qp.init(H, g, A, b, C, l, u)
                 self.qp.solve()
             self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             self.retries += 1
-        t2 = time.perf_counter()
         x = self.qp.results.x
         ok = self.qp.results.info.status == solved and np.all(np.isfinite(x))
-        if not ok:       # keep the last wrenches, zero acceleration: a safe, gravity-compensating fallback
-            x = np.concatenate([np.zeros(nv), self.last_wrenches.ravel()])
+        if not ok:
+            x = np.concatenate([np.zeros(self.nv), self.last_wrenches.ravel()])
             self._initialised = False
             self.failures += 1
+        return x, bool(ok)
+
+    def _command(self, q: np.ndarray, v: np.ndarray, M: np.ndarray, h: np.ndarray, Jc: list[np.ndarray],
+                 tau_ext: np.ndarray, x: np.ndarray, ok: bool, t0: float) -> JointCommand:
+        """Torques from the equations of motion (clipped to their limits) and servo references at mid-period, so
+        that the PD term averages to zero along the planned motion."""
+        p, nv, nj = self.p, self.nv, self.nj
         qdd = x[:nv].copy()
         w = x[nv:].reshape(2, 6).copy()
         self.last_wrenches = w
         tau = M[6:] @ qdd + h[6:] - Jc[0][:, 6:].T @ w[0] - Jc[1][:, 6:].T @ w[1] - tau_ext[6:]
         tau = np.clip(tau, -self.tau_max, self.tau_max)
-        dt = p.control_period_s
-        # servo references at mid-period so the PD term averages to zero along the planned motion
+        dt = CONTROL_PERIOD_S
         q_ref_j = q[7:] + 0.5 * dt * v[6:] + 0.125 * dt * dt * qdd[6:]
         v_ref_j = v[6:] + 0.5 * dt * qdd[6:]
         nj_ones = np.ones(nj)
         return JointCommand(
             names=self.robot.joint_names, position=q_ref_j, velocity=v_ref_j, effort=tau,
             kp=p.servo_kp_nm_per_rad * nj_ones, kd=p.servo_kd_nms_per_rad * nj_ones,
-            qdd=qdd, wrenches=w, ok=bool(ok), solve_ms=(t2 - t1) * 1e3,
-            total_ms=(time.perf_counter() - t0) * 1e3,
+            qdd=qdd, wrenches=w, ok=ok, total_ms=(time.perf_counter() - t0) * 1e3,
         )

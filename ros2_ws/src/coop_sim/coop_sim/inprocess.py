@@ -15,9 +15,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from coop_control.agent import SensorData
 from coop_control.robot_model import RobotModel
 from coop_control.roles import CarrierRole, LeaderRole, RoleOutput, load_follower_config
+from coop_control.sensors import SensorData
 from coop_sim.agent_files import follower_config, leader_params
 from coop_sim.coop_world import CoopWorld
 from coop_sim.episode import Episode

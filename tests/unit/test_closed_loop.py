@@ -1,0 +1,19 @@
+"""Closed-loop IS-MPC modes of the agent (AgentParams.mpc_state): parameters (walks: test_closed_loop_walk)."""
+
+from __future__ import annotations
+
+import pytest
+
+from coop_control.agent import MPC_STATES, AgentParams
+from coop_control.params import ParameterError
+
+
+def test_modes_validate():
+    for mode in MPC_STATES:
+        AgentParams(mpc_state=mode)
+    with pytest.raises(ParameterError):
+        AgentParams(mpc_state='bogus')
+    with pytest.raises(ParameterError):
+        AgentParams(mpc_state='blend', mpc_feedback_gain=0.0)
+    with pytest.raises(ParameterError):
+        AgentParams(closed_loop_com_weight=-1.0)
