@@ -28,7 +28,7 @@ from typing import Protocol
 
 import numpy as np
 
-from coop_control.agent import SensorData
+from coop_control.sensors import SensorData
 from coop_control.wbc import ServoCommand
 from coop_sim.coop_world import CoopWorld
 from coop_sim.episode import Episode
