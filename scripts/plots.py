@@ -78,7 +78,7 @@ def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, 
     if safety_margin_m is None:
         from coop_control.follower_planner import FollowerPlannerParams
 
-        safety_margin_m = FollowerPlannerParams().obstacle_margin_m
+        safety_margin_m = FollowerPlannerParams().limits.obstacle_margin_m
     length, width = foot_size_m
     fig, ax = plt.subplots(figsize=(9, 6))
     xs, ys = [], []

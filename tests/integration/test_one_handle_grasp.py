@@ -42,7 +42,7 @@ def test_the_follower_turns_smoothly_into_the_curve():
     """5 s straight and 7 s of the 0.06 rad/s curve: the step rotation stays well inside its limit (the
     two admittances on one handle drift apart, which must not switch the axis to the regular case) and
     the follower turns left with the leader."""
-    limit = FollowerPlannerParams().max_step_rotation_rad
+    limit = FollowerPlannerParams().limits.max_step_rotation_rad
     rotations = []
 
     def on_tick(world, outputs):

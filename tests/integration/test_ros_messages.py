@@ -120,8 +120,8 @@ def test_message_crosses_process_boundary(rclpy_context, executor):
 
 
 def test_the_roles_status_values_are_the_gait_state_constants():
-    from coop_control import roles
+    from coop_control import carrier_role
     from coop_msgs.msg import GaitState
 
     for name in ('STATUS_OK', 'STATUS_FALLBACK', 'STATUS_HOLD', 'STATUS_LET_GO'):
-        assert getattr(roles, name) == getattr(GaitState, name), name
+        assert getattr(carrier_role, name) == getattr(GaitState, name), name

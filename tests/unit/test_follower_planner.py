@@ -39,7 +39,7 @@ def _local_steps(plan):
 
 def _check_kinematics(plan, params, rel_rotation=True):
     """R_j^T (p_j - p_{j-1}) within (0, +-ell) +- d_a/2, R_j the orientation of the previous footstep."""
-    half = 0.5 * np.array(params.step_region_m)
+    half = 0.5 * np.array(params.limits.step_region_m)
     for a, b in zip(plan.steps, plan.steps[1:], strict=False):
         local = rotation_2d(a.theta).T @ (b.position - a.position)
         nominal = np.array([0.0, b.foot.lateral_sign * GAIT.step_width_m])
@@ -179,7 +179,7 @@ def test_obstacle_on_the_path_is_avoided(obstacle):
                               REF_L + pulled, REF_R + pulled, REF_L, REF_R, FRAME, 0.01)
     assert planner.last_used_nlp and planner.last_status.startswith('nlp'), planner.last_status
     assert planner.failures == 0
-    rho = obstacle.radius_m + params.obstacle_margin_m
+    rho = obstacle.radius_m + params.limits.obstacle_margin_m
     for s in plan.steps[1:]:
         assert math.hypot(s.x - obstacle.x, s.y - obstacle.y) >= rho - 1e-6
     _check_kinematics(plan, params)

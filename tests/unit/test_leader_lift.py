@@ -1,44 +1,39 @@
-"""The leader's lift profile (Simulation 4): its hands' rest positions rise and the object really goes up."""
+"""The leader's lift controller: its hand-height PI and the bounds on the load it adds."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from coop_sim.inprocess import run_inprocess
-from coop_sim.scenario import parse_scenario
-
-
-def _scenario(lift):
-    data = {'name': 'lift_test', 'duration': 2.0, 'object': {'kind': 'bar'},
-            'leader': {'velocity_profile': [[0.0, 0.0, 0.0, 0.0]]}}
-    if lift:
-        data['leader']['lift_profile'] = lift
-    return parse_scenario(data)
+from coop_control.constants import CONTROL_PERIOD_S
+from coop_control.lift import LiftController, LiftParams
+from coop_control.params import ParameterError
 
 
-def test_lift_profile_raises_the_leader_hands_and_the_object():
-    roles = {}
-    z = []
-    scenario = _scenario([[0.0, 0.0], [0.5, 0.0], [1.5, 0.08]])
-    m = run_inprocess(scenario, 2.0, configure=roles.update,
-                      on_tick=lambda world, _: z.append(world.object_pose()[0][2]))
-    assert m['completed'], m['end_reason']
-    leader = roles['leader']
-    assert leader.lift_m == 0.08
-    for k, hand in enumerate(leader.hands):
-        assert np.isclose(hand.r_ref[2], leader.r_ref_local[k][2] + 0.08)
-    # the arms push: the load the WBC expects grew (the hands sag under the follower's grip otherwise)
-    base = leader.measured_load_n if leader.measured_load_n is not None else leader._nominal_hand_force_z
-    assert np.all(leader.nominal_hand_force_world[:, 2] < base)
-    # with the follower's default (stiff, K_z = 100) admittance the bar pivots about the follower's hands:
-    # its centre rises by at least a quarter of the lift within the 2 s
-    assert z[-1] - z[0] > 0.02
+def test_the_offset_follows_the_profile():
+    lift = LiftController(lambda t_s: 0.1 * t_s)
+    assert lift.offset_m == 0.0
+    assert lift.offset_at(0.5) == pytest.approx(0.05) and lift.offset_m == pytest.approx(0.05)
 
 
-def test_without_a_lift_profile_the_leader_carries_the_nominal_load():
-    roles = {}
-    run_inprocess(_scenario(None), 0.5, configure=roles.update)
-    leader = roles['leader']
-    assert leader.lift is None and leader.lift_m == 0.0
-    base = leader.measured_load_n if leader.measured_load_n is not None else leader._nominal_hand_force_z
-    assert np.allclose(leader.nominal_hand_force_world[:, 2], base)
+def test_a_hand_below_its_target_gets_a_proportional_and_integral_push():
+    p = LiftParams()
+    lift = LiftController(lambda t_s: 0.0, p)
+    error = np.array([0.01, -0.02])                               # left 1 cm low, right 2 cm high
+    first = lift.extra_load_n(error, np.zeros(2))
+    np.testing.assert_allclose(first, (p.kp_n_per_m + p.ki_n_per_m_s * CONTROL_PERIOD_S) * error)
+    second = lift.extra_load_n(error, np.zeros(2))
+    np.testing.assert_allclose(second - first, p.ki_n_per_m_s * CONTROL_PERIOD_S * error)
+
+
+def test_the_extra_load_and_the_integral_are_bounded():
+    p = LiftParams(max_force_n=20.0)
+    lift = LiftController(lambda t_s: 0.0, p)
+    for _ in range(1000):                                         # 5 cm low for 10 s: the integral saturates
+        out = lift.extra_load_n(np.array([0.05, 0.05]), np.zeros(2))
+    np.testing.assert_allclose(out, 20.0)
+    back = lift.extra_load_n(np.zeros(2), np.zeros(2))            # on target again: the integral alone, bounded
+    np.testing.assert_allclose(back, 20.0)
+    assert np.all(lift.extra_load_n(np.full(2, -1.0), np.zeros(2)) == -20.0)
+    with pytest.raises(ParameterError, match='ki_n_per_m_s'):
+        LiftParams(ki_n_per_m_s=0.0)

@@ -11,10 +11,10 @@ from coop_control.leader_planner import (
     LeaderPlannerParams,
     initial_plan,
     rigid_point_velocity,
-    swing_progress,
 )
 from coop_control.params import ParameterError
 from coop_control.rotations import rotation_2d, wrap_angle
+from coop_control.step_limits import StepLimits, swing_progress
 
 GAIT = GaitParams()
 
@@ -47,8 +47,8 @@ def _check_limits(steps, params):
     for a, b in zip(steps, steps[1:], strict=False):
         local = rotation_2d(a.theta).T @ (b.position - a.position)
         nominal = np.array([0.0, b.foot.lateral_sign * GAIT.step_width_m])
-        assert np.all(np.abs(local - nominal) <= 0.5 * np.array(params.step_region_m) + 1e-9)
-        assert abs(wrap_angle(b.theta - a.theta)) <= params.max_step_rotation_rad + 1e-9
+        assert np.all(np.abs(local - nominal) <= 0.5 * np.array(params.limits.step_region_m) + 1e-9)
+        assert abs(wrap_angle(b.theta - a.theta)) <= params.limits.max_step_rotation_rad + 1e-9
 
 
 @pytest.mark.parametrize('yaw, velocity', [(0.0, (0.1, 0.0)), (math.pi, (0.1, 0.0)), (0.4, (0.05, 0.04))])
@@ -95,7 +95,7 @@ def test_zero_velocity_steps_in_place():
 
 
 def test_swinging_step_is_frozen_past_the_fraction():
-    params = LeaderPlannerParams(freeze_swing_fraction=0.3)
+    params = LeaderPlannerParams(limits=StepLimits(freeze_swing_fraction=0.3))
     planner = LeaderFootstepPlanner(params, GAIT)
     plan = planner.plan(0.0, _standing(), np.array([0.1, 0.0, 0.0]))
     early = planner.plan(0.25, plan, np.array([0.3, 0.0, 0.0]))       # swing 12 % through: may move
@@ -113,10 +113,10 @@ def test_rigid_point_velocity():
 
 
 def test_params():
-    with pytest.raises(ParameterError, match='^freeze_swing_fraction'):
-        LeaderPlannerParams.from_dict({'freeze_swing_fraction': 1.5})
-    with pytest.raises(ParameterError, match='^step_region_m'):
-        LeaderPlannerParams.from_dict({'step_region_m': [0.4, -0.1]})
+    with pytest.raises(ParameterError, match=r'^limits\.freeze_swing_fraction'):
+        LeaderPlannerParams.from_dict({'limits': {'freeze_swing_fraction': 1.5}})
+    with pytest.raises(ParameterError, match=r'^limits\.step_region_m'):
+        LeaderPlannerParams.from_dict({'limits': {'step_region_m': [0.4, -0.1]}})
 
 
 def test_steps_are_pushed_out_of_the_obstacles_of_its_own_map():
@@ -124,7 +124,7 @@ def test_steps_are_pushed_out_of_the_obstacles_of_its_own_map():
 
     params = LeaderPlannerParams()
     obstacle = Obstacle(0.8, 0.22, 0.05)          # beside the path, over the left foot's line
-    keep_out = obstacle.radius_m + params.obstacle_margin_m
+    keep_out = obstacle.radius_m + params.limits.obstacle_margin_m
 
     def inside(steps):
         return [s for s in steps if math.hypot(s.x - obstacle.x, s.y - obstacle.y) < keep_out - 1e-9]
@@ -141,7 +141,7 @@ def test_a_task_faster_than_the_feet_is_scaled_down_to_what_the_steps_can_follow
     from coop_control.leader_planner import feasible_twist_scale
 
     params = LeaderPlannerParams()
-    lateral_limit = params.feasible_speed_fraction * 0.5 * params.step_region_m[1] / GAIT.step_duration_s
+    lateral_limit = params.feasible_speed_fraction * 0.5 * params.limits.step_region_m[1] / GAIT.step_duration_s
     assert feasible_twist_scale(np.array([0.1, 0.0, 0.05]), 0.0, GAIT, params) == 1.0     # within reach: as is
     # 0.105 m/s sideways (a 0.15 rad/s turn carried 0.7 m from the object centre) for a robot facing +x
     scale = feasible_twist_scale(np.array([0.12, 0.105, 0.15]), 0.0, GAIT, params)
@@ -152,4 +152,20 @@ def test_a_task_faster_than_the_feet_is_scaled_down_to_what_the_steps_can_follow
     supports = _executed_supports(LeaderFootstepPlanner(params, GAIT), scale * np.array([0.12, 0.105, 0.0]), 8.0)
     _check_limits(supports, params)
     with pytest.raises(ParameterError, match='feasible_speed_fraction'):
-        LeaderPlannerParams(feasible_speed_fraction=0.0).validate()
+        LeaderPlannerParams(feasible_speed_fraction=0.0)
+
+
+def test_both_planners_share_one_set_of_step_limits_with_the_papers_kinematic_region():
+    from coop_control.follower_planner import FollowerPlannerParams
+
+    assert LeaderPlannerParams().limits == FollowerPlannerParams().limits == StepLimits()
+    assert StepLimits().step_region_m == (0.4, 0.1)            # paper Sect. V: d_a = 0.4 x 0.1 m
+    limits = StepLimits(step_region_m=(0.3, 0.05), max_step_rotation_rad=0.2)
+    planner = LeaderFootstepPlanner(LeaderPlannerParams(limits=limits), GAIT)
+    plan = planner.plan(0.0, _standing(), np.array([2.0, 1.0, 3.0]))
+    _check_limits(plan.steps, planner.params)
+    first = rotation_2d(plan.steps[0].theta).T @ (plan.steps[1].position - plan.steps[0].position)
+    assert first[0] == pytest.approx(0.15)                     # at the edge of the narrower region
+    assert wrap_angle(plan.steps[1].theta - plan.steps[0].theta) == pytest.approx(0.2)
+    with pytest.raises(ParameterError, match=r'^planner\.limits\.obstacle_margin_m'):
+        FollowerPlannerParams.from_dict({'limits': {'obstacle_margin_m': -0.1}}, prefix='planner')

@@ -50,10 +50,11 @@ import casadi as ca
 import numpy as np
 
 from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
-from coop_control.leader_planner import fixed_prefix, shift_plan
+from coop_control.leader_planner import shift_plan
 from coop_control.local_frame import LocalFrame
-from coop_control.params import ParameterError, Params, require_non_negative, require_positive
+from coop_control.params import Params, require_non_negative, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle
+from coop_control.step_limits import StepLimits, fixed_prefix
 
 _FAR_M = 100.0      # where unused obstacle slots are parked, from the support foot
 
@@ -69,31 +70,27 @@ class Obstacle:
 
 @dataclasses.dataclass(frozen=True)
 class FollowerPlannerParams(Params):
-    """Paper defaults: PID x (1, 0.1, 0.1), y (1.2, 0.15, 0.05); d_a = 0.4 x 0.1 m."""
+    """Paper defaults: PID x (1, 0.1, 0.1), y (1.2, 0.15, 0.05); the step limits (d_a = 0.4 x 0.1 m, the bound on
+    |Delta theta|) in ``limits``. ``pivot_beyond_grasp_m``: in the degenerate case the turn is about the point this
+    far beyond P (0: about P; nominally the object's half length)."""
 
     kp: tuple[float, float] = (1.0, 1.2)
     kd: tuple[float, float] = (0.1, 0.15)
     ki: tuple[float, float] = (0.1, 0.05)
     derivative_cutoff_hz: float = 2.0                 # low-pass on de_h/dt
     integral_limit_m: tuple[float, float] = (0.2, 0.05)   # bound on |ki int e_h| (anti-windup)
-    step_region_m: tuple[float, float] = (0.4, 0.1)  # d_a
-    max_step_rotation_rad: float = 0.3               # bound on |Delta theta|
+    limits: StepLimits = dataclasses.field(default_factory=StepLimits)
     degenerate_epsilon_m: float = 0.02               # reference hands closer than this: degenerate axis
-    pivot_beyond_grasp_m: float = 0.5                # degenerate case: turn about the point this far beyond P
-                                                     # (m; 0: about P; a nominal object half length)
+    pivot_beyond_grasp_m: float = 0.5                # degenerate case: pivot this far beyond P
     relative_axis: bool = True                       # Delta theta relative to the reference hands' axis
-    obstacle_margin_m: float = 0.12                  # added to every radius: >= foot half-diagonal (G1 0.097 m)
     obstacle_slots: int = 8                          # obstacles handled by the NLP (nearest first)
-    freeze_swing_fraction: float = 0.3
     ipopt_max_iter: int = 60
     ipopt_tol: float = 1e-6
 
     def validate(self) -> None:
-        require_non_negative(self, 'kp', 'kd', 'ki', 'obstacle_margin_m', 'pivot_beyond_grasp_m')
-        require_positive(self, 'derivative_cutoff_hz', 'integral_limit_m', 'step_region_m', 'max_step_rotation_rad',
-                         'degenerate_epsilon_m', 'obstacle_slots', 'ipopt_max_iter', 'ipopt_tol')
-        if not 0.0 <= self.freeze_swing_fraction <= 1.0:
-            raise ParameterError('freeze_swing_fraction', f'must be in [0, 1], got {self.freeze_swing_fraction!r}')
+        require_non_negative(self, 'kp', 'kd', 'ki', 'pivot_beyond_grasp_m')
+        require_positive(self, 'derivative_cutoff_hz', 'integral_limit_m', 'degenerate_epsilon_m', 'obstacle_slots',
+                         'ipopt_max_iter', 'ipopt_tol')
 
 
 def transportation_angle(r_left_xy: np.ndarray, r_right_xy: np.ndarray, epsilon_m: float = 0.02,
@@ -216,23 +213,9 @@ class FollowerFootstepPlanner:
         self.last_status = 'init'
         self.last_used_nlp = False
         self.failures = 0
-        self.last_iterations = 0
         self._warm: tuple[float, tuple[int, ...], np.ndarray, np.ndarray] | None = None
-        t0 = time.perf_counter()
         self._nlp = _FootstepNlp(gait.planned_steps, params.obstacle_slots, params.ipopt_max_iter, params.ipopt_tol)
-        self.build_ms = 1e3 * (time.perf_counter() - t0)
 
-    def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
-        self.obstacles = tuple(obstacles)
-
-    def reset(self) -> None:
-        self.pid.reset()
-        self.delta_p = np.zeros(2)
-        self.delta_theta = 0.0
-        self.hand_error = np.zeros(2)
-        self.pivot_shift_m = np.zeros(2)
-
-    # -- one control tick -------------------------------------------------------------------------
     def update(self, t_s: float, current: FootstepPlan, r_left_local: np.ndarray, r_right_local: np.ndarray,
                r_ref_left_local: np.ndarray, r_ref_right_local: np.ndarray, frame: LocalFrame | None,
                timestep_s: float) -> FootstepPlan:
@@ -252,7 +235,7 @@ class FollowerFootstepPlanner:
             angle = transportation_angle(r_l, r_r, degenerate=degenerate)
             if self.params.relative_axis:
                 angle = wrap_angle(angle - transportation_angle(b_l, b_r, degenerate=degenerate))
-            lim = self.params.max_step_rotation_rad
+            lim = self.params.limits.max_step_rotation_rad
             self.delta_theta = float(np.clip(angle, -lim, lim))
             self.pivot_shift_m = (pivot_shift(0.5 * (b_l + b_r), self.delta_theta, self.params.pivot_beyond_grasp_m)
                                   if degenerate else np.zeros(2))
@@ -275,16 +258,16 @@ class FollowerFootstepPlanner:
             return current
 
     def _plan(self, t_s: float, current: FootstepPlan) -> FootstepPlan:
-        gait, prm = self.gait, self.params
+        gait, lim = self.gait, self.params.limits
         n = gait.planned_steps
         shifted = shift_plan(current, t_s)
-        keep = fixed_prefix(shifted, t_s, gait.double_support_s, prm.freeze_swing_fraction)
+        keep = fixed_prefix(shifted, t_s, gait.double_support_s, lim.freeze_swing_fraction)
         s0 = shifted.steps[0]
         theta1 = wrap_angle(s0.theta + self.delta_theta) if keep == 1 else shifted.steps[1].theta
         feet = [s0.foot.other if j % 2 == 0 else s0.foot for j in range(n)]      # foot of p_1..p_F
         lateral = np.array([[0.0, f.lateral_sign * gait.step_width_m] for f in feet])
         rots = [rotation_2d(s0.theta)] + [rotation_2d(theta1)] * (n - 1)
-        half = 0.5 * np.asarray(prm.step_region_m)
+        half = 0.5 * np.asarray(lim.step_region_m)
         nominal_local = (self.delta_p + self.pivot_shift_m)[None, :] + lateral   # Delta p (+ pivot) +- (0, ell)
         u = lateral + np.clip(nominal_local - lateral, -half, half)           # closed-form optimum
         positions = np.zeros((n, 2))
@@ -318,7 +301,7 @@ class FollowerFootstepPlanner:
         """(k, 3) array of obstacle centre and inflated radius."""
         if not self.obstacles:
             return np.zeros((0, 3))
-        return np.array([[o.x, o.y, o.radius_m + self.params.obstacle_margin_m] for o in self.obstacles])
+        return np.array([[o.x, o.y, o.radius_m + self.params.limits.obstacle_margin_m] for o in self.obstacles])
 
     def _warm_start(self, shifted: FootstepPlan, nominal: np.ndarray, circles: np.ndarray) -> np.ndarray:
         """Previous plan's future steps (it is ``current`` shifted), its tail from ``nominal``; points inside
@@ -338,14 +321,14 @@ class FollowerFootstepPlanner:
 
     def _solve_nlp(self, s0: Footstep, rots: list[np.ndarray], targets: np.ndarray, circles: np.ndarray,
                    guess: np.ndarray, keep: int, shifted: FootstepPlan) -> tuple[np.ndarray, str] | None:
-        prm, n, slots = self.params, self.gait.planned_steps, self.params.obstacle_slots
+        n, slots = self.gait.planned_steps, self.params.obstacle_slots
         order = np.argsort(np.hypot(circles[:, 0] - s0.x, circles[:, 1] - s0.y) - circles[:, 2])[:slots]
         used = circles[order]
         obs = np.tile([s0.x + _FAR_M, s0.y, 0.0], (slots, 1))
         obs[:len(used)] = used
         p = np.concatenate([s0.position, [rots[0][0, 0], rots[0][1, 0], rots[1][0, 0], rots[1][1, 0]],
                             targets.ravel(), obs.ravel()])
-        half = 0.5 * np.asarray(prm.step_region_m)
+        half = 0.5 * np.asarray(self.params.limits.step_region_m)
         lateral = np.array([[0.0, (1.0 if j % 2 == 0 else -1.0) * s0.foot.other.lateral_sign * self.gait.step_width_m]
                             for j in range(n)])
         lbg = np.concatenate([(lateral - half).ravel(), np.zeros(n * slots)])
@@ -367,7 +350,6 @@ class FollowerFootstepPlanner:
                 lam_x[:2 * (n - shift)] = self._warm[3][2 * shift:]
         sol = self._nlp.solver(x0=guess.ravel(), p=p, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx, lam_g0=lam_g, lam_x0=lam_x)
         stats = self._nlp.solver.stats()
-        self.last_iterations = int(stats.get('iter_count', -1))
         if stats.get('success', False):
             self._warm = (s0.t_start_s, key, np.asarray(sol['lam_g'], dtype=float).ravel(),
                           np.asarray(sol['lam_x'], dtype=float).ravel())

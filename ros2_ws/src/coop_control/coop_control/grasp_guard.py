@@ -2,12 +2,12 @@
 
 A carrier feels the object only through its wrists. While the partner carries its share, the force on
 each hand stays near its rest force f_bar (the weighed share of the weight, Sect. III) plus what the
-admittance exchanges to coordinate: up to 17 N in the Monte Carlo envelope (15 kg), and the two hands'
-vertical forces change together (weight sharing; their difference stays under 9 N in s1-s4, h1 and the
-Monte Carlo runs). When the partner goes down (a crashed or fallen robot, a human who drops the object)
-the object rolls in the hands, one hand pushed up and the other pulled down, and then the whole force
-departs from f_bar; holding on would pull this robot down too. :class:`GraspGuard` watches both and
-latches a release once either has lasted ``release_after_s``; the role then opens its hands and stands.
+admittance exchanges to coordinate (up to about 17 N with a 15 kg object), and the two hands' vertical
+forces change together (weight sharing: their difference stays under about 9 N). When the partner goes
+down (a crashed or fallen robot, a human who drops the object) the object rolls in the hands, one hand
+pushed up and the other pulled down, and then the whole force departs from f_bar; holding on would pull
+this robot down too. :class:`GraspGuard` watches both and latches a release once either has lasted
+``release_after_s``; the role then opens its hands and stands.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ class GraspGuardParams(Params):
     """When a hand force counts as an abnormal pull."""
 
     enabled: bool = True
-    release_force_n: float = 20.0      # |f_i - f_bar_i| on either hand (filtered, world frame) beyond this ...
-    release_after_s: float = 0.05      # ... for this long: let go
-    release_roll_force_n: float = 12.0  # or the two hands' vertical deviations this far apart (the object rolls)
+    release_force_n: float = 20.0       # |f_i - f_bar_i| on either hand (filtered, world frame) beyond this
+    release_after_s: float = 0.05       # an abnormal pull lasting this long: let go
+    release_roll_force_n: float = 12.0  # the two hands' vertical deviations this far apart: the object rolls
 
     def validate(self) -> None:
         require_positive(self, 'release_force_n', 'release_after_s', 'release_roll_force_n')
@@ -38,9 +38,6 @@ class GraspGuard:
     def __init__(self, params: GraspGuardParams | None = None):
         self.params = params or GraspGuardParams()
         self.released = False
-        self.released_at_s: float | None = None
-        self.max_deviation_n = 0.0            # the largest deviation seen so far (a margin to report)
-        self.max_roll_force_n = 0.0           # the largest vertical deviation difference seen so far
         self._over_since_s: float | None = None
 
     def update(self, t_s: float, hand_forces_world: np.ndarray, rest_forces_world: np.ndarray) -> bool:
@@ -50,8 +47,6 @@ class GraspGuard:
         dev = np.asarray(hand_forces_world) - rest_forces_world
         deviation = float(np.max(np.linalg.norm(dev, axis=1)))
         roll = abs(float(dev[0, 2] - dev[1, 2]))
-        self.max_deviation_n = max(self.max_deviation_n, deviation)
-        self.max_roll_force_n = max(self.max_roll_force_n, roll)
         over = deviation > self.params.release_force_n or roll > self.params.release_roll_force_n
         if not self.params.enabled or not over:
             self._over_since_s = None
@@ -59,5 +54,5 @@ class GraspGuard:
         if self._over_since_s is None:
             self._over_since_s = t_s
         if t_s - self._over_since_s + 1e-9 >= self.params.release_after_s:
-            self.released, self.released_at_s = True, t_s
+            self.released = True
         return self.released

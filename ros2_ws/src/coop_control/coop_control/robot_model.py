@@ -121,6 +121,13 @@ class RobotModel:
         pin.framesForwardKinematics(self.model, data, q)
         return data.oMf[self.frame_id(name)].copy()
 
+    def link_mass_kg(self, link: str) -> float:
+        """Mass of one URDF link, read from the URDF (Pinocchio merges fixed links into their parent joint's
+        inertia); 0 for a link without one."""
+        text = self.urdf_path.read_text()
+        match = re.search(rf'<link name="{re.escape(link)}">.*?<mass value="([0-9.eE+-]+)"', text, re.S)
+        return float(match.group(1)) if match else 0.0
+
 
 def _mujoco_urdf_text(urdf_text: str, share: pathlib.Path) -> str:
     text = urdf_text.replace('package://', f'{share}/')

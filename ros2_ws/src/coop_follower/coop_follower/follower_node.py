@@ -31,8 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    from coop_control.follower_config import load_follower_config
     from coop_control.params import ParameterError
-    from coop_control.roles import load_follower_config
 
     try:
         config = load_follower_config(args.params)

@@ -36,8 +36,8 @@ def main(argv=None) -> int:
     from geometry_msgs.msg import Twist
 
     from coop_control.follower_planner import Obstacle
+    from coop_control.leader_role import LeaderRole
     from coop_control.robot_model import load_robot
-    from coop_control.roles import LeaderRole
     from coop_ros.agent_node import AgentNode, spin_agent
     from coop_ros.qos import CONTROL_QOS
     from coop_sim.coop_world import stance_distance_m

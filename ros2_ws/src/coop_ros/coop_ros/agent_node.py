@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from coop_control.agent import SensorData
-from coop_control.roles import RoleOutput
+from coop_control.carrier_role import RoleOutput
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import GaitState, JointCommand
 from coop_ros.conversions import (

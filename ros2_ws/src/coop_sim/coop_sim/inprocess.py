@@ -17,9 +17,11 @@ from collections.abc import Callable
 import numpy as np
 
 from coop_control.agent import SensorData
+from coop_control.carrier_role import CarrierRole
+from coop_control.follower_config import load_follower_config
 from coop_control.follower_planner import Obstacle
+from coop_control.leader_role import LeaderRole
 from coop_control.robot_model import RobotModel
-from coop_control.roles import CarrierRole, LeaderRole, load_follower_config
 from coop_sim.coop_world import CoopWorld, stance_distance_m
 from coop_sim.episode import Episode
 from coop_sim.scenario import Scenario
@@ -51,7 +53,7 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
     """Run ``scenario`` to its end (or a fall, or a lost grasp); returns the metrics (and saves them to ``out``).
 
     ``configure(roles)`` may change the role objects before the first tick; ``on_tick(world, outputs)``
-    sees every tick's :class:`~coop_control.roles.RoleOutput` per agent.
+    sees every tick's :class:`~coop_control.carrier_role.RoleOutput` per agent.
     """
     world = CoopWorld(scenario)
     roles = build_roles(world, follower_params)

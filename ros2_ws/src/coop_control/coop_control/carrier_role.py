@@ -1,42 +1,29 @@
-"""The two roles of the paper (Fig. 2) on top of :class:`coop_control.agent.Agent`. No ROS.
+"""What both carriers of the paper (Fig. 2) run on top of :class:`coop_control.agent.Agent`. No ROS.
 
-Both roles run the same tick: gate the sensors, turn the wrist readings into the force the object
-applies on each hand (world frame), low-pass filter it (3.18 Hz), run the hand admittance in the
-local frame F (Sect. IV), plan footsteps, and hand the admittance positions to the agent's IS-MPC
-+ whole-body QP. They differ only in what drives the footstep planner:
-
-* :class:`LeaderRole`: the task, a desired object twist (object frame), turned into the velocity of
-  the leader's stance centre carried rigidly with the object; stiff admittance.
-* :class:`FollowerRole`: nothing but its own hands: the reactive planner of Sect. V on the
-  admittance displacement; compliant admittance.
+Every tick: gate the sensors, turn the wrist readings into the force the object applies on each hand
+(world frame), low-pass filter it (3.18 Hz), run the hand admittance in the local frame F (Sect. IV),
+plan footsteps, and hand the admittance positions to the agent's IS-MPC + whole-body QP. A role
+supplies the footstep planner (:meth:`CarrierRole.plan_footsteps`): the leader's task
+(:mod:`coop_control.leader_role`) or the follower's own hands (:mod:`coop_control.follower_role`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-from collections.abc import Callable, Sequence
 
 import numpy as np
 import pinocchio as pin
 
-from coop_control.admittance import FOLLOWER_ADMITTANCE, LEADER_ADMITTANCE, AdmittanceParams, HandAdmittance
+from coop_control.admittance import AdmittanceParams, HandAdmittance
 from coop_control.agent import Agent, AgentParams, SensorData, TickOutput
-from coop_control.constants import GRAVITY_MPS2
+from coop_control.constants import CONTROL_PERIOD_S, GRAVITY_MPS2
 from coop_control.filters import LowPassFilter
-from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
 from coop_control.footstep import Foot, FootstepPlan, GaitParams
 from coop_control.grasp_guard import GraspGuard, GraspGuardParams
-from coop_control.leader_planner import (
-    LeaderFootstepPlanner,
-    LeaderPlannerParams,
-    feasible_twist_scale,
-    rigid_point_velocity,
-)
 from coop_control.local_frame import LocalFrame, local_frame
-from coop_control.params import Params, require_positive
+from coop_control.params import Params, require_non_negative, require_positive
 from coop_control.robot_model import RobotModel
-from coop_control.rotations import rotation_2d, yaw_of_matrix
+from coop_control.rotations import yaw_of_matrix
 from coop_control.sensors import InputGate, InputGateParams
 
 # what a tick reports of itself (the values of coop_msgs/GaitState's STATUS_* constants)
@@ -45,27 +32,25 @@ STATUS_OK, STATUS_FALLBACK, STATUS_HOLD, STATUS_LET_GO = 0, 1, 2, 3
 
 @dataclasses.dataclass(frozen=True)
 class RoleParams(Params):
-    """Settings shared by both roles."""
+    """Settings shared by both roles.
 
-    control_period_s: float = 0.01
+    ``weigh_object``: weigh the object while standing (the wrist forces over ``[weigh_from_s, settle_s]``) and use
+    the measured share as f_bar (admittance rest force, WBC load, eta) instead of ``nominal_object_mass_kg``.
+    """
+
     force_cutoff_hz: float = 3.18
-    settle_s: float = 0.5            # stand still this long, then walk
+    settle_s: float = 0.5                  # stand still this long, then walk
     walk: bool = True
     nominal_object_mass_kg: float = 10.0   # the paper's nominal f_z: half the object's weight on each robot
     max_consecutive_failures: int = 3      # this many solver failures in a row: stop stepping, hold in double support
-    # weigh the object while standing (the wrist forces over [weigh_from_s, settle_s]) and use the measured share
-    # as f_bar (admittance rest force, WBC load, eta) instead of nominal_object_mass_kg
     weigh_object: bool = True
     weigh_from_s: float = 0.25
     resume_after_s: float = 0.3            # stepping resumes once inputs and solvers are good again this long
     let_go_com_weight: float = 1000.0      # WBC CoM weight while standing after letting go (Agent.stop_walking)
 
     def validate(self) -> None:
-        require_positive(self, 'control_period_s', 'force_cutoff_hz')
-        if self.settle_s < 0:
-            from coop_control.params import ParameterError
-
-            raise ParameterError('settle_s', 'must not be negative')
+        require_positive(self, 'force_cutoff_hz')
+        require_non_negative(self, 'settle_s')
 
 
 @dataclasses.dataclass
@@ -96,15 +81,6 @@ class RoleOutput:
         return STATUS_OK if self.tick.mpc_ok else STATUS_FALLBACK
 
 
-def link_mass_kg(robot: RobotModel, link: str) -> float:
-    """Mass of one URDF link (Pinocchio merges fixed links into their parent joint's inertia)."""
-    import re
-
-    text = robot.urdf_path.read_text()
-    match = re.search(rf'<link name="{re.escape(link)}">.*?<mass value="([0-9.eE+-]+)"', text, re.S)
-    return float(match.group(1)) if match else 0.0
-
-
 class CarrierRole:
     """Shared machinery: sensor gate, wrist force, filter, admittance in F, agent tick."""
 
@@ -116,15 +92,14 @@ class CarrierRole:
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
         self.gate = InputGate(gate)
         self.grasp_guard = GraspGuard(grasp_guard)
-        dt = self.params.control_period_s
+        dt = CONTROL_PERIOD_S
         f_z = -0.5 * self.params.nominal_object_mass_kg * GRAVITY_MPS2          # on both hands of this robot (eta)
-        self.agent = Agent(robot, self.gait, planner=None,
-                           params=AgentParams(control_period_s=dt, vertical_hand_force_n=f_z))
+        self.agent = Agent(robot, self.gait, planner=None, params=AgentParams(vertical_hand_force_n=f_z))
         self._data = robot.model.createData()
         self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
         # the wrist sensor carries the hand link alone (its own body in the simulator and on the robot)
-        self._hand_mass_kg = [link_mass_kg(robot, f) for f in robot.hand_frames]
+        self._hand_mass_kg = [robot.link_mass_kg(f) for f in robot.hand_frames]
         self.force_filter = LowPassFilter(self.params.force_cutoff_hz, dt, (2, 3))
         r_ref = self._standing_hands_local()
         self.hands = [HandAdmittance(admittance, dt, r_ref[k]) for k in range(2)]
@@ -152,8 +127,6 @@ class CarrierRole:
                                                                   + yaw_of_matrix(d.oMf[self._sole_ids[1]].rotation)))
         ground = 0.5 * (soles[0][2] + soles[1][2])
         return np.array([frame.to_local(d.oMf[h].translation - [0, 0, ground]) for h in self._hand_ids])
-
-    # ------------------------------------------------------------------------------------------
 
     def hand_forces_world(self, sensors: SensorData) -> np.ndarray:
         """Force of the object on each hand, world frame, from the wrist sensors (site = hand frame).
@@ -203,9 +176,11 @@ class CarrierRole:
         return local_frame(left.position, right.position, support_yaw)
 
     def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
+        """The role's new plan (None: keep the agent's) and the time it took (ms)."""
         raise NotImplementedError
 
     def report(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """What the gait state reports of the planner: Delta p (xy), Delta theta and the hand error (xy)."""
         return np.zeros(2), 0.0, np.zeros(2)
 
     def tick(self, raw: SensorData) -> RoleOutput | None:
@@ -293,135 +268,3 @@ class CarrierRole:
             support = int(Foot.RIGHT)
         return RoleOutput(out, delta_p, delta_theta, err, forces, hand_pos, footstep_ms, self.gate.rejected,
                           self._walking and not hold, support, self.solver_failures, hold, released)
-
-
-class LeaderRole(CarrierRole):
-    """Knows the task: ``task(t_s) -> (vx, vy, yaw_rate)`` of the object in its own frame, and optionally
-    ``lift(t_s) -> height offset (m)`` of the object (a scenario's ``lift_profile``): the leader raises the
-    rest positions of both its hands by it (Simulation 4); the follower only feels the result."""
-
-    def __init__(self, robot: RobotModel, task: Callable[[float], Sequence[float]],
-                 stance_in_object_xy: np.ndarray, admittance: AdmittanceParams = LEADER_ADMITTANCE,
-                 planner: LeaderPlannerParams | None = None, lift: Callable[[float], float] | None = None,
-                 obstacles: Sequence[Obstacle] = (), **kwargs):
-        super().__init__(robot, admittance, **kwargs)
-        self.task = task
-        self.lift = lift
-        self.lift_m = 0.0
-        # with a lift profile: PI on the hands' height error (admittance r_z - measured), sent to the WBC as
-        # extra expected load, so the arms really raise the object (the acceleration-level hand task alone
-        # sags ~7 cm under the follower's grip and the follower, which only feels forces, is not lifted)
-        self.lift_gains = (150.0, 150.0, 20.0)          # kp N/m, ki N/(m s), |extra force| <= N, per hand
-        self._lift_integral = np.zeros(2)
-        self._nominal_hand_force_z = float(self.nominal_hand_force_world[0, 2])
-        self.planner = LeaderFootstepPlanner(planner or LeaderPlannerParams(), self.gait, obstacles)
-        self.stance_in_object_xy = np.asarray(stance_in_object_xy, dtype=float)
-        self._object_pose = np.zeros(3)       # integrated from the task: the leader's own belief
-        self.twist_scale = 1.0                # the task's slow-down this tick (feasible_twist_scale)
-        self._last_t: float | None = None
-
-    def hand_forces_world(self, sensors: SensorData) -> np.ndarray:
-        """As the carrier's; first moves the hands' rest positions to the lift of this tick (every tick reads
-        its sensors here, before the admittance step)."""
-        if self.lift is not None:
-            self.lift_m = float(self.lift(float(sensors.t_s)))
-            for k, hand in enumerate(self.hands):
-                hand.set_reference(self.r_ref_local[k] + np.array([0.0, 0.0, self.lift_m]))
-            measured = self.measured_hands_local        # last tick's, in F above the ground
-            if measured is not None:
-                kp, ki, limit = self.lift_gains
-                dt = self.params.control_period_s
-                for k, hand in enumerate(self.hands):
-                    e = float(hand.r[2] - measured[k][2])
-                    self._lift_integral[k] = float(np.clip(self._lift_integral[k] + e * dt, -limit / ki, limit / ki))
-                    extra = float(np.clip(kp * e + ki * self._lift_integral[k], -limit, limit))
-                    weighed = self.measured_load_n              # the carrier's f_bar once weighed
-                    base = float(weighed[k]) if weighed is not None else self._nominal_hand_force_z
-                    self.nominal_hand_force_world[k, 2] = base - extra
-        return super().hand_forces_world(sensors)
-
-    def _stance_centre_xy(self) -> np.ndarray:
-        """Where the leader's stance centre belongs: carried rigidly with its belief of the object pose."""
-        x, y, yaw = self._object_pose
-        return np.array([x, y]) + rotation_2d(yaw) @ self.stance_in_object_xy
-
-    def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
-        import time
-
-        t0 = time.perf_counter()
-        twist = np.asarray(self.task(t_s), dtype=float)
-        # a task faster than the feet can follow (the stance centre carried rigidly with the object) is slowed
-        # down as a whole, so the object still moves along the commanded path, later
-        wanted = rigid_point_velocity(self._object_pose[:2], self._object_pose[2], twist, self._stance_centre_xy())
-        self.twist_scale = feasible_twist_scale(wanted, frame.yaw, self.gait, self.planner.params)
-        twist = self.twist_scale * twist
-        if self._last_t is not None:
-            dt = t_s - self._last_t
-            x, y, yaw = self._object_pose
-            c, s = math.cos(yaw), math.sin(yaw)
-            self._object_pose = np.array([x + (c * twist[0] - s * twist[1]) * dt,
-                                          y + (s * twist[0] + c * twist[1]) * dt, yaw + twist[2] * dt])
-        self._last_t = t_s
-        velocity = rigid_point_velocity(self._object_pose[:2], self._object_pose[2], twist, self._stance_centre_xy())
-        plan = self.planner.plan(t_s, self.agent.plan, velocity)
-        return plan, 1e3 * (time.perf_counter() - t0)
-
-
-class FollowerRole(CarrierRole):
-    """Knows nothing but its hands: reactive footsteps from the admittance displacement (Sect. V)."""
-
-    def __init__(self, robot: RobotModel, admittance: AdmittanceParams = FOLLOWER_ADMITTANCE,
-                 planner: FollowerPlannerParams | None = None, obstacles: Sequence[Obstacle] = (), **kwargs):
-        super().__init__(robot, admittance, **kwargs)
-        self.planner = FollowerFootstepPlanner(planner or FollowerPlannerParams(), self.gait, obstacles)
-
-    def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
-        p = self.planner
-        plan = p.update(t_s, self.agent.plan, self.hands[0].r, self.hands[1].r, self.r_ref_local[0],
-                        self.r_ref_local[1], frame, self.params.control_period_s)
-        return plan, p.last_solve_ms
-
-    def report(self) -> tuple[np.ndarray, float, np.ndarray]:
-        p = self.planner
-        return p.delta_p.copy(), float(p.delta_theta), p.hand_error.copy()
-
-
-@dataclasses.dataclass(frozen=True)
-class FollowerConfig:
-    """Everything the follower is told, from its own YAML file: no task, no partner, no object pose."""
-
-    admittance: AdmittanceParams = FOLLOWER_ADMITTANCE
-    planner: FollowerPlannerParams = dataclasses.field(default_factory=FollowerPlannerParams)
-    obstacles: tuple[Obstacle, ...] = ()
-    grasp_guard: GraspGuardParams = dataclasses.field(default_factory=GraspGuardParams)
-
-    def role(self, robot: RobotModel) -> FollowerRole:
-        return FollowerRole(robot, admittance=self.admittance, planner=self.planner, obstacles=self.obstacles,
-                            grasp_guard=self.grasp_guard)
-
-
-def load_follower_config(path) -> FollowerConfig:
-    """The follower's own YAML file (None: the paper's defaults).
-
-    Keys, all optional: ``admittance`` (AdmittanceParams), ``planner`` (FollowerPlannerParams),
-    ``grasp_guard`` (GraspGuardParams), ``obstacles`` (list of ``{x, y, radius_m}`` in the follower's own map).
-    """
-    from coop_control.params import ParameterError, read_yaml
-
-    data = (read_yaml(path) or {}) if path is not None else {}
-    if not isinstance(data, dict):
-        raise ParameterError('', f'{path}: expected a mapping at the top level')
-    known = ('admittance', 'planner', 'grasp_guard', 'obstacles')
-    unknown = set(data) - set(known)
-    if unknown:
-        raise ParameterError(sorted(unknown)[0], f'unknown key (known keys: {", ".join(known)})')
-    admittance = AdmittanceParams.from_dict(data.get('admittance'), prefix='admittance')
-    planner = FollowerPlannerParams.from_dict(data.get('planner'), prefix='planner')
-    guard = GraspGuardParams.from_dict(data.get('grasp_guard'), prefix='grasp_guard')
-    obstacles = []
-    for i, o in enumerate(data.get('obstacles') or []):
-        try:
-            obstacles.append(Obstacle(float(o['x']), float(o['y']), float(o['radius_m'])))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ParameterError(f'obstacles[{i}]', f'expected {{x, y, radius_m}}, got {o!r} ({exc})') from None
-    return FollowerConfig(admittance, planner, tuple(obstacles), guard)
