@@ -166,7 +166,7 @@ class HandErrorPid:
 class _FootstepNlp:
     """The obstacle-aware footstep problem, built once (F steps, N obstacle slots)."""
 
-    def __init__(self, steps: int, slots: int, max_iter: int, tol: float, warm_multipliers: bool = True):
+    def __init__(self, steps: int, slots: int, max_iter: int, tol: float):
         self.steps, self.slots = steps, slots
         x = ca.SX.sym('p', 2 * steps)
         p0 = ca.SX.sym('p0', 2)
@@ -188,11 +188,10 @@ class _FootstepNlp:
                 circles.append((pj[0] - o[0]) ** 2 + (pj[1] - o[1]) ** 2 - o[2] ** 2)
             prev = pj
         opts = {'ipopt.print_level': 0, 'print_time': False, 'ipopt.sb': 'yes', 'ipopt.max_iter': max_iter,
-                'ipopt.tol': tol, 'ipopt.acceptable_tol': 1e-4, 'ipopt.mu_strategy': 'adaptive'}
-        if warm_multipliers:
-            opts.update({'ipopt.warm_start_init_point': 'yes', 'ipopt.warm_start_bound_push': 1e-6,
-                         'ipopt.warm_start_mult_bound_push': 1e-6, 'ipopt.warm_start_slack_bound_push': 1e-6,
-                         'ipopt.mu_init': 1e-4})
+                'ipopt.tol': tol, 'ipopt.acceptable_tol': 1e-4, 'ipopt.mu_strategy': 'adaptive',
+                'ipopt.warm_start_init_point': 'yes', 'ipopt.warm_start_bound_push': 1e-6,
+                'ipopt.warm_start_mult_bound_push': 1e-6, 'ipopt.warm_start_slack_bound_push': 1e-6,
+                'ipopt.mu_init': 1e-4}
         self.solver = ca.nlpsol('footsteps', 'ipopt',
                                 {'x': x, 'p': ca.vertcat(p0, rot, targets, obs), 'f': cost,
                                  'g': ca.vertcat(*kin, *circles)}, opts)
@@ -228,9 +227,7 @@ class FollowerFootstepPlanner:
                 raise ValueError('non-finite hand position')
             self.hand_error = 0.5 * ((r_l - b_l) + (r_r - b_r))
             self.delta_p = self.pid.update(self.hand_error, timestep_s)
-            # the grasp, not this tick's hands, decides the case: on one handle the two admittances drift
-            # apart under the internal (squeeze) force, and the normal to that short, arbitrary segment
-            # would flip sign from tick to tick
+            # the grasp (the reference hands), not this tick's hands, decides the case (module doc)
             degenerate = bool(np.hypot(*(b_l - b_r)) < self.params.degenerate_epsilon_m)
             angle = transportation_angle(r_l, r_r, degenerate=degenerate)
             if self.params.relative_axis:
