@@ -125,7 +125,7 @@ def test_agent_processes_import_no_coop_sim_module_and_load_no_mujoco(rclpy_cont
         assert proc.poll() is None, f'{name} exited early: {_stderr(three_processes, name, tmp_path)}'
     for agent in AGENTS:
         modules = _imported_modules((tmp_path / f'{agent}.stderr').read_text())
-        assert 'coop_control.roles' in modules and 'coop_ros.agent_node' in modules, f'{agent}: no import log'
+        assert 'coop_control.carrier_role' in modules and 'coop_ros.agent_node' in modules, f'{agent}: no import log'
         assert not sorted(m for m in modules if m == 'coop_sim' or m.startswith('coop_sim.')), agent
         assert not sorted(m for m in modules if m.split('.')[0] == 'mujoco'), agent
         maps = pathlib.Path(f'/proc/{three_processes[agent].pid}/maps').read_text()

@@ -24,7 +24,7 @@ def test_lift_profile_raises_the_leader_hands_and_the_object():
                       on_tick=lambda world, _: z.append(world.object_pose()[0][2]))
     assert m['completed'], m['end_reason']
     leader = roles['leader']
-    assert leader.lift_m == 0.08
+    assert leader.lift.offset_m == 0.08
     for k, hand in enumerate(leader.hands):
         assert np.isclose(hand.r_ref[2], leader.r_ref_local[k][2] + 0.08)
     # the arms push: the load the WBC expects grew (the hands sag under the follower's grip otherwise)
@@ -39,6 +39,6 @@ def test_without_a_lift_profile_the_leader_carries_the_nominal_load():
     roles = {}
     run_inprocess(_scenario(None), 0.5, configure=roles.update)
     leader = roles['leader']
-    assert leader.lift is None and leader.lift_m == 0.0
+    assert leader.lift.profile is None and leader.lift.offset_m == 0.0
     base = leader.measured_load_n if leader.measured_load_n is not None else leader._nominal_hand_force_z
     assert np.allclose(leader.nominal_hand_force_world[:, 2], base)

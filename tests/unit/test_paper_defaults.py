@@ -66,7 +66,7 @@ def test_mpc_and_gait():
 def test_follower_planner_lip_and_force_filter():
     planner, lip = FollowerPlannerParams(), LipParams()
     assert LowPassParams().cutoff_hz == pytest.approx(PAPER_FORCE_CUTOFF_HZ)
-    assert planner.step_region_m == pytest.approx(PAPER_D_A_M)
+    assert planner.limits.step_region_m == pytest.approx(PAPER_D_A_M)
     assert (planner.kp, planner.kd, planner.ki) == (pytest.approx(PAPER_KP), pytest.approx(PAPER_KD),
                                                     pytest.approx(PAPER_KI))
     assert (lip.mass_kg, lip.com_height_m) == pytest.approx((PAPER_MASS_ROBOT_KG, PAPER_COM_HEIGHT_M))

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
+
+import numpy as np
 
 from coop_control.params import ParameterError, Params, require_choice, require_non_negative, require_positive
 
@@ -52,3 +55,8 @@ class Obstacle(Params):
         if self.kind == 'cylinder':
             return self.radius_m
         return 0.5 * math.hypot(self.size_m[0], self.size_m[1])
+
+
+def planner_circles(obstacles: Sequence[Obstacle], margin_m: float) -> np.ndarray:
+    """(n, 3) rows ``(x, y, footprint radius + margin_m)``: the circles a footstep planner keeps its steps out of."""
+    return np.array([[o.x, o.y, o.footprint_radius_m + margin_m] for o in obstacles]).reshape(-1, 3)

@@ -28,7 +28,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from coop_control.roles import RoleOutput
+from coop_control.carrier_role import RoleOutput
 from coop_control.sensors import SensorData
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import GaitState, JointCommand

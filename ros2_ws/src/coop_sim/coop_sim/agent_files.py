@@ -14,8 +14,8 @@ import tempfile
 import yaml
 
 from coop_control.admittance import FOLLOWER_ADMITTANCE
+from coop_control.follower_config import FollowerConfig, load_follower_config
 from coop_control.robot_model import RobotModel
-from coop_control.roles import FollowerConfig, load_follower_config
 from coop_control.task import LeaderParams
 from coop_sim.coop_world import stance_distance_m
 from coop_sim.scenario import Scenario

@@ -15,8 +15,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from coop_control.carrier_role import CarrierRole, RoleOutput
+from coop_control.follower_config import load_follower_config
+from coop_control.leader_role import LeaderRole
 from coop_control.robot_model import RobotModel
-from coop_control.roles import CarrierRole, LeaderRole, RoleOutput, load_follower_config
 from coop_control.sensors import SensorData
 from coop_sim.agent_files import follower_config, leader_params
 from coop_sim.coop_world import CoopWorld
@@ -111,7 +113,7 @@ def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: path
 
     The follower is the one the launcher starts: ``follower_params``, or the file written from the scenario
     (:func:`coop_sim.agent_files.follower_params`). ``configure(roles)`` may change the role objects before the
-    first tick; ``on_tick(world, outputs)`` sees every tick's :class:`~coop_control.roles.RoleOutput` per agent.
+    first tick; ``on_tick(world, outputs)`` sees every tick's :class:`~coop_control.carrier_role.RoleOutput` per agent.
     """
     loop = inprocess_loop(scenario, duration_s, follower_params, progress_s, on_tick, configure)
     return loop.run(out)
