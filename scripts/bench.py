@@ -43,10 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     footsteps = footsteps_obs = None
     if not args.no_footsteps:
         footsteps = bench_footsteps(args.ticks, False, 'footsteps')
-        if footsteps is not None:
-            footsteps_obs = bench_footsteps(args.ticks, True, 'footsteps + 3 obstacles')
-            report['footsteps_ms'] = footsteps
-            report['footsteps_obstacles_ms'] = footsteps_obs
+        footsteps_obs = bench_footsteps(args.ticks, True, 'footsteps + 3 obstacles')
+        report['footsteps_ms'] = footsteps
+        report['footsteps_obstacles_ms'] = footsteps_obs
 
     print(f'\n{"(ms)":<34} {"p50":>8} {"p90":>8} {"p99":>8} {"max":>8}')
     print(fmt_row('IS-MPC tick (build+solve)', report['mpc_tick_ms']))
@@ -58,8 +57,6 @@ def main(argv: list[str] | None = None) -> int:
     print(fmt_row('IS-MPC solve, turning (coupled)', report['mpc_turning_solve_ms']))
     if args.no_footsteps:
         print('footsteps: skipped (--no-footsteps)')
-    elif footsteps is None:
-        print('footsteps: skipped: follower_planner not available')
     else:
         print(fmt_row('follower footsteps', footsteps))
         print(fmt_row('follower footsteps, 3 obstacles', footsteps_obs))

@@ -1,4 +1,4 @@
-"""Paper Simulations 2-4 in full (three processes, lockstep, scripts/run_scenario.py): issue 6's targets."""
+"""Paper Simulations 2-4 in full (three processes, lockstep): their path, velocity and clearance targets."""
 
 from __future__ import annotations
 

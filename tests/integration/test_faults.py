@@ -1,4 +1,4 @@
-"""Faults injected from the scenario (issue 8), run in one process on the real world, roles and solvers.
+"""Faults injected from the scenario, run in one process on the real world, roles and solvers.
 
 The human leader (compliant hands) keeps these runs about the follower alone; each run is short.
 """

@@ -36,7 +36,7 @@ from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import FootstepPlan, GaitParams
 from coop_control.lip import ExtendedLip
 from coop_control.params import ParameterError, Params, require_positive
-from coop_control.rotations import wrap_angle
+from coop_control.rotations import rotation_2d, wrap_angle
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
@@ -281,8 +281,7 @@ class IsMpc:
         half = self._half_box
         if split:
             yaw = float(yaw_h[0])
-            c, s = math.cos(yaw), math.sin(yaw)
-            rot = np.array([[c, -s], [s, c]])
+            rot = rotation_2d(yaw)
             mb_b = mb @ rot                 # rows R^T mb_i
             z0_b = rot.T @ z0
             rhs_b = rot.T @ rhs

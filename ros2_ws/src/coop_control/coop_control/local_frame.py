@@ -9,9 +9,10 @@ expressed in F; its origin lies on the ground (z = 0).
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
+
+from coop_control.rotations import rotation_2d, rotation_z
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,13 +32,11 @@ class LocalFrame:
 
     def rotation2(self) -> np.ndarray:
         """R_F restricted to the ground plane (2x2)."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return np.array([[c, -s], [s, c]])
+        return rotation_2d(self.yaw)
 
     def rotation3(self) -> np.ndarray:
         """R_F (3x3, rotation about z by ``yaw``)."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return rotation_z(self.yaw)
 
     def to_local(self, p_world3: np.ndarray) -> np.ndarray:
         """Point, world -> F: ``R_F^T (p - o)``. Accepts (3,) or (n, 3)."""

@@ -17,7 +17,7 @@ import numpy as np
 
 from coop_control.constants import GRAVITY_MPS2
 from coop_control.robot_model import RobotModel, grasp_posture, load_robot, one_handle_grasp_targets
-from coop_control.rotations import yaw_of_quat_wxyz
+from coop_control.rotations import rotation_z, yaw_of_quat_wxyz
 from coop_control.wbc import ServoCommand
 from coop_sim.scenario import Scenario
 from coop_sim.world import RobotPlacement, World
@@ -291,8 +291,7 @@ class HumanHands:
         self.pose, self._pose_t = pose, t
         d.qfrc_applied[:] = 0.0
         x, y, yaw = pose
-        c, s = math.cos(yaw), math.sin(yaw)
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        R = rotation_z(yaw)
         centre = self.centre0 + np.array([x, y, w.scenario.lift_at(t)])
         v_centre = R @ np.array([twist[0], twist[1], 0.0])
         omega = np.array([0.0, 0.0, twist[2]])

@@ -181,14 +181,13 @@ def bench_mpc(ticks: int, with_baseline: bool, yaw_rate_radps: float, label: str
     return result
 
 
-def bench_footsteps(ticks: int, obstacles: bool, label: str) -> dict[str, float] | None:
-    try:
-        from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams, Obstacle
-        from coop_control.local_frame import LocalFrame
-    except ImportError:
-        return None
+def bench_footsteps(ticks: int, obstacles: bool, label: str) -> dict[str, float]:
+    from coop_control.follower_planner import FollowerFootstepPlanner, FollowerPlannerParams
+    from coop_control.local_frame import LocalFrame
+    from coop_control.obstacles import Obstacle
+
     gait = GaitParams()
-    delta = 0.01
+    delta = CONTROL_PERIOD_S
     obs = [Obstacle(0.45, 0.05, 0.08), Obstacle(0.9, -0.15, 0.08), Obstacle(1.4, 0.12, 0.1)] if obstacles else []
     planner = FollowerFootstepPlanner(FollowerPlannerParams(), gait, obs)
     window = PlanWindow(scripted_walk(gait, ticks * delta + 1.0), gait)

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.obstacles import Obstacle
 from coop_control.robot_model import RobotModel
 from coop_control.rotations import matrix_from_quat_xyzw
@@ -128,14 +129,17 @@ class SimRobot:
 
 
 class World:
-    """A MuJoCo world hosting N robots; control period = ``substeps`` physics steps."""
+    """A MuJoCo world hosting N robots; one control period (:data:`CONTROL_PERIOD_S`) is ``substeps`` physics
+    steps of ``timestep_s``."""
 
     def __init__(self, robots: Sequence[RobotPlacement], obstacles: Sequence[Obstacle] = (),
-                 timestep_s: float = 0.002, substeps: int = 5):
+                 timestep_s: float = 0.002):
         if len({r.name for r in robots}) != len(robots):
             raise ValueError('robot names must be unique')
         self.placements = tuple(robots)
-        self.substeps = substeps
+        self.substeps = int(round(CONTROL_PERIOD_S / timestep_s))
+        if abs(self.substeps * timestep_s - CONTROL_PERIOD_S) > 1e-12:
+            raise ValueError(f'timestep_s = {timestep_s} does not divide the control period {CONTROL_PERIOD_S} s')
         self.spec = self._build_spec(robots, obstacles, timestep_s)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
