@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.params import Params, require_positive
 
 
@@ -32,7 +33,8 @@ class LowPassFilter:
     state to that sample (no start-up transient from zero); ``reset(x)`` sets the state explicitly.
     """
 
-    def __init__(self, cutoff_hz: float = 3.18, timestep_s: float = 0.01, shape: int | tuple[int, ...] = ()):
+    def __init__(self, cutoff_hz: float = 3.18, timestep_s: float = CONTROL_PERIOD_S,
+                 shape: int | tuple[int, ...] = ()):
         if not (cutoff_hz > 0 and math.isfinite(cutoff_hz)):
             raise ValueError(f'cutoff_hz must be positive, got {cutoff_hz!r}')
         if not (timestep_s > 0 and math.isfinite(timestep_s)):

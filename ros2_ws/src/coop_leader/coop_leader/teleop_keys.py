@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from coop_control.params import ParameterError, Params, require_non_negative, require_positive
+
 # key -> (x, y, z, yaw) direction, as in ROS teleop_twist_keyboard
 MOVE_BINDINGS: dict[str, tuple[int, int, int, int]] = {
     'i': (1, 0, 0, 0), 'o': (1, 0, 0, -1), 'j': (0, 0, 0, 1), 'l': (0, 0, 0, -1),
@@ -65,24 +67,21 @@ ZERO = TwistCommand()
 
 
 @dataclass(frozen=True)
-class TeleopParams:
-    """Defaults suit carrying an object at walking pace, not a mobile base (0.5 m/s, 1.0 rad/s)."""
+class TeleopParams(Params):
+    """Speeds of the keyboard teleop; the defaults suit carrying an object at walking pace, not a mobile base
+    (teleop_twist_keyboard's 0.5 m/s, 1.0 rad/s). ``key_timeout_s`` 0: a key never times out."""
 
     speed_mps: float = 0.1
     turn_radps: float = 0.15
-    key_timeout_s: float = 0.5  # 0: never time out
+    key_timeout_s: float = 0.5
     max_speed_mps: float = 0.3
     max_turn_radps: float = 0.5
 
-    def validate(self) -> TeleopParams:
-        for name in ('speed_mps', 'turn_radps', 'max_speed_mps', 'max_turn_radps'):
-            if not getattr(self, name) > 0:
-                raise ValueError(f'{name} must be > 0, got {getattr(self, name)}')
-        if self.key_timeout_s < 0:
-            raise ValueError(f'key_timeout_s must be >= 0, got {self.key_timeout_s}')
+    def validate(self) -> None:
+        require_positive(self, 'speed_mps', 'turn_radps', 'max_speed_mps', 'max_turn_radps')
+        require_non_negative(self, 'key_timeout_s')
         if self.speed_mps > self.max_speed_mps or self.turn_radps > self.max_turn_radps:
-            raise ValueError('speed/turn must not exceed max_speed/max_turn')
-        return self
+            raise ParameterError('speed_mps', 'speed/turn must not exceed max_speed/max_turn')
 
 
 @dataclass(frozen=True)
@@ -97,7 +96,7 @@ class TeleopState:
     """Current direction and speeds; ``press`` applies a key, ``command`` gives the Twist now."""
 
     def __init__(self, params: TeleopParams) -> None:
-        self.params = params.validate()
+        self.params = params
         self.speed = params.speed_mps
         self.turn = params.turn_radps
         self.direction: tuple[int, int, int, int] = (0, 0, 0, 0)

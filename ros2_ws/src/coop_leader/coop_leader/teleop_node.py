@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(remove_ros_args(['teleop_node', *argv])[1:])
     try:
-        _params_from(args).validate()
+        _params_from(args)
     except ValueError as exc:
         parser.error(str(exc))
     if args.repeat_rate < 0:

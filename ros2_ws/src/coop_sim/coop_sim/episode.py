@@ -72,7 +72,7 @@ class Episode:
         self._obstacle_geoms = [g for g in range(m.ngeom)
                                 if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or '').startswith('obstacle')]
         self.object_obstacle_distance: list[float] = []
-        # the whole state every snapshot_period_s (stroboscopic renders of the run, scripts/plots.py)
+        # the whole state every snapshot_period_s (stroboscopic renders of the run, coop_sim.plots)
         self.snapshot_period_s = snapshot_period_s
         self.snapshot_t: list[float] = []
         self.snapshot_qpos: list[np.ndarray] = []
@@ -202,7 +202,7 @@ class Episode:
         return m
 
     def save(self, out: pathlib.Path, metrics: dict) -> None:
-        """``metrics.json`` and ``timeseries.npz`` (what ``scripts/plots.py`` draws)."""
+        """``metrics.json`` and ``timeseries.npz`` (what :mod:`coop_sim.plots` draws)."""
         scenario = self.scenario
         out.mkdir(parents=True, exist_ok=True)
         (out / 'metrics.json').write_text(json.dumps(json_safe(metrics), indent=2))
