@@ -1,6 +1,6 @@
 """Run a scenario in one process without ROS (same world, roles and metrics as run_scenario.sh).
 
-Usage: scripts/run_inprocess.sh SCENARIO [--out DIR] [--duration S]
+Usage: scripts/run_inprocess.sh SCENARIO [--out DIR] [--duration S] [--video]
 
 For quick development loops and batches: no DDS, no message conversion. The three-process
 ``run_scenario.sh`` is what the project's figures come from.
@@ -13,6 +13,8 @@ import json
 import pathlib
 import sys
 
+from coop_sim.video import add_video_arguments
+
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='run_inprocess.sh', description=__doc__.split('\n\n')[0])
@@ -23,7 +25,10 @@ def main(argv=None) -> int:
     p.add_argument('--follower-params', type=pathlib.Path, default=None, help="the follower's own YAML")
     p.add_argument('--progress', type=float, default=1.0, help='progress line every N sim seconds (0: none)')
     p.add_argument('--no-snapshots', action='store_true', help='skip snapshots.png (the offscreen render)')
+    add_video_arguments(p)
     args = p.parse_args(argv)
+    if args.video and args.out is None:
+        p.error('--video needs --out')
     from coop_control.params import ParameterError
     from coop_sim.inprocess import run_inprocess
     from coop_sim.scenario import load_scenario
@@ -40,6 +45,10 @@ def main(argv=None) -> int:
         for name, status in run_figures(args.out, scenario, snapshots=not args.no_snapshots).items():
             if status != 'ok':
                 print(f'run_inprocess: {name} not written: {status}', file=sys.stderr)
+        if args.video:
+            from coop_sim.video import write_run_video
+
+            write_run_video(args.out, scenario, args.video_size, 'run_inprocess')
     keys = ('completed', 'end_reason', 'realtime_factor', 'object_path_rmse_m', 'follower_velocity_rmse_mps',
             'follower_base_displacement_m')
     print(json.dumps({k: metrics.get(k) for k in keys}, indent=1))

@@ -1,12 +1,13 @@
 """Run a scenario headless: sim, leader and follower as separate processes, then metrics and plots.
 
-Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime | --free-run]
+Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime | --free-run] [--video]
 
 SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
 and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
 Writes DIR/metrics.json, DIR/timeseries.npz, DIR/run.mcap (through record_node, when available),
-DIR/velocity.png, DIR/footsteps.png, DIR/snapshots.png (scripts/plots.py) and DIR/processes.json (the
-command line of every process started).
+DIR/velocity.png, DIR/footsteps.png, DIR/snapshots.png (coop_sim.plots) and DIR/processes.json (the
+command line of every process started); with --video also DIR/run.mp4 (coop_sim.video), rendered after
+the run from what the sim saved.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import json
 import pathlib
 import signal
 import sys
+
+from coop_sim.video import add_video_arguments
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit of the whole run (s)')
     p.add_argument('--task-topic', action='store_true',
                    help="the leader robot takes its task from /leader/cmd_vel (scripts/teleop.sh leader)")
+    add_video_arguments(p)
     return p
 
 
@@ -70,6 +74,10 @@ def main(argv=None) -> int:
                 print(f'run_scenario: {name} not written: {status}', file=sys.stderr)
     except Exception as exc:  # a figure must not hide the metrics
         print(f'run_scenario: figures not written: {exc}', file=sys.stderr)
+    if args.video:
+        from coop_sim.video import write_run_video
+
+        write_run_video(args.out, scenario, args.video_size, 'run_scenario')
     metrics = json.loads(metrics_path.read_text())
     keys = ('completed', 'end_reason', 'fallen', 'grasp_kept', 'realtime_factor', 'object_path_rmse_m',
             'follower_velocity_rmse_mps')

@@ -17,10 +17,12 @@ Public API::
     RecordingWriter(path, chunk_size_bytes=..., compression='zstd')   # context manager
         .add_topic(topic, type_name, qos=None) -> channel id
         .write(channel_id, data, log_time_ns, publish_time_ns=None)
+        .attach(name, data, media_type, log_time_ns=0)                  # a file inside the recording
         .flush(); .close(); .message_counts
     iter_raw_messages(path, topics=None, salvage=False) -> Iterator[RawMessage]   # file order
     scan(path, topics=None) -> ScanResult   # whole-file check: counts, times, first error
     read_messages(path, topics=None, salvage=False) -> Iterator[(topic, log_time_ns, msg)]
+    read_attachments(path, salvage=False) -> {name: bytes}
     McapReadError(path, offset, reason)     # 'FILE: MCAP read failed at byte offset N of M: ...'
 """
 
@@ -35,7 +37,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mcap.exceptions import EndOfFile, InvalidMagic, RecordLengthLimitExceeded
-from mcap.records import Channel, Chunk, Footer, Message, Schema
+from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, Message, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
@@ -232,6 +234,12 @@ class RecordingWriter:
         self.message_counts.setdefault(topic, 0)
         return channel_id
 
+    def attach(self, name: str, data: bytes, media_type: str = 'application/octet-stream',
+               log_time_ns: int = 0) -> None:
+        """A file inside the recording (an MCAP attachment record, outside the chunks), e.g. the run's scenario."""
+        self._writer.add_attachment(create_time=0, log_time=int(log_time_ns), name=name, media_type=media_type,
+                                    data=bytes(data))
+
     def write(self, channel_id: int, data: bytes, log_time_ns: int, publish_time_ns: int | None = None) -> None:
         """Append one message (CDR bytes) with its log time (ns)."""
         topic = self._channels[channel_id]
@@ -320,8 +328,9 @@ def _describe(exc: BaseException) -> str:
     return f'{type(exc).__name__}: {exc}'
 
 
-def _iter_records(path: str) -> Iterator[tuple[int, Any]]:
-    """``(offset, record)`` in file order, chunks expanded (offset: of the record or its chunk).
+def _iter_records(path: str, expand_chunks: bool = True) -> Iterator[tuple[int, Any]]:
+    """``(offset, record)`` in file order, chunks expanded (offset: of the record or its chunk) unless
+    ``expand_chunks`` is False (then a chunk is one record, not decompressed).
 
     Raises McapReadError with the offset of the record that cannot be read.
     """
@@ -336,7 +345,7 @@ def _iter_records(path: str) -> Iterator[tuple[int, Any]]:
                 return
             except Exception as exc:  # a corrupted file can fail in many ways inside the mcap reader
                 raise McapReadError(path, offset, _describe(exc), size) from exc
-            if isinstance(record, Chunk):
+            if isinstance(record, Chunk) and expand_chunks:
                 try:
                     inner = breakup_chunk(record, validate_crc=True)
                 except Exception as exc:  # zstd/lz4 errors have no common base class
@@ -403,6 +412,22 @@ def scan(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> S
     for _ in iter_raw_messages(path, topics, salvage=True, info=info):
         pass
     return info
+
+
+def read_attachments(path: str | os.PathLike[str], salvage: bool = False) -> dict[str, bytes]:
+    """``{name: data}`` of the file's attachments, in one pass over its records (chunks are skipped, not
+    decompressed). A read failure raises McapReadError, or with ``salvage`` ends the pass there."""
+    found: dict[str, bytes] = {}
+    try:
+        for _, record in _iter_records(os.fspath(path), expand_chunks=False):
+            if isinstance(record, Attachment):
+                found[record.name] = record.data
+            elif isinstance(record, DataEnd | Footer):
+                break
+    except McapReadError:
+        if not salvage:
+            raise
+    return found
 
 
 def deserialize(raw: RawMessage, cls: type | None = None) -> Any:

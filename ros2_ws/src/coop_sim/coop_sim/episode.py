@@ -19,6 +19,7 @@ from coop_control.footstep import GaitParams
 from coop_control.rotations import yaw_of_matrix
 from coop_sim.coop_world import CoopWorld, GraspStatus
 from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
+from coop_sim.video import VIDEO_FRAME_RATE_HZ
 
 TIMING_NAMES = ('mpc', 'footsteps', 'wbc', 'tick')
 HAND_FORCE_FROM_S = 0.2     # max_follower_hand_force_n ignores the grasp's settling transient (about 700 N at t = 0)
@@ -46,7 +47,7 @@ def json_safe(value):
 class Episode:
     """Record the world each control period, detect the end of the run, and write its metrics."""
 
-    def __init__(self, world: CoopWorld, snapshot_period_s: float = 0.5):
+    def __init__(self, world: CoopWorld, snapshot_period_s: float = 0.5, frame_rate_hz: float = VIDEO_FRAME_RATE_HZ):
         self.world = world
         self.scenario = world.scenario
         self.t: list[float] = []
@@ -76,6 +77,10 @@ class Episode:
         self.snapshot_period_s = snapshot_period_s
         self.snapshot_t: list[float] = []
         self.snapshot_qpos: list[np.ndarray] = []
+        # and at the video's frame rate (coop_sim.video renders the run after it, from these)
+        self.frame_rate_hz = frame_rate_hz
+        self.frame_t: list[float] = []
+        self.frame_qpos: list[np.ndarray] = []
 
     def record(self) -> None:
         w, d = self.world, self.world.data
@@ -102,6 +107,9 @@ class Episode:
         if not self.snapshot_t or w.time_s >= self.snapshot_t[-1] + self.snapshot_period_s - 1e-9:
             self.snapshot_t.append(w.time_s)
             self.snapshot_qpos.append(d.qpos.copy())
+        if w.time_s >= len(self.frame_t) / self.frame_rate_hz - 1e-6:
+            self.frame_t.append(w.time_s)
+            self.frame_qpos.append(d.qpos.copy())
 
     def object_obstacle_clearance_now(self, distmax_m: float = 1.0) -> float:
         """Smallest distance (m) between the object's collision geoms and the obstacles' (negative: penetration),
@@ -219,4 +227,5 @@ class Episode:
             object_obstacle_distance=np.array(self.object_obstacle_distance),
             snapshot_t=np.array(self.snapshot_t),
             snapshot_qpos=np.array(self.snapshot_qpos).reshape(len(self.snapshot_t), -1),
+            frame_t=np.array(self.frame_t), frame_qpos=np.array(self.frame_qpos).reshape(len(self.frame_t), -1),
         )

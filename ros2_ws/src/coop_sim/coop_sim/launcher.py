@@ -22,7 +22,7 @@ import time
 from coop_control.robot_model import load_robot
 from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, LEADER_PARAMS_FILE, write_follower_params, write_leader_params
 from coop_sim.faults import CRASH_KINDS
-from coop_sim.scenario import Scenario
+from coop_sim.scenario import SCENARIO_ATTACHMENT, Scenario
 
 EXPECTED_EXITS = (0, -signal.SIGINT, -signal.SIGKILL)      # a clean end, the launcher's stop, a crash fault
 
@@ -135,8 +135,9 @@ class ScenarioProcesses:
         try:
             if options.record and record_available():
                 # log times from /clock; the sim waits for the recorder before its first tick (nothing is missed)
+                # the recording carries its scenario file (what scripts/render.sh rebuilds the world from)
                 self.start('record', [executable('coop_sim', 'record_node'), str(out / 'run.mcap'), '--force',
-                                      '--clock', 'sim'])
+                                      '--clock', 'sim', '--attach', f'{SCENARIO_ATTACHMENT}={scenario.source}'])
                 sim_cmd += ['--wait-for-subscriber', 'record']
             if scenario.leader.kind == 'robot':
                 leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)

@@ -4,9 +4,10 @@ Thin node over :mod:`coop_ros.mcap_io`: raw (still serialized) subscriptions, on
 discovered periodically from the graph; each message is written as is, so recording costs no
 deserialization. Log times come from ``/clock`` when the graph has a sim clock (``--clock auto``),
 else from the wall clock; publish times are always the wall-clock receive times. SIGINT, SIGTERM
-or ``--duration`` end the recording and finalise the file (summary and indexes written).
+or ``--duration`` end the recording and finalise the file (summary and indexes written). ``--attach``
+puts files into the recording (MCAP attachments, e.g. the run's scenario: ``scenario.yaml=PATH``).
 
-    record_node OUT.mcap [--topics T ...] [--duration S] [--clock auto|sim|wall] [--force]
+    record_node OUT.mcap [--topics T ...] [--duration S] [--clock auto|sim|wall] [--attach [NAME=]FILE ...] [--force]
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from coop_ros import mcap_io
 
 CLOCK_TOPIC = '/clock'
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
+ATTACHMENT_MEDIA_TYPES = {'.yaml': 'application/yaml', '.yml': 'application/yaml', '.json': 'application/json'}
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,7 @@ class RecordOptions:
     discovery_period_s: float
     flush_interval_s: float
     queue_depth: int
+    attachments: tuple[tuple[str, str], ...] = ()  # (name in the recording, file)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,6 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--flush-interval', type=float, default=1.0, metavar='S',
                    help='close a chunk at least every S wall seconds, bounding what a crash loses; 0: off')
     p.add_argument('--queue-depth', type=int, default=1000, help='subscription history depth')
+    p.add_argument('--attach', nargs='+', default=[], metavar='[NAME=]FILE',
+                   help='files to put into the recording as attachments (NAME: the file name by default)')
     p.add_argument('-f', '--force', action='store_true', help='overwrite OUTPUT if it exists')
     return p
 
@@ -108,8 +113,14 @@ def parse_options(argv: list[str] | None) -> RecordOptions:
         if bad:
             parser.error(f'topics must be absolute names such as /leader/odom: {bad}')
         topics = tuple(dict.fromkeys(a.topics))
+    attachments = []
+    for item in a.attach:
+        name, _, path = item.partition('=') if '=' in item else (os.path.basename(item), '', item)
+        if not name or not os.path.isfile(path) or not os.access(path, os.R_OK):
+            parser.error(f'--attach {item!r}: not a readable file (or an empty name)')
+        attachments.append((name, path))
     return RecordOptions(out, topics, tuple(a.exclude), a.duration, a.clock, a.chunk_size, a.compression,
-                         a.discovery_period, a.flush_interval, a.queue_depth)
+                         a.discovery_period, a.flush_interval, a.queue_depth, tuple(attachments))
 
 
 def wanted(topic: str, options: RecordOptions) -> bool:
@@ -246,6 +257,10 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=['record_node', *argv], signal_handler_options=SignalHandlerOptions.NO)
     try:
         writer = mcap_io.RecordingWriter(options.output, options.chunk_size_bytes, options.compression)
+        for name, path in options.attachments:
+            with open(path, 'rb') as f:
+                writer.attach(name, f.read(), ATTACHMENT_MEDIA_TYPES.get(os.path.splitext(name)[1],
+                                                                      'application/octet-stream'))
     except OSError as exc:
         print(f'record_node: error: cannot write {options.output}: {exc.strerror}', file=sys.stderr)
         rclpy.shutdown()

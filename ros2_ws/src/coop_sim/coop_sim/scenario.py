@@ -27,6 +27,7 @@ from coop_control.params import (
 from coop_control.task import LeaderParams, Task
 
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / 'scenarios'
+SCENARIO_ATTACHMENT = 'scenario.yaml'     # a run's recording carries its scenario file under this name
 
 OBJECT_KINDS = ('table', 'bar')
 GRASPS = ('side_by_side', 'one_handle')
