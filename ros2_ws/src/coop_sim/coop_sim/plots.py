@@ -134,50 +134,40 @@ def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, 
     plt.close(fig)
 
 
-def render_snapshots(npz_path, scenario, frames: int = 8, size: tuple[int, int] = (640, 480)) -> list[np.ndarray]:
+def render_snapshots(npz_path, scenario, frames: int = 8, size: tuple[int, int] = (640, 480),
+                     follow: bool = False) -> list[np.ndarray]:
     """Offscreen MuJoCo renders (RGB arrays) of the run's saved states ``snapshot_qpos`` (every 0.5 s of the
     run, see ``coop_sim.episode``), ``frames`` of them evenly spread; the world is rebuilt from the scenario
-    (same model), nothing is simulated. Needs an offscreen GL (``MUJOCO_GL=egl`` or ``osmesa``)."""
-    import os
-
-    os.environ.setdefault('MUJOCO_GL', 'egl')
-    import mujoco
-
+    (same model), nothing is simulated. One fixed camera that sees the whole object path, or with ``follow`` the
+    camera that follows the object (:func:`coop_sim.video.follow_cameras`, as in the run's video). Needs an
+    offscreen GL (``MUJOCO_GL=egl`` or ``osmesa``)."""
     from coop_sim.coop_world import CoopWorld
+    from coop_sim.video import follow_cameras, free_camera, render_states
 
     d = np.load(npz_path) if isinstance(npz_path, str | pathlib.Path) else npz_path
     qpos = np.asarray(d['snapshot_qpos'])
     if not len(qpos):
         raise ValueError('no snapshot_qpos in the time series')
     world = CoopWorld(scenario)
-    m, data = world.model, world.data
-    if qpos.shape[1] != m.nq:
-        raise ValueError(f'snapshot_qpos has {qpos.shape[1]} coordinates, the world {m.nq}')
+    if qpos.shape[1] != world.model.nq:
+        raise ValueError(f'snapshot_qpos has {qpos.shape[1]} coordinates, the world {world.model.nq}')
     index = np.unique(np.linspace(0, len(qpos) - 1, min(frames, len(qpos))).round().astype(int))
-    obj = np.asarray(d['object'])[:, :3] if 'object' in d and len(d['object']) else np.zeros((1, 3))
-    lo, hi = obj.min(axis=0), obj.max(axis=0)
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5]
-    cam.distance = 3.2 + 1.2 * float(np.hypot(*(hi[:2] - lo[:2])))
-    cam.azimuth, cam.elevation = -60.0, -35.0
-    width, height = size
-    m.vis.global_.offwidth = max(m.vis.global_.offwidth, width)
-    m.vis.global_.offheight = max(m.vis.global_.offheight, height)
-    images = []
-    with mujoco.Renderer(m, height, width) as renderer:
-        for i in index:
-            data.qpos[:] = qpos[i]
-            mujoco.mj_forward(m, data)
-            renderer.update_scene(data, cam)
-            images.append(renderer.render().copy())
-    return images
+    if follow:
+        cameras = [follow_cameras(world, np.asarray(d['snapshot_t']), qpos)[i] for i in index]
+    else:
+        obj = np.asarray(d['object'])[:, :3] if 'object' in d and len(d['object']) else np.zeros((1, 3))
+        lo, hi = obj.min(axis=0), obj.max(axis=0)
+        camera = free_camera([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5],
+                             3.2 + 1.2 * float(np.hypot(*(hi[:2] - lo[:2]))), -60.0, -35.0)
+        cameras = [camera] * len(index)
+    return [img.copy() for img in render_states(world, qpos[index], cameras, size)]
 
 
 def snapshots_figure(npz_path, scenario, png_path: pathlib.Path, frames: int = 8, title: str = '') -> None:
-    """Stroboscopic view (the paper's Figs. 6-8): the saved states rendered from one camera and overlaid
+    """Stroboscopic view (the paper's Figs. 6-8): the saved states rendered from one fixed camera and overlaid
     (what differs from the per-pixel median of the frames, i.e. the moving robots and object, is painted
-    in time order, earlier frames fainter), with the individual frames in a strip below."""
+    in time order, earlier frames fainter), with the individual frames below in a strip, seen from the camera
+    that follows the object."""
     d = np.load(npz_path) if isinstance(npz_path, str | pathlib.Path) else npz_path
     images = render_snapshots(d, scenario, frames)
     stack = np.stack(images).astype(float)
@@ -188,6 +178,7 @@ def snapshots_figure(npz_path, scenario, png_path: pathlib.Path, frames: int = 8
         moving = np.abs(img - background).sum(axis=2) > 40.0
         alpha = 0.35 + 0.65 * (k + 1) / n
         overlay[moving] = (1 - alpha) * overlay[moving] + alpha * img[moving]
+    strip = render_snapshots(d, scenario, frames, follow=True)
     t = np.asarray(d['snapshot_t'])
     index = np.unique(np.linspace(0, len(t) - 1, min(frames, len(t))).round().astype(int))
     cols = min(n, 4)
@@ -198,7 +189,7 @@ def snapshots_figure(npz_path, scenario, png_path: pathlib.Path, frames: int = 8
     ax.imshow(overlay.astype(np.uint8))
     ax.set_axis_off()
     ax.set_title(title or 'stroboscopic view')
-    for k, img in enumerate(images):
+    for k, img in enumerate(strip):
         a = fig.add_subplot(grid[1 + k // cols, k % cols])
         a.imshow(img)
         a.set_axis_off()

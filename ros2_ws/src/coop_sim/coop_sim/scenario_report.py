@@ -3,7 +3,8 @@
 :func:`run_all` runs each scenario in ``out/<name>/`` through a runner script (``run_scenario.py``: sim,
 leader and follower as three processes; ``run_inprocess.py``: one process, no ROS), one after the other,
 and keeps ``out/report.md`` (:func:`report_md`) and ``out/summary.json`` (the rows of :func:`row_of`)
-up to date as it goes.
+up to date as it goes; with ``video`` each run also writes its ``run.mp4`` (:mod:`coop_sim.video`), linked
+in the report.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import subprocess
 import sys
 import time
 from collections.abc import Sequence
+
+from coop_sim.video import RUN_VIDEO
 
 FIGURES = ('velocity.png', 'footsteps.png', 'snapshots.png')
 
@@ -47,6 +50,7 @@ def row_of(name: str, metrics: dict | None, wall_s: float, out: pathlib.Path, no
         'realtime_factor': m.get('realtime_factor'),
         'wall_s': wall_s,
         'figures': [f for f in FIGURES if (out / name / f).exists()],
+        'video': RUN_VIDEO if (out / name / RUN_VIDEO).exists() else None,
     }
 
 
@@ -57,7 +61,10 @@ def report_md(rows: list[dict], mode: str) -> str:
              '| object clearance m | RTF | wall s | figures |',
              '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
-        figs = ' '.join(f'[{f[:-4]}]({r["scenario"]}/{f})' for f in r['figures']) or '-'
+        links = [f'[{f[:-4]}]({r["scenario"]}/{f})' for f in r['figures']]
+        if r.get('video'):
+            links.append(f'[video]({r["scenario"]}/{r["video"]})')
+        figs = ' '.join(links) or '-'
         lines.append(f'| {r["scenario"]} | {_fmt(r["completed"])} | {r["end_reason"]} | {_fmt(r["sim_time_s"], 1)} '
                      f'| {r["falls"]} | {_fmt(r["grasp_kept"])} | {_fmt(r["object_path_rmse_m"])} '
                      f'| {_fmt(r["follower_velocity_rmse_mps"])} | {_fmt(r["min_obstacle_clearance_m"])} '
@@ -67,18 +74,21 @@ def report_md(rows: list[dict], mode: str) -> str:
               'clearance: smallest distance between the object and the obstacles (MuJoCo geoms) over the run; '
               'vel RMSE over gait-cycle windows (metrics.json has the 1 s window value as well).', '']
     for r in rows:
-        if 'snapshots.png' in r['figures'] or 'footsteps.png' in r['figures']:
+        if 'snapshots.png' in r['figures'] or 'footsteps.png' in r['figures'] or r.get('video'):
             lines.append(f'## {r["scenario"]}')
+            if r.get('video'):
+                lines.append(f'video: [{r["scenario"]}/{r["video"]}]({r["scenario"]}/{r["video"]})')
             lines += [f'![{f}]({r["scenario"]}/{f})' for f in r['figures']]
             lines.append('')
     return '\n'.join(lines)
 
 
 def run_all(names: Sequence[str], out: pathlib.Path, runner: pathlib.Path, mode: str, snapshots: bool = True,
-            timeout_s: float = 1800.0) -> list[dict]:
+            timeout_s: float = 1800.0, video: bool = False) -> list[dict]:
     """Run each scenario with the ``runner`` script (its log in ``out/<name>.log``); returns the report rows.
 
-    ``mode`` names the runner in the report's title; a run past ``timeout_s`` of wall clock is stopped.
+    ``mode`` names the runner in the report's title; a run past ``timeout_s`` of wall clock is stopped;
+    ``video``: the runner also writes the run's video (``--video``).
     """
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -92,6 +102,8 @@ def run_all(names: Sequence[str], out: pathlib.Path, runner: pathlib.Path, mode:
         cmd = [sys.executable, str(runner), name, '--out', str(run_dir)]
         if not snapshots:
             cmd.append('--no-snapshots')
+        if video:
+            cmd.append('--video')
         print(f'[{k}/{len(names)}] {name}: {" ".join(cmd[1:])}', file=sys.stderr, flush=True)
         wall0 = time.monotonic()
         note = ''

@@ -32,8 +32,8 @@ from coop_sim.scenario import SCENARIO_ATTACHMENT, Scenario, ScenarioError, pars
 VIDEO_FRAME_RATE_HZ = 25.0               # frames per second of sim time (the run saves its state at this rate)
 RUN_VIDEO = 'run.mp4'                    # the video's name in a run directory
 VIDEO_SIZE = (640, 360)                  # width, height (pixels)
-CAMERA_DISTANCE_M = 3.4
-CAMERA_ELEVATION_DEG = -22.0
+CAMERA_DISTANCE_M = 2.9
+CAMERA_ELEVATION_DEG = -20.0
 CAMERA_AZIMUTH_FROM_OBJECT_DEG = -60.0   # from the object's x axis: behind the follower's left shoulder
 CAMERA_HEIGHT_BELOW_OBJECT_M = 0.2       # the camera looks at the robots' middle, a little below the object
 CAMERA_SMOOTHING_S = 1.0                 # the camera follows the object's pose averaged over this window
@@ -279,15 +279,39 @@ def follow_cameras(world, t_s: np.ndarray, qpos: np.ndarray) -> list:
 # ----------------------------------------------------------------------------------------------------- rendering
 
 
+def render_model(world):
+    """The world's MuJoCo model to render: its spec with a 1 m checker floor (so that motion shows when the camera
+    follows the object), a gradient sky and its light made directional (even light wherever the robots walk).
+    Same bodies and joints, so the world's ``qpos`` rows apply unchanged."""
+    import mujoco
+
+    spec = world.spec.copy()
+    spec.add_texture(name='render_floor', type=mujoco.mjtTexture.mjTEXTURE_2D,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=512, height=512, rgb1=[0.82, 0.82, 0.82],
+                     rgb2=[0.7, 0.7, 0.7], mark=mujoco.mjtMark.mjMARK_EDGE, markrgb=[0.55, 0.55, 0.55])
+    spec.add_texture(name='render_sky', type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, width=512, height=3072, rgb1=[0.6, 0.75, 0.9],
+                     rgb2=[0.95, 0.95, 0.97])
+    material = spec.add_material(name='render_floor', texrepeat=[1, 1], texuniform=True)
+    material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = 'render_floor'
+    for geom in spec.geoms:
+        if geom.name == 'floor':
+            geom.material, geom.rgba = 'render_floor', [1, 1, 1, 1]
+    for light in spec.lights:
+        light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    return spec.compile()
+
+
 def render_states(world, qpos: Iterable[np.ndarray], cameras: Iterable, size: tuple[int, int],
                   shadows: bool = True, multisample: bool = True) -> Iterator[np.ndarray]:
-    """RGB images (height, width, 3) of ``world`` in each state of ``qpos`` seen from the matching camera; nothing
-    is simulated (kinematics only). A human leader's hands (mocap spheres) are drawn on the object's handles.
-    Needs an offscreen GL (``MUJOCO_GL=egl`` or ``osmesa``; egl is the default set here)."""
+    """RGB images (height, width, 3) of ``world`` (:func:`render_model`) in each state of ``qpos`` seen from the
+    matching camera; nothing is simulated (kinematics only). A human leader's hands (mocap spheres) are drawn on
+    the object's handles. Needs an offscreen GL (``MUJOCO_GL=egl``, the default set here, or ``osmesa``)."""
     os.environ.setdefault('MUJOCO_GL', 'egl')
     import mujoco
 
-    m, d = world.model, world.data
+    m = render_model(world)
+    d = mujoco.MjData(m)
     width, height = size
     m.vis.global_.offwidth = max(m.vis.global_.offwidth, width)
     m.vis.global_.offheight = max(m.vis.global_.offheight, height)
