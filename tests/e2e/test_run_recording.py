@@ -1,4 +1,5 @@
-"""run_scenario records every topic from t = 0 with sim-clock log times; plot_run draws the run from the file alone."""
+"""run_scenario records every topic from t = 0 with sim-clock log times; plot_run draws the run from the file alone
+and render.sh makes its video from the file alone (as run_scenario --video does from the sim's output)."""
 
 from __future__ import annotations
 
@@ -7,21 +8,31 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from conftest import REPO_ROOT
 
 DURATION_S = 2.0
 TICKS = 200
+VIDEO_SIZE = '160x96'
+ENV = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
 
 
-def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_file_alone(tmp_path):
-    from coop_ros import mcap_io
-
-    env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
-    run = tmp_path / 'run'
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    """2 s of s1 as three processes, recorded, with its video."""
+    run = tmp_path_factory.mktemp('recorded') / 'run'
     result = subprocess.run(
         [sys.executable, str(REPO_ROOT / 'scripts' / 'run_scenario.py'), 's1', '--out', str(run),
-         '--duration', str(DURATION_S)], env=env, capture_output=True, text=True, timeout=300)
+         '--duration', str(DURATION_S), '--no-snapshots', '--video', '--video-size', VIDEO_SIZE], env=ENV,
+        capture_output=True, text=True, timeout=400)
     assert (run / 'run.mcap').exists(), result.stderr[-3000:]
+    return run, result
+
+
+def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_file_alone(run, tmp_path):
+    from coop_ros import mcap_io
+
+    run, _ = run
     stamps: dict[str, list[tuple[int, int]]] = {}
     for topic, log_ns, msg in mcap_io.read_messages(run / 'run.mcap'):
         stamp = msg.clock if topic == '/clock' else msg.header.stamp
@@ -47,7 +58,7 @@ def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_f
 
     plots = tmp_path / 'plots'
     result = subprocess.run([str(REPO_ROOT / 'scripts' / 'plot_run.sh'), str(run / 'run.mcap'), '--out', str(plots)],
-                            env=env, capture_output=True, text=True, timeout=120)
+                            env=ENV, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr[-2000:]
     for name in ('velocity.png', 'footsteps.png'):
         assert (plots / name).stat().st_size > 10_000, name
@@ -58,3 +69,39 @@ def test_plot_run_rejects_a_missing_file_with_exit_2(tmp_path):
                              str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert 'nope.mcap' in result.stderr and 'Traceback' not in result.stderr
+
+
+def test_video_of_the_run_and_from_the_recording_alone_show_the_same_states(run, tmp_path):
+    from coop_sim.coop_world import CoopWorld
+    from coop_sim.scenario import load_scenario
+    from coop_sim.video import frames_from_recording, frames_from_timeseries, scenario_of_recording, video_info
+
+    run, result = run
+    frames = len(np.load(run / 'timeseries.npz')['frame_t'])
+    assert frames == 51                                          # t = 0, 0.04, ..., 2.0 s
+    info = video_info(run / 'run.mp4')
+    assert (info.frames, info.size, info.frame_rate_hz, info.codec) == (frames, (160, 96), 25.0, 'h264'), \
+        result.stderr[-2000:]
+    # the recording says which scenario it is
+    scenario = scenario_of_recording(run / 'run.mcap')
+    assert scenario.name == load_scenario('s1').name and scenario.leader == load_scenario('s1').leader
+
+    out = tmp_path / 'from_recording.mp4'
+    rendered = subprocess.run([str(REPO_ROOT / 'scripts' / 'render.sh'), str(run / 'run.mcap'), '--out', str(out),
+                               '--size', VIDEO_SIZE], env=ENV, capture_output=True, text=True, timeout=300)
+    assert rendered.returncode == 0, rendered.stderr[-2000:]
+    info = video_info(out)
+    # the sensors of the last tick are stamped 1.99 s: frames at 0, 0.04, ..., 1.96 s
+    assert (info.frames, info.size, info.frame_rate_hz) == (50, (160, 96), 25.0)
+    # the joint states, base poses and object pose put back into the model are the states the sim saved
+    world = CoopWorld(scenario)
+    from_recording = frames_from_recording(run / 'run.mcap', world)
+    from_run = frames_from_timeseries(run / 'timeseries.npz', scenario)
+    n = len(from_recording.t_s)
+    assert from_recording.t_s == pytest.approx(from_run.t_s[:n], abs=1e-9)
+    robots = np.concatenate([np.arange(r.root_qpos, r.root_qpos + 7) for r in world.robots.values()]
+                            + [r.qpos_adr for r in world.robots.values()])
+    assert from_recording.qpos[:, robots] == pytest.approx(from_run.qpos[:n, robots], abs=1e-9)
+    # /object/pose is the body pose of the last physics substep (2 ms before the tick's state): within 1 mm
+    assert np.abs(from_recording.qpos - from_run.qpos[:n]).max() < 1e-3
+    assert from_recording.command == pytest.approx(from_run.command[:n])

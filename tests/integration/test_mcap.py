@@ -32,6 +32,7 @@ EVERY = {
     '/leader/footstep_plan': 10,
 }
 TOPICS = ['/clock', *EVERY]
+ATTACHED = REPO_ROOT / 'ros2_ws' / 'src' / 'coop_sim' / 'coop_sim' / 'scenarios' / 's1.yaml'   # any file
 EXPECTED_COUNTS = {'/clock': TICKS, **{t: len(range(0, TICKS, n)) for t, n in EVERY.items()}}
 
 
@@ -98,7 +99,8 @@ def recording(tmp_path_factory, ros_domain_id) -> pathlib.Path:
         first = _messages(0)
         pubs = {t: node.create_publisher(type(first[t]), t, 100) for t in EVERY}
         clock_pub = node.create_publisher(Clock, '/clock', 100)
-        proc = subprocess.Popen([RECORD_NODE, str(out), '--chunk-size', '4096', '--discovery-period', '0.1'],
+        proc = subprocess.Popen([RECORD_NODE, str(out), '--chunk-size', '4096', '--discovery-period', '0.1',
+                                 '--attach', f'scenario.yaml={ATTACHED}'],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             _wait_for_subscribers(executor, node, TOPICS)
@@ -260,6 +262,17 @@ def test_truncated_recording_names_file_and_offset_and_salvage_replays_prefix(re
     assert [m.position[0] for m in got['/leader/joint_states']] == pytest.approx([0.01 * k for k in range(expected)])
 
 
+def test_attached_file_is_read_back_also_from_a_truncated_recording(recording, tmp_path):
+    from coop_ros import mcap_io
+
+    assert mcap_io.read_attachments(recording) == {'scenario.yaml': ATTACHED.read_bytes()}
+    truncated = tmp_path / 'truncated.mcap'
+    truncated.write_bytes(recording.read_bytes()[: int(recording.stat().st_size * 0.6)])
+    with pytest.raises(mcap_io.McapReadError, match='byte offset'):
+        mcap_io.read_attachments(truncated)
+    assert mcap_io.read_attachments(truncated, salvage=True) == {'scenario.yaml': ATTACHED.read_bytes()}
+
+
 def test_corrupted_chunk_is_reported_with_its_offset(recording, tmp_path):
     from mcap.reader import make_reader
 
@@ -301,6 +314,7 @@ def test_nonexistent_file_exits_2_with_one_line(cmd):
         ['record.sh', 'out.txt'],
         ['record.sh', '/nonexistent_dir/run.mcap'],
         ['record.sh', '/tmp/x.mcap', '--duration', '-1'],
+        ['record.sh', '/tmp/x.mcap', '--attach', 'scenario.yaml=/nonexistent/s1.yaml'],
         ['replay.sh'],
         ['replay.sh', '/tmp/x.mcap', '--rate', '0'],
         ['teleop.sh', '--speed', '-0.1'],

@@ -8,7 +8,7 @@ import pytest
 from conftest import REPO_ROOT
 
 SCRIPTS = ('run_scenario.sh', 'run_inprocess.sh', 'run_all_scenarios.sh', 'walk.sh', 'bench.sh', 'plot_run.sh',
-           'monte_carlo.sh', 'record.sh', 'replay.sh', 'teleop.sh')
+           'render.sh', 'monte_carlo.sh', 'record.sh', 'replay.sh', 'teleop.sh')
 
 
 def _run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -32,6 +32,10 @@ def test_help(script):
     ('walk.sh', '--pattern', 'moonwalk', '--out', '/tmp/coop_bad_args'),
     ('bench.sh', '--ticks', '1'),
     ('plot_run.sh', '/nonexistent/run.mcap', '--out', '/tmp/coop_bad_args'),
+    ('render.sh', '/nonexistent/run.mcap', '--out', '/tmp/coop_bad_args/run.mp4'),
+    ('render.sh', '/nonexistent/run.mcap', '--out', '/tmp/coop_bad_args/run.mp4', '--size', '641x360'),
+    ('run_scenario.sh', 's1', '--out', '/tmp/coop_bad_args', '--video-size', '640'),
+    ('run_inprocess.sh', 's1', '--video'),
     ('monte_carlo.sh', '--runs', '-2', '--out', '/tmp/coop_bad_args'),
 ])
 def test_bad_arguments_exit_2_with_a_message(args):
@@ -47,3 +51,23 @@ def test_a_scenario_file_with_a_wrong_key_is_named(tmp_path):
         extra = ('--out', str(tmp_path / 'out')) if script == 'run_scenario.sh' else ()
         result = _run(script, str(bad), *extra)
         assert result.returncode == 2 and 'leader.sped' in result.stderr, result.stderr[-1000:]
+
+
+def test_render_rejects_an_unreadable_file_and_a_recording_without_its_scenario(tmp_path):
+    from coop_ros.mcap_io import RecordingWriter
+
+    garbage = tmp_path / 'garbage.mcap'
+    garbage.write_bytes(b'not an mcap file at all')
+    result = _run('render.sh', str(garbage), '--out', str(tmp_path / 'x.mp4'))
+    assert result.returncode == 2 and 'Traceback' not in result.stderr
+    assert result.stderr.strip().splitlines() == [f'render: {garbage}: MCAP read failed at byte offset 0 of 23: '
+                                                  'bad magic bytes (not an MCAP file, or truncated)']
+    bare = tmp_path / 'bare.mcap'
+    RecordingWriter(bare).close()
+    result = _run('render.sh', str(bare), '--out', str(tmp_path / 'x.mp4'))
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert 'scenario.yaml' in result.stderr and '--scenario' in result.stderr
+    result = _run('render.sh', str(bare), '--out', str(tmp_path / 'x.mp4'), '--scenario', 's1')
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert 'no messages on' in result.stderr and '/object/pose' in result.stderr
+    assert not (tmp_path / 'x.mp4').exists()

@@ -57,13 +57,15 @@ class RunFrames:
 
 @dataclasses.dataclass(frozen=True)
 class VideoStats:
-    """A written video: frames, frame rate, size and how long rendering and encoding took."""
+    """A written video: frames, frame rate, size and how long rendering and encoding took (wall clock, and the CPU
+    time of this process: the renderer's threads, not the encoder's process)."""
 
     path: pathlib.Path
     frames: int
     frame_rate_hz: float
     size: tuple[int, int]
     wall_s: float
+    cpu_s: float = float('nan')
 
     @property
     def duration_s(self) -> float:
@@ -72,7 +74,8 @@ class VideoStats:
     def text(self) -> str:
         return (f'{self.path} ({self.frames} frames, {self.duration_s:.2f} s at {self.frame_rate_hz:g} fps, '
                 f'{self.size[0]}x{self.size[1]}; rendered in {self.wall_s:.0f} s, '
-                f'{self.frames / max(self.wall_s, 1e-9):.1f} frames/s)')
+                f'{self.frames / max(self.wall_s, 1e-9):.1f} frames/s, {self.cpu_s / max(self.frames, 1):.3f} CPU s '
+                'per frame)')
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -374,6 +377,7 @@ def write_video(frames: RunFrames, world, path: pathlib.Path, size: tuple[int, i
     fps = frames.frame_rate_hz
     font = _overlay_font(max(10, height // 26))
     wall0 = last_log = time.monotonic()
+    cpu0 = time.process_time()
     writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, codec='libx264', quality=None,
                                          macro_block_size=2, pix_fmt_out='yuv420p',
                                          output_params=['-crf', '23', '-preset', 'veryfast', '-movflags', '+faststart'])
@@ -390,7 +394,7 @@ def write_video(frames: RunFrames, world, path: pathlib.Path, size: tuple[int, i
                 last_log = now
     finally:
         writer.close()
-    return VideoStats(path, n, fps, (width, height), time.monotonic() - wall0)
+    return VideoStats(path, n, fps, (width, height), time.monotonic() - wall0, time.process_time() - cpu0)
 
 
 @dataclasses.dataclass(frozen=True)
