@@ -70,3 +70,16 @@ def spin_until(executor, predicate: Callable[[], bool], timeout_s: float = 10.0,
         if time.monotonic() > deadline:
             pytest.fail(f'timed out after {timeout_s} s waiting for {what}')
         executor.spin_once(timeout_sec=0.05)
+
+
+def short_inprocess_run(out: pathlib.Path, name: str, duration_s: float):
+    """``duration_s`` of the bundled scenario ``name`` in one process into ``out`` (timeseries.npz, metrics.json),
+    the follower with its own parameter file; returns (scenario, metrics)."""
+    os.environ.setdefault('MUJOCO_GL', 'egl')
+    from coop_sim.agent_files import write_follower_params
+    from coop_sim.inprocess import run_inprocess
+    from coop_sim.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    write_follower_params(scenario, out / 'follower_params.yaml')
+    return scenario, run_inprocess(scenario, duration_s, out, out / 'follower_params.yaml')

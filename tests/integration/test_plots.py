@@ -2,26 +2,18 @@
 
 from __future__ import annotations
 
-import os
 import sys
 
 import numpy as np
 import pytest
-from conftest import REPO_ROOT
+from conftest import REPO_ROOT, short_inprocess_run
 
 
 @pytest.fixture(scope='module')
 def short_run(tmp_path_factory):
     """2 s of s4 in one process (bar, obstacles, lift profile), the follower with its own params file."""
-    os.environ.setdefault('MUJOCO_GL', 'egl')
-    from coop_sim.agent_files import write_follower_params
-    from coop_sim.inprocess import run_inprocess
-    from coop_sim.scenario import load_scenario
-
     out = tmp_path_factory.mktemp('short_s4')
-    scenario = load_scenario('s4')
-    write_follower_params(scenario, out / 'follower_params.yaml')
-    metrics = run_inprocess(scenario, 2.0, out, out / 'follower_params.yaml')
+    scenario, metrics = short_inprocess_run(out, 's4', 2.0)
     return scenario, out, metrics
 
 

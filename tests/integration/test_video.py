@@ -4,10 +4,10 @@ decoded back with the same package (imageio-ffmpeg); the camera that follows the
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
+from conftest import short_inprocess_run
 
 DURATION_S = 2.0
 SIZE = (160, 96)
@@ -16,15 +16,8 @@ SIZE = (160, 96)
 @pytest.fixture(scope='module')
 def short_run(tmp_path_factory):
     """2 s of s1 in one process; its timeseries.npz holds the frames."""
-    os.environ.setdefault('MUJOCO_GL', 'egl')
-    from coop_sim.agent_files import write_follower_params
-    from coop_sim.inprocess import run_inprocess
-    from coop_sim.scenario import load_scenario
-
     out = tmp_path_factory.mktemp('video_s1')
-    scenario = load_scenario('s1')
-    write_follower_params(scenario, out / 'follower_params.yaml')
-    metrics = run_inprocess(scenario, DURATION_S, out, out / 'follower_params.yaml')
+    scenario, metrics = short_inprocess_run(out, 's1', DURATION_S)
     return scenario, out, metrics
 
 
@@ -70,6 +63,12 @@ def test_video_decodes_with_the_frames_size_and_duration_of_the_run(short_run):
     assert band.max() > 200 and np.median(band) < 90
     # the robots move while the camera follows: the pictures change
     assert float(np.abs(last - first).mean()) > 1.0
+    # run_all_scenarios' report links the video
+    from coop_sim.scenario_report import report_md, row_of
+
+    text = report_md([row_of(out.name, metrics, 1.0, out.parent)], 'in process')
+    row = next(line for line in text.splitlines() if line.startswith(f'| {out.name} |'))
+    assert f'[video]({out.name}/run.mp4)' in row
 
 
 def test_follow_camera_looks_at_the_object_and_turns_with_its_yaw():

@@ -10,9 +10,9 @@ the whole MuJoCo state at :data:`VIDEO_FRAME_RATE_HZ` of sim time, and ``command
 carries as its ``scenario.yaml`` attachment). :func:`write_video` renders and encodes either.
 
 Rendering is on the CPU here (Mesa llvmpipe through ``MUJOCO_GL=egl``) and bound by the two G1s' 580k mesh
-triangles more than by the resolution; shadows and multisampling, each about halving the frame rate, are off in
-the video (:data:`VIDEO_SIZE`: 640 x 360 renders at 8-13 frames/s on the 2-core machine, s1's 30 s in about
-1-1.5 min) and on in the snapshots figure (:mod:`coop_sim.plots`).
+triangles more than by the resolution (measured: 70-80 ms of CPU per frame at 426x240 and at 640x360, about
+50 ms of it for the meshes whatever the size); shadows and multisampling, each about halving the frame rate, are
+off in the video and on in the snapshots figure (:mod:`coop_sim.plots`).
 """
 
 from __future__ import annotations
