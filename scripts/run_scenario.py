@@ -1,12 +1,15 @@
 """Run a scenario headless: sim, leader and follower as separate processes, then metrics and plots.
 
 Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime | --free-run]
+                              [--live [--live-port P] [--live-host H]]
 
 SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
 and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
 Writes DIR/metrics.json, DIR/timeseries.npz, DIR/run.mcap (through record_node, when available),
 DIR/velocity.png, DIR/footsteps.png, DIR/snapshots.png (scripts/plots.py) and DIR/processes.json (the
-command line of every process started).
+command line of every process started). run.mcap carries /scene, the 3D view Foxglove shows with
+docs/foxglove_layout.json. --live serves the same topics and scene while the run goes (Foxglove WebSocket
+protocol, on this machine, port 8765 by default); the run itself is the same with or without it.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import json
 import pathlib
 import signal
 import sys
+
+from coop_sim.live_view import DEFAULT_HOST, DEFAULT_PORT
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,6 +39,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit of the whole run (s)')
     p.add_argument('--task-topic', action='store_true',
                    help="the leader robot takes its task from /leader/cmd_vel (scripts/teleop.sh leader)")
+    p.add_argument('--live', action='store_true',
+                   help='serve the 3D scene and every topic live over the Foxglove WebSocket protocol (the recorder '
+                        'serves it: not with --no-record)')
+    p.add_argument('--live-port', type=int, default=DEFAULT_PORT, help='port of the live view (default %(default)s)')
+    p.add_argument('--live-host', default=DEFAULT_HOST,
+                   help='address the live view listens on (default %(default)s: this machine only)')
     return p
 
 
@@ -53,10 +64,17 @@ def main(argv=None) -> int:
     if args.duration is not None and not args.duration > 0:
         print('run_scenario: --duration must be positive', file=sys.stderr)
         return 2
+    if args.live and args.no_record:
+        print('run_scenario: --live is served by the recorder; it cannot go with --no-record', file=sys.stderr)
+        return 2
+    if not 1 <= args.live_port <= 65535:
+        print(f'run_scenario: --live-port must be in 1..65535, got {args.live_port}', file=sys.stderr)
+        return 2
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     options = LaunchOptions(duration_s=args.duration, realtime=args.realtime, free_run=args.free_run,
                             record=not args.no_record, domain_id=args.domain_id,
-                            follower_params=args.follower_params, timeout_s=args.timeout, task_topic=args.task_topic)
+                            follower_params=args.follower_params, timeout_s=args.timeout, task_topic=args.task_topic,
+                            live_port=args.live_port if args.live else None, live_host=args.live_host)
     rc = launch_scenario(scenario, args.out, options)
     metrics_path = args.out / 'metrics.json'
     if not metrics_path.exists():

@@ -16,7 +16,7 @@ Public API::
     import_message_class('sensor_msgs/msg/JointState') -> type        # raises UnknownMessageType
     RecordingWriter(path, chunk_size_bytes=..., compression='zstd')   # context manager
         .add_topic(topic, type_name, qos=None) -> channel id
-        .write(channel_id, data, log_time_ns, publish_time_ns=None)
+        .write(channel_id, data, log_time_ns, publish_time_ns=None); .topic(channel_id) -> str
         .flush(); .close(); .message_counts
     iter_raw_messages(path, topics=None, salvage=False) -> Iterator[RawMessage]   # file order
     scan(path, topics=None) -> ScanResult   # whole-file check: counts, times, first error
@@ -239,6 +239,10 @@ class RecordingWriter:
         publish = log_time_ns if publish_time_ns is None else publish_time_ns
         self._writer.add_message(channel_id, int(log_time_ns), data, int(publish), sequence=count)
         self.message_counts[topic] = count + 1
+
+    def topic(self, channel_id: int) -> str:
+        """The topic of a channel made by :meth:`add_topic`."""
+        return self._channels[channel_id]
 
     def flush(self) -> None:
         """Finish the chunk in progress and push it to the file (bounds what a crash loses)."""

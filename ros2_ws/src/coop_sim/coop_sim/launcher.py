@@ -3,7 +3,8 @@
 ROS-free: it starts the installed executables, each in a session of its own on a ROS domain of its own
 with discovery limited to this machine, and stops every one of them on exit or interrupt (no orphans).
 The follower gets its own parameter file (:mod:`coop_sim.agent_files`); the sim writes ``metrics.json``
-and ``timeseries.npz`` into the output directory, ``processes.json`` holds each command line. A
+and ``timeseries.npz`` into the output directory, the recorder ``run.mcap`` with the 3D scene (and, asked for,
+the live view), ``processes.json`` holds each command line. A
 ``leader_crash`` fault stops the leader's own process (the sim tells it on ``/leader/fault``); the
 launcher reports it.
 """
@@ -22,6 +23,7 @@ import time
 from coop_control.robot_model import load_robot
 from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, LEADER_PARAMS_FILE, write_follower_params, write_leader_params
 from coop_sim.faults import CRASH_KINDS
+from coop_sim.live_view import DEFAULT_HOST
 from coop_sim.scenario import Scenario
 
 EXPECTED_EXITS = (0, -signal.SIGINT, -signal.SIGKILL)      # a clean end, the launcher's stop, a crash fault
@@ -53,6 +55,8 @@ class LaunchOptions:
     follower_params: pathlib.Path | None = None
     timeout_s: float = 1800.0
     task_topic: bool = False
+    live_port: int | None = None          # serve the live view (record_node --live) on this port; None: off
+    live_host: str = DEFAULT_HOST
 
 
 def process_env(domain_id: int | None) -> dict[str, str]:
@@ -72,6 +76,15 @@ def sim_command(scenario: Scenario, out: pathlib.Path, options: LaunchOptions) -
         cmd.append('--realtime')
     if options.free_run:
         cmd.append('--free-run')
+    return cmd
+
+
+def record_command(scenario: Scenario, out: pathlib.Path, options: LaunchOptions) -> list[str]:
+    """The recorder: every topic and the 3D scene into ``out/run.mcap``, log times from /clock; the live view."""
+    cmd = [executable('coop_sim', 'record_node'), str(out / 'run.mcap'), '--force', '--clock', 'sim',
+           '--scene', str(scenario.source)]
+    if options.live_port is not None:
+        cmd += ['--live', '--live-host', options.live_host, '--live-port', str(options.live_port)]
     return cmd
 
 
@@ -135,8 +148,7 @@ class ScenarioProcesses:
         try:
             if options.record and record_available():
                 # log times from /clock; the sim waits for the recorder before its first tick (nothing is missed)
-                self.start('record', [executable('coop_sim', 'record_node'), str(out / 'run.mcap'), '--force',
-                                      '--clock', 'sim'])
+                self.start('record', record_command(scenario, out, options))
                 sim_cmd += ['--wait-for-subscriber', 'record']
             if scenario.leader.kind == 'robot':
                 leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)

@@ -6,7 +6,13 @@ deserialization. Log times come from ``/clock`` when the graph has a sim clock (
 else from the wall clock; publish times are always the wall-clock receive times. SIGINT, SIGTERM
 or ``--duration`` end the recording and finalise the file (summary and indexes written).
 
+``--scene SCENARIO`` adds the ``/scene`` topic (:mod:`coop_sim.scene`: robots, object, obstacles, footstep
+plans, CoM and ZMP as markers, 25 Hz of sim time) made here from the recorded topics, off the sim's loop.
+``--live`` also serves every recorded topic and the scene over the Foxglove WebSocket protocol while the
+run goes (:mod:`coop_sim.live_view`, localhost, ``--live-port``).
+
     record_node OUT.mcap [--topics T ...] [--duration S] [--clock auto|sim|wall] [--force]
+                         [--scene SCENARIO] [--live [--live-host H] [--live-port P]]
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
 from coop_ros import mcap_io
+from coop_sim import live_view
 
 CLOCK_TOPIC = '/clock'
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
@@ -48,6 +55,10 @@ class RecordOptions:
     discovery_period_s: float
     flush_interval_s: float
     queue_depth: int
+    scene: str | None = None          # scenario (bundled name or YAML path) whose world the scene draws
+    live: bool = False
+    live_host: str = live_view.DEFAULT_HOST
+    live_port: int = live_view.DEFAULT_PORT
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -73,6 +84,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help='close a chunk at least every S wall seconds, bounding what a crash loses; 0: off')
     p.add_argument('--queue-depth', type=int, default=1000, help='subscription history depth')
     p.add_argument('-f', '--force', action='store_true', help='overwrite OUTPUT if it exists')
+    p.add_argument('--scene', metavar='SCENARIO', help='also record /scene (3D markers of the run, 25 Hz of sim '
+                   "time) drawn with this scenario's world (bundled name such as s1, or a YAML path)")
+    p.add_argument('--live', action='store_true', help='serve the recorded topics (and /scene) live over the '
+                   'Foxglove WebSocket protocol')
+    p.add_argument('--live-host', default=live_view.DEFAULT_HOST, help='address the live view listens on '
+                   '(default %(default)s: this machine only)')
+    p.add_argument('--live-port', type=int, default=live_view.DEFAULT_PORT,
+                   help='port of the live view (default %(default)s; 0: any free port, printed)')
     return p
 
 
@@ -102,6 +121,15 @@ def parse_options(argv: list[str] | None) -> RecordOptions:
             re.compile(rx)
         except re.error as exc:
             parser.error(f'--exclude {rx!r}: {exc}')
+    if not 0 <= a.live_port <= 65535:
+        parser.error(f'--live-port must be in 0..65535, got {a.live_port}')
+    if a.scene is not None:
+        from coop_sim.scenario import ScenarioError, load_scenario
+
+        try:
+            load_scenario(a.scene)
+        except ScenarioError as exc:
+            parser.error(f'--scene: {exc}')
     topics = None
     if a.topics:
         bad = [t for t in a.topics if not t.startswith('/') or ' ' in t]
@@ -109,7 +137,8 @@ def parse_options(argv: list[str] | None) -> RecordOptions:
             parser.error(f'topics must be absolute names such as /leader/odom: {bad}')
         topics = tuple(dict.fromkeys(a.topics))
     return RecordOptions(out, topics, tuple(a.exclude), a.duration, a.clock, a.chunk_size, a.compression,
-                         a.discovery_period, a.flush_interval, a.queue_depth)
+                         a.discovery_period, a.flush_interval, a.queue_depth, a.scene, a.live, a.live_host,
+                         a.live_port)
 
 
 def wanted(topic: str, options: RecordOptions) -> bool:
@@ -127,12 +156,22 @@ def _policy_name(policy: object) -> str:
 
 
 class RecordNode(Node):
-    """Subscribes (raw) to the selected topics as they appear and writes them to a RecordingWriter."""
+    """Subscribes (raw) to the selected topics as they appear and writes them to a RecordingWriter; with a
+    scene sampler, also the scenes it makes from them; with a live view, sends everything written there too."""
 
-    def __init__(self, options: RecordOptions, writer: mcap_io.RecordingWriter, **kwargs) -> None:
+    def __init__(self, options: RecordOptions, writer: mcap_io.RecordingWriter, scene=None,
+                 live: live_view.LiveView | None = None, **kwargs) -> None:
         super().__init__('record', **kwargs)
         self.options = options
         self.writer = writer
+        self.scene, self.live = scene, live
+        self._scene_channel: int | None = None
+        if scene is not None:
+            from coop_sim.scene import SCENE_TOPIC, SCENE_TYPE
+
+            self._scene_channel = writer.add_topic(SCENE_TOPIC, SCENE_TYPE)
+            if live is not None:
+                live.add_topic(SCENE_TOPIC, SCENE_TYPE)
         self.sim_time_ns: int | None = None
         self.mode: str | None = None if options.clock == 'auto' else options.clock
         self.dropped_before_clock = 0
@@ -163,7 +202,8 @@ class RecordNode(Node):
                 continue
             record = wanted(topic, self.options)
             track_clock = topic == CLOCK_TOPIC and self.mode != 'wall'
-            if not (record or track_clock):
+            drawn = self.scene is not None and topic in self.scene.topics
+            if not (record or track_clock or drawn):
                 continue
             type_name = types[0]
             if len(types) > 1:
@@ -171,6 +211,8 @@ class RecordNode(Node):
             try:
                 msg_class = mcap_io.import_message_class(type_name)
                 channel = self.writer.add_topic(topic, type_name, self._offered_qos(topic)) if record else None
+                if record and self.live is not None:
+                    self.live.add_topic(topic, type_name)
             except (mcap_io.UnknownMessageType, ValueError) as exc:
                 self._skipped.add(topic)
                 self.get_logger().warning(f'not recording {topic}: {exc}')
@@ -178,7 +220,7 @@ class RecordNode(Node):
             if topic == CLOCK_TOPIC:
                 callback = self._clock_callback(channel)
             else:
-                callback = self._message_callback(channel)
+                callback = self._message_callback(channel, topic if drawn else None)
             self._topic_subs[topic] = self.create_subscription(msg_class, topic, callback, self._qos, raw=True)
             if record:
                 self.get_logger().info(f'recording {topic} [{type_name}]')
@@ -212,15 +254,24 @@ class RecordNode(Node):
         return self.sim_time_ns
 
     # -- callbacks ---------------------------------------------------------------------------
-    def _message_callback(self, channel: int):
+    def _message_callback(self, channel: int | None, scene_topic: str | None):
         def callback(data: bytes) -> None:
-            t = self.log_time_ns()
-            if t is None:
-                self.dropped_before_clock += 1
-                return
-            self.writer.write(channel, data, t, time.time_ns())
+            if channel is not None:
+                t = self.log_time_ns()
+                if t is None:
+                    self.dropped_before_clock += 1
+                else:
+                    self._write(channel, data, t)
+            if scene_topic is not None:
+                for stamp_ns, scene in self.scene.add(scene_topic, data):
+                    self._write(self._scene_channel, scene, stamp_ns)
 
         return callback
+
+    def _write(self, channel: int, data: bytes, log_time_ns: int) -> None:
+        self.writer.write(channel, data, log_time_ns, time.time_ns())
+        if self.live is not None:
+            self.live.log(self.writer.topic(channel), data, log_time_ns)
 
     def _clock_callback(self, channel: int | None):
         def callback(data: bytes) -> None:
@@ -228,7 +279,7 @@ class RecordNode(Node):
             self.sim_time_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
             if channel is not None:
                 t = self.log_time_ns()
-                self.writer.write(channel, data, t if t is not None else self.sim_time_ns, time.time_ns())
+                self._write(channel, data, t if t is not None else self.sim_time_ns)
 
         return callback
 
@@ -250,8 +301,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f'record_node: error: cannot write {options.output}: {exc.strerror}', file=sys.stderr)
         rclpy.shutdown()
         return 2
+    scene, live = None, None
+    if options.scene is not None:
+        from coop_sim.scenario import load_scenario
+        from coop_sim.scene import SceneModel, SceneSampler
+
+        scene = SceneSampler(SceneModel(load_scenario(options.scene)))
+    if options.live:
+        try:
+            live = live_view.LiveView(options.live_host, options.live_port)
+        except live_view.LiveViewError as exc:
+            print(f'record_node: error: {exc}', file=sys.stderr)
+            writer.close()
+            rclpy.shutdown()
+            return 2
+        print(f'record_node: live view on {live.url} (Foxglove: Open connection, Foxglove WebSocket)', file=sys.stderr,
+              flush=True)
     executor = SingleThreadedExecutor()
-    node = RecordNode(options, writer)
+    node = RecordNode(options, writer, scene, live)
     executor.add_node(node)
     log = node.get_logger()
     log.info(f'recording to {options.output} (clock: {options.clock}); Ctrl-C to stop')
@@ -266,6 +333,8 @@ def main(argv: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.0)
     finally:
         writer.close()
+        if live is not None:
+            live.close()
         counts = dict(writer.message_counts)
         missing = node.missing_topics()
         dropped = node.dropped_before_clock
