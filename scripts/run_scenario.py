@@ -48,6 +48,19 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def live_port_problem(host: str, port: int) -> str | None:
+    """Why the live view could not listen on ``host:port`` (the port in use, a bad address); None if it can."""
+    import socket
+
+    try:
+        with socket.socket() as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)     # as the server binds (TIME_WAIT is fine)
+            probe.bind((host, port))
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from coop_sim.launcher import LaunchOptions, launch_scenario
@@ -69,6 +82,9 @@ def main(argv=None) -> int:
         return 2
     if not 1 <= args.live_port <= 65535:
         print(f'run_scenario: --live-port must be in 1..65535, got {args.live_port}', file=sys.stderr)
+        return 2
+    if args.live and (busy := live_port_problem(args.live_host, args.live_port)):
+        print(f'run_scenario: --live: cannot listen on {args.live_host}:{args.live_port}: {busy}', file=sys.stderr)
         return 2
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     options = LaunchOptions(duration_s=args.duration, realtime=args.realtime, free_run=args.free_run,

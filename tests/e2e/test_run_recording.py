@@ -15,6 +15,7 @@ TICKS = 200
 
 def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_file_alone(tmp_path):
     from coop_ros import mcap_io
+    from coop_sim.scene import SCENE_TOPIC
 
     env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
     run = tmp_path / 'run'
@@ -24,6 +25,8 @@ def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_f
     assert (run / 'run.mcap').exists(), result.stderr[-3000:]
     stamps: dict[str, list[tuple[int, int]]] = {}
     for topic, log_ns, msg in mcap_io.read_messages(run / 'run.mcap'):
+        if topic == SCENE_TOPIC:        # markers, stamped per marker (tests/e2e/test_scene_live.py)
+            continue
         stamp = msg.clock if topic == '/clock' else msg.header.stamp
         stamps.setdefault(topic, []).append((log_ns, stamp.sec * 1_000_000_000 + stamp.nanosec))
     per_tick = ['/clock', '/object/pose'] + [f'/{a}/{n}' for a in ('leader', 'follower')

@@ -119,3 +119,16 @@ def test_shipped_foxglove_layout_shows_the_scene_and_plots_recorded_fields():
     assert three_d['topics']['/scene']['visible'] and three_d['followTf'] == 'world'
     paths = [s['value'] for p in panels if p.startswith('Plot') for s in layout['configById'][p]['paths']]
     assert any('odom.twist' in v for v in paths) and any('wrench' in v for v in paths)
+
+
+def test_live_view_on_a_port_in_use_is_a_clear_error():
+    import socket
+
+    from coop_sim.live_view import LiveView, LiveViewError
+
+    with socket.socket() as busy:
+        busy.bind(('127.0.0.1', 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        with pytest.raises(LiveViewError, match=str(port)):
+            LiveView(port=port)

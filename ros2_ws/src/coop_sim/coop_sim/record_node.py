@@ -295,28 +295,29 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     rclpy.init(args=['record_node', *argv], signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        writer = mcap_io.RecordingWriter(options.output, options.chunk_size_bytes, options.compression)
-    except OSError as exc:
-        print(f'record_node: error: cannot write {options.output}: {exc.strerror}', file=sys.stderr)
-        rclpy.shutdown()
-        return 2
     scene, live = None, None
-    if options.scene is not None:
-        from coop_sim.scenario import load_scenario
-        from coop_sim.scene import SceneModel, SceneSampler
-
-        scene = SceneSampler(SceneModel(load_scenario(options.scene)))
     if options.live:
         try:
             live = live_view.LiveView(options.live_host, options.live_port)
         except live_view.LiveViewError as exc:
             print(f'record_node: error: {exc}', file=sys.stderr)
-            writer.close()
             rclpy.shutdown()
             return 2
         print(f'record_node: live view on {live.url} (Foxglove: Open connection, Foxglove WebSocket)', file=sys.stderr,
               flush=True)
+    try:
+        writer = mcap_io.RecordingWriter(options.output, options.chunk_size_bytes, options.compression)
+    except OSError as exc:
+        print(f'record_node: error: cannot write {options.output}: {exc.strerror}', file=sys.stderr)
+        if live is not None:
+            live.close()
+        rclpy.shutdown()
+        return 2
+    if options.scene is not None:
+        from coop_sim.scenario import load_scenario
+        from coop_sim.scene import SceneModel, SceneSampler
+
+        scene = SceneSampler(SceneModel(load_scenario(options.scene)))
     executor = SingleThreadedExecutor()
     node = RecordNode(options, writer, scene, live)
     executor.add_node(node)
