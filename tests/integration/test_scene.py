@@ -132,3 +132,32 @@ def test_live_view_on_a_port_in_use_is_a_clear_error():
         port = busy.getsockname()[1]
         with pytest.raises(LiveViewError, match=str(port)):
             LiveView(port=port)
+
+
+def test_marker_bytes_are_what_rclpy_serializes():
+    from rclpy.serialization import deserialize_message, serialize_message
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from coop_ros.conversions import ns_to_time
+    from coop_sim.marker_cdr import MarkerFields, header_stamp_ns, marker_array_cdr
+
+    rng = np.random.default_rng(0)
+    fields = [MarkerFields('', 0, 0, 3, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 4)]
+    for k, ns in enumerate(['a', 'leader/footsteps', 'obstacles', 'xy', 'follower/pelvis']):    # odd lengths: padding
+        fields.append(MarkerFields(ns, 7 * k, k % 4, 0, tuple(rng.normal(size=7)), tuple(rng.random(3)),
+                                   tuple(float(v) for v in np.float32(rng.random(4)))))
+    stamp_ns = 12_345_678_901
+    msg = MarkerArray()
+    for f in fields:
+        mk = Marker(ns=f.ns, id=f.id, type=f.type, action=f.action)
+        mk.header.stamp, mk.header.frame_id = ns_to_time(stamp_ns), 'world'
+        p, o = mk.pose.position, mk.pose.orientation
+        p.x, p.y, p.z, o.w, o.x, o.y, o.z = f.pose
+        mk.scale.x, mk.scale.y, mk.scale.z = f.scale
+        mk.color.r, mk.color.g, mk.color.b, mk.color.a = f.rgba
+        msg.markers.append(mk)
+    mine, theirs = marker_array_cdr(stamp_ns, 'world', fields), serialize_message(msg)
+    # the same layout (rclpy leaves its alignment padding uninitialised, so compare lengths and contents)
+    assert len(mine) == len(theirs)
+    assert deserialize_message(mine, MarkerArray) == msg
+    assert header_stamp_ns(serialize_message(msg.markers[1])) == stamp_ns

@@ -22,12 +22,13 @@ simulated: the scene needs no physics.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
+import math
 
 import mujoco
 import numpy as np
 
 from coop_sim.coop_world import CoopWorld
+from coop_sim.marker_cdr import MarkerFields, header_stamp_ns, marker_array_cdr
 from coop_sim.scenario import Scenario
 
 SCENE_TOPIC = '/scene'
@@ -37,6 +38,11 @@ WORLD_FRAME = 'world'
 OBJECT_FRAME_NS = 'object/frame'     # the arrow at the object's frame; each robot's: '<agent>/pelvis'
 PENDING_STAMPS = 50                   # instants waiting for their last message before the oldest is dropped
 
+# visualization_msgs/Marker constants (the message module is not needed to write the bytes)
+ARROW, CUBE, SPHERE, CYLINDER = 0, 1, 2, 3
+ADD, DELETEALL = 0, 3
+_IDENTITY_POSE = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+ARROW_SCALE_M = (0.3, 0.02, 0.02)
 FOOT_RGBA = {0: (0.2, 0.45, 0.9), 1: (0.9, 0.3, 0.25)}     # coop_msgs/Footstep LEFT, RIGHT
 COM_RGBA = (0.1, 0.75, 0.2, 1.0)
 ZMP_RGBA = (0.85, 0.2, 0.85, 1.0)
@@ -106,8 +112,6 @@ class SceneModel:
 def _primitive(m: mujoco.MjModel, g: int) -> Primitive | None:
     """The marker drawing geom ``g``; None for the floor (the viewer has its grid) and the human's mocap hands
     (their targets are not recorded)."""
-    from visualization_msgs.msg import Marker
-
     body_name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or 'world'
     kind = int(m.geom_type[g])
     if kind == mujoco.mjtGeom.mjGEOM_PLANE or body_name.startswith('human/'):
@@ -117,18 +121,18 @@ def _primitive(m: mujoco.MjModel, g: int) -> Primitive | None:
     rgba = tuple(float(v) for v in m.geom_rgba[g])
     offset = (0.0, 0.0, 0.0)
     if kind == mujoco.mjtGeom.mjGEOM_BOX:
-        marker_type, scale = Marker.CUBE, 2.0 * size
+        marker_type, scale = CUBE, 2.0 * size
     elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-        marker_type, scale = Marker.SPHERE, np.full(3, 2.0 * size[0])
+        marker_type, scale = SPHERE, np.full(3, 2.0 * size[0])
     elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
-        marker_type, scale = Marker.CYLINDER, np.array([2 * size[0], 2 * size[0], 2 * size[1]])
+        marker_type, scale = CYLINDER, np.array([2 * size[0], 2 * size[0], 2 * size[1]])
     elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-        marker_type, scale = Marker.CYLINDER, np.array([2 * size[0], 2 * size[0], 2 * (size[1] + size[0])])
+        marker_type, scale = CYLINDER, np.array([2 * size[0], 2 * size[0], 2 * (size[1] + size[0])])
     elif kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-        marker_type, scale = Marker.SPHERE, 2.0 * size
+        marker_type, scale = SPHERE, 2.0 * size
     else:                                   # a mesh (or anything else): its bounding box in the geom frame
         aabb = m.geom_aabb[g]
-        marker_type, scale, offset = Marker.CUBE, 2.0 * aabb[3:6], tuple(float(v) for v in aabb[0:3])
+        marker_type, scale, offset = CUBE, 2.0 * aabb[3:6], tuple(float(v) for v in aabb[0:3])
     return Primitive(g, marker_type, ns, tuple(float(v) for v in scale), rgba, offset)
 
 
@@ -167,6 +171,7 @@ class SceneSampler:
                                   f'/{a}/footstep_plan': FootstepPlan, f'/{a}/gait_state': GaitState})
         self._per_tick = {'/object/pose'} | {f'/{a}/{n}' for a in model.agents for n in ('joint_states', 'odom')}
         self._pending: dict[int, dict[str, object]] = {}
+        self._latest: dict[str, bytes] = {}
         self._last_ns = -1
         self.built = 0
         self._markers = _MarkerSet(model)
@@ -177,22 +182,19 @@ class SceneSampler:
         return frozenset(self._classes)
 
     def add(self, topic: str, data: bytes) -> list[tuple[int, bytes]]:
-        from rclpy.serialization import deserialize_message, serialize_message
-
-        from coop_ros.conversions import time_to_ns
+        from rclpy.serialization import deserialize_message
 
         cls = self._classes.get(topic)
         if cls is None:
             return []
-        msg = deserialize_message(data, cls)
-        if topic not in self._per_tick:
-            self._note(topic, msg)
+        if topic not in self._per_tick:       # plans and gait states: the latest, read when a scene is drawn
+            self._latest[topic] = data
             return []
-        stamp = time_to_ns(msg.header.stamp)
+        stamp = header_stamp_ns(data)
         if stamp % self.period_ns or stamp <= self._last_ns:      # not a scene instant, or already drawn
             return []
         parts = self._pending.setdefault(stamp, {})
-        parts[topic] = msg
+        parts[topic] = deserialize_message(data, cls)
         if len(parts) < len(self._per_tick):
             while len(self._pending) > PENDING_STAMPS:
                 self._pending.pop(min(self._pending))
@@ -201,13 +203,14 @@ class SceneSampler:
         for old in [s for s in self._pending if s < stamp]:
             del self._pending[old]
         self._last_ns = stamp
-        scene = self._scene(stamp, parts)
-        if scene is None:
+        markers = self._scene(parts)
+        if markers is None:
             return []
         self.built += 1
-        return [(stamp, serialize_message(scene))]
+        return [(stamp, marker_array_cdr(stamp, WORLD_FRAME, markers))]
 
     def _note(self, topic: str, msg) -> None:
+        """Keep what the scene draws of an agent's footstep plan or gait state."""
         agent = topic.split('/')[1]
         view = self.views[agent]
         if topic.endswith('footstep_plan'):
@@ -216,8 +219,14 @@ class SceneSampler:
             view.com_m = np.array([msg.com.x, msg.com.y, msg.com.z])
             view.zmp_m = np.array([msg.zmp.x, msg.zmp.y, msg.zmp.z])
 
-    def _scene(self, stamp_ns: int, parts: dict[str, object]):
+    def _scene(self, parts: dict[str, object]) -> list[MarkerFields] | None:
+        from rclpy.serialization import deserialize_message
+
         from coop_ros.conversions import odometry_arrays
+
+        for topic, data in self._latest.items():
+            self._note(topic, deserialize_message(data, self._classes[topic]))
+        self._latest.clear()
 
         robots = {}
         for a in self.model.agents:
@@ -229,75 +238,37 @@ class SceneSampler:
         pose = parts['/object/pose'].pose
         p, o = pose.position, pose.orientation
         self.model.set_state(robots, np.array([p.x, p.y, p.z]), np.array([o.w, o.x, o.y, o.z]))
-        return self._markers.scene(stamp_ns, self.views)
+        return self._markers.scene(self.views)
 
 
 class _MarkerSet:
-    """The scene's markers: the geoms' markers are made once and re-posed; the plans' markers every time."""
+    """The scene's markers as :class:`MarkerFields` (the geoms' kinds, sizes and colours fixed once)."""
 
     def __init__(self, model: SceneModel):
-        from visualization_msgs.msg import Marker
-
         self.model = model
-        self._geoms = []
-        for p in model.primitives:
-            mk = _marker(p.ns, p.geom, p.marker_type, p.rgba)
-            mk.scale.x, mk.scale.y, mk.scale.z = p.scale_m
-            self._geoms.append(mk)
-        self._arrows = []
+        self._geoms = [(p.ns, p.geom, p.marker_type, p.scale_m, p.rgba) for p in model.primitives]
         frames = [(f'{a}/pelvis', model.pelvis_body[a]) for a in model.agents]
-        for ns, body in frames + [(OBJECT_FRAME_NS, model.world.object_body)]:
-            mk = _marker(ns, 0, Marker.ARROW, ARROW_RGBA)
-            mk.scale.x, mk.scale.y, mk.scale.z = 0.3, 0.02, 0.02
-            self._arrows.append((body, mk))
-        self._clear = Marker(action=Marker.DELETEALL)
-        self._clear.header.frame_id = WORLD_FRAME
+        self._arrows = frames + [(OBJECT_FRAME_NS, model.world.object_body)]
 
-    def scene(self, stamp_ns: int, views: dict[str, AgentView]):
-        from visualization_msgs.msg import Marker, MarkerArray
-
-        from coop_ros.conversions import ns_to_time
-
-        stamp = ns_to_time(stamp_ns)
+    def scene(self, views: dict[str, AgentView]) -> list[MarkerFields]:
         pos, quat = self.model.primitive_poses()
-        markers = [self._clear]
-        for i, mk in enumerate(self._geoms):
-            _set_pose(mk, pos[i], quat[i])
-            markers.append(mk)
-        for body, mk in self._arrows:
-            _set_pose(mk, *self.model.body_pose(body))
-            markers.append(mk)
+        poses = np.hstack([pos, quat]).tolist()
+        markers = [MarkerFields('', 0, ARROW, DELETEALL, _IDENTITY_POSE, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0))]
+        for (ns, geom, kind, scale, rgba), pose in zip(self._geoms, poses, strict=True):
+            markers.append(MarkerFields(ns, geom, kind, ADD, pose, scale, rgba))
+        for ns, body in self._arrows:
+            position, quat_wxyz = self.model.body_pose(body)
+            markers.append(MarkerFields(ns, 0, ARROW, ADD, (*position, *quat_wxyz), ARROW_SCALE_M, ARROW_RGBA))
         length, width, _ = self.model.foot_size_m
         for a, view in views.items():
             for k, (x, y, yaw, foot) in enumerate(view.footsteps):
-                rgb = FOOT_RGBA.get(foot, (0.5, 0.5, 0.5))
-                mk = _marker(f'{a}/footsteps', k, Marker.CUBE, (*rgb, 0.9 if k == 0 else 0.45))
-                mk.scale.x, mk.scale.y, mk.scale.z = length, width, FOOTSTEP_THICKNESS_M
-                _set_pose(mk, (x, y, 0.5 * FOOTSTEP_THICKNESS_M), (np.cos(0.5 * yaw), 0.0, 0.0, np.sin(0.5 * yaw)))
-                markers.append(mk)
+                rgba = (*FOOT_RGBA.get(foot, (0.5, 0.5, 0.5)), 0.9 if k == 0 else 0.45)
+                pose = (x, y, 0.5 * FOOTSTEP_THICKNESS_M, math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw))
+                markers.append(MarkerFields(f'{a}/footsteps', k, CUBE, ADD, pose,
+                                            (length, width, FOOTSTEP_THICKNESS_M), rgba))
             for name, point, radius, rgba in (('com', view.com_m, COM_RADIUS_M, COM_RGBA),
                                               ('zmp', view.zmp_m, ZMP_RADIUS_M, ZMP_RGBA)):
-                if point is None:
-                    continue
-                mk = _marker(f'{a}/{name}', 0, Marker.SPHERE, rgba)
-                mk.scale.x = mk.scale.y = mk.scale.z = 2 * radius
-                _set_pose(mk, point, (1.0, 0.0, 0.0, 0.0))
-                markers.append(mk)
-        for mk in markers:
-            mk.header.stamp = stamp
-        return MarkerArray(markers=markers)
-
-
-def _marker(ns: str, marker_id: int, marker_type: int, rgba: Iterable[float]):
-    from visualization_msgs.msg import Marker
-
-    mk = Marker(ns=ns, id=int(marker_id), type=int(marker_type), action=Marker.ADD)
-    mk.header.frame_id = WORLD_FRAME
-    mk.color.r, mk.color.g, mk.color.b, mk.color.a = (float(v) for v in rgba)
-    return mk
-
-
-def _set_pose(mk, position_m, quat_wxyz) -> None:
-    p, o = mk.pose.position, mk.pose.orientation
-    p.x, p.y, p.z = (float(v) for v in position_m)
-    o.w, o.x, o.y, o.z = (float(v) for v in quat_wxyz)
+                if point is not None:
+                    markers.append(MarkerFields(f'{a}/{name}', 0, SPHERE, ADD, (*point, 1.0, 0.0, 0.0, 0.0),
+                                                (2 * radius,) * 3, rgba))
+        return markers
