@@ -42,7 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--live', action='store_true',
                    help='serve the 3D scene and every topic live over the Foxglove WebSocket protocol (the recorder '
                         'serves it: not with --no-record)')
-    p.add_argument('--live-port', type=int, default=DEFAULT_PORT, help='port of the live view (default %(default)s)')
+    p.add_argument('--live-port', type=int, default=DEFAULT_PORT,
+                   help='port of the live view (default %(default)s; 0: any free port, named in DIR/record.log)')
     p.add_argument('--live-host', default=DEFAULT_HOST,
                    help='address the live view listens on (default %(default)s: this machine only)')
     return p
@@ -80,12 +81,17 @@ def main(argv=None) -> int:
     if args.live and args.no_record:
         print('run_scenario: --live is served by the recorder; it cannot go with --no-record', file=sys.stderr)
         return 2
-    if not 1 <= args.live_port <= 65535:
-        print(f'run_scenario: --live-port must be in 1..65535, got {args.live_port}', file=sys.stderr)
+    if not 0 <= args.live_port <= 65535:
+        print(f'run_scenario: --live-port must be in 0..65535, got {args.live_port}', file=sys.stderr)
         return 2
     if args.live and (busy := live_port_problem(args.live_host, args.live_port)):
         print(f'run_scenario: --live: cannot listen on {args.live_host}:{args.live_port}: {busy}', file=sys.stderr)
         return 2
+    if args.live:
+        where = (f'ws://{args.live_host}:{args.live_port}' if args.live_port
+                 else f'the port named in {args.out}/record.log')
+        print(f'run_scenario: live view on {where} (Foxglove: Open connection, Foxglove WebSocket; layout '
+              'docs/foxglove_layout.json)', file=sys.stderr)
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     options = LaunchOptions(duration_s=args.duration, realtime=args.realtime, free_run=args.free_run,
                             record=not args.no_record, domain_id=args.domain_id,

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import json
 import os
-import socket
+import pathlib
+import re
 import struct
 import subprocess
 import sys
@@ -25,26 +26,40 @@ SUBPROTOCOL = 'foxglove.sdk.v1'          # the protocol foxglove-sdk's server sp
 MESSAGE_DATA_OPCODE = 1                  # binary frame: opcode u8, subscription id u32, log time u64, payload
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
 class SceneClient(threading.Thread):
-    """Connects to the live view (retrying until it is up), subscribes to /scene, keeps every message."""
+    """Finds the live view's address in the recorder's log, connects, subscribes to /scene, keeps every message."""
 
-    def __init__(self, port: int, deadline_s: float):
+    def __init__(self, record_log: pathlib.Path, deadline_s: float):
         super().__init__(daemon=True)
-        self.url, self.deadline_s = f'ws://127.0.0.1:{port}', deadline_s
+        self.record_log, self.deadline_s = record_log, deadline_s
+        self.url: str | None = None
         self.frames: list[tuple[int, bytes]] = []       # (log time ns, payload)
         self.advertised: set[str] = set()
         self.error: str | None = None
+        self.log: list[str] = []                        # what happened, for a failure's message
 
     def run(self) -> None:
+        try:
+            self._run()
+        except Exception as exc:      # the test reports it
+            self.error = repr(exc)
+
+    def _find_url(self) -> str | None:
+        while time.monotonic() < self.deadline_s:
+            text = self.record_log.read_text() if self.record_log.exists() else ''
+            if found := re.search(r'live view on (ws://\S+)', text):
+                return found.group(1)
+            time.sleep(0.1)
+        return None
+
+    def _run(self) -> None:
         from websockets.exceptions import ConnectionClosed
         from websockets.sync.client import connect
 
+        self.url = self._find_url()
+        if self.url is None:
+            self.error = f'no live view address in {self.record_log}'
+            return
         ws = None
         while ws is None and time.monotonic() < self.deadline_s:
             try:
@@ -54,6 +69,7 @@ class SceneClient(threading.Thread):
         if ws is None:
             self.error = f'could not connect to {self.url}'
             return
+        self.log.append(f'connected at {time.monotonic():.1f}')
         with ws:
             subscribed = False
             while time.monotonic() < self.deadline_s:
@@ -61,7 +77,8 @@ class SceneClient(threading.Thread):
                     frame = ws.recv(timeout=1.0)
                 except TimeoutError:
                     continue
-                except ConnectionClosed:
+                except ConnectionClosed as exc:
+                    self.log.append(f'closed at {time.monotonic():.1f}: {exc}')
                     return
                 if isinstance(frame, str):
                     msg = json.loads(frame)
@@ -72,6 +89,7 @@ class SceneClient(threading.Thread):
                                 ws.send(json.dumps({'op': 'subscribe',
                                                     'subscriptions': [{'id': 1, 'channelId': channel['id']}]}))
                                 subscribed = True
+                                self.log.append(f'subscribed at {time.monotonic():.1f}')
                 elif frame[0] == MESSAGE_DATA_OPCODE:
                     _, sub, log_ns = struct.unpack_from('<BIQ', frame)
                     if sub == 1:
@@ -88,11 +106,10 @@ def _run(out, extra=()):
 
 @pytest.fixture(scope='module')
 def runs(tmp_path_factory):
-    port = _free_port()
-    client = SceneClient(port, time.monotonic() + 240)
-    client.start()
     live_dir = tmp_path_factory.mktemp('live')
-    live = _run(live_dir, ('--live', '--live-port', str(port)))
+    client = SceneClient(live_dir / 'record.log', time.monotonic() + 240)
+    client.start()
+    live = _run(live_dir, ('--live', '--live-port', '0'))        # the recorder picks a free port
     client.join(timeout=10)
     plain_dir = tmp_path_factory.mktemp('plain')
     plain = _run(plain_dir)
@@ -179,11 +196,11 @@ def test_live_view_serves_the_scene_while_the_run_goes(runs):
 
     client = runs['client']
     assert client.error is None, client.error
-    assert {'/scene', '/follower/odom', '/follower/wrench/left'} <= client.advertised
-    assert len(client.frames) >= 25, len(client.frames)
+    assert {'/scene', '/follower/odom', '/follower/wrench/left'} <= client.advertised, sorted(client.advertised)
     times = np.array([t for t, _ in client.frames])
-    assert times[-1] - times[0] >= 1_000_000_000                                   # at least 1 s of the run
-    assert np.all(np.diff(times) > 0)
+    seen = (len(times), times[:3], times[-3:], client.log)
+    assert len(times) >= 25 and times[-1] - times[0] >= 1_000_000_000, seen          # at least 1 s of the run
+    assert np.all(np.diff(times) > 0), seen
     scene = deserialize_message(client.frames[-1][1], MarkerArray)
     assert {'leader/pelvis', 'follower/pelvis', 'object/frame'} <= {mk.ns for mk in scene.markers}
 
