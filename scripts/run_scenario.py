@@ -1,13 +1,16 @@
 """Run a scenario headless: sim, leader and follower as separate processes, then metrics and plots.
 
 Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime | --free-run] [--video]
+                              [--live [--live-port P] [--live-host H]]
 
 SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
 and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
 Writes DIR/metrics.json, DIR/timeseries.npz, DIR/run.mcap (through record_node, when available),
 DIR/velocity.png, DIR/footsteps.png, DIR/snapshots.png (coop_sim.plots) and DIR/processes.json (the
 command line of every process started); with --video also DIR/run.mp4 (coop_sim.video), rendered after
-the run from what the sim saved.
+the run from what the sim saved. run.mcap carries /scene, the 3D view Foxglove shows with
+docs/foxglove_layout.json. --live serves the same topics and scene while the run goes (Foxglove WebSocket
+protocol, on this machine, port 8765 by default); the run itself is the same with or without it.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import pathlib
 import signal
 import sys
 
+from coop_sim.live_view import DEFAULT_HOST, DEFAULT_PORT
 from coop_sim.video import add_video_arguments
 
 
@@ -38,7 +42,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--task-topic', action='store_true',
                    help="the leader robot takes its task from /leader/cmd_vel (scripts/teleop.sh leader)")
     add_video_arguments(p)
+    p.add_argument('--live', action='store_true',
+                   help='serve the 3D scene and every topic live over the Foxglove WebSocket protocol (the recorder '
+                        'serves it: not with --no-record)')
+    p.add_argument('--live-port', type=int, default=DEFAULT_PORT,
+                   help='port of the live view (default %(default)s; 0: any free port, named in DIR/record.log)')
+    p.add_argument('--live-host', default=DEFAULT_HOST,
+                   help='address the live view listens on (default %(default)s: this machine only)')
     return p
+
+
+def live_port_problem(host: str, port: int) -> str | None:
+    """Why the live view could not listen on ``host:port`` (the port in use, a bad address); None if it can."""
+    import socket
+
+    try:
+        with socket.socket() as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)     # as the server binds (TIME_WAIT is fine)
+            probe.bind((host, port))
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
 
 
 def main(argv=None) -> int:
@@ -57,10 +81,25 @@ def main(argv=None) -> int:
     if args.duration is not None and not args.duration > 0:
         print('run_scenario: --duration must be positive', file=sys.stderr)
         return 2
+    if args.live and args.no_record:
+        print('run_scenario: --live is served by the recorder; it cannot go with --no-record', file=sys.stderr)
+        return 2
+    if not 0 <= args.live_port <= 65535:
+        print(f'run_scenario: --live-port must be in 0..65535, got {args.live_port}', file=sys.stderr)
+        return 2
+    if args.live and (busy := live_port_problem(args.live_host, args.live_port)):
+        print(f'run_scenario: --live: cannot listen on {args.live_host}:{args.live_port}: {busy}', file=sys.stderr)
+        return 2
+    if args.live:
+        where = (f'ws://{args.live_host}:{args.live_port}' if args.live_port
+                 else f'the port named in {args.out}/record.log')
+        print(f'run_scenario: live view on {where} (Foxglove: Open connection, Foxglove WebSocket; layout '
+              'docs/foxglove_layout.json)', file=sys.stderr)
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     options = LaunchOptions(duration_s=args.duration, realtime=args.realtime, free_run=args.free_run,
                             record=not args.no_record, domain_id=args.domain_id,
-                            follower_params=args.follower_params, timeout_s=args.timeout, task_topic=args.task_topic)
+                            follower_params=args.follower_params, timeout_s=args.timeout, task_topic=args.task_topic,
+                            live_port=args.live_port if args.live else None, live_host=args.live_host)
     rc = launch_scenario(scenario, args.out, options)
     metrics_path = args.out / 'metrics.json'
     if not metrics_path.exists():
