@@ -3,7 +3,8 @@
 
 Patterns: stand (10 s), forward (1 m at 0.1 m/s), lateral (0.3 m), turn (45 deg),
 all (stand 3 s, forward 2 m at 0.1 m/s, lateral 0.5 m, turn 90 deg, stop).
-Writes OUT/walk_metrics.json and OUT/walk.png.
+Writes OUT/walk_metrics.json (footsteps, CoM tracking, com_acc_slope / com_acc_r2 of the realised vs commanded
+CoM acceleration, zmp_tracking_rmse_m of the planned vs contact ZMP) and OUT/walk.png.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import json
 import pathlib
 import sys
 
+from coop_control.agent import MPC_STATES
 from coop_sim.walk_bench import PATTERNS, write_walk
 
 
@@ -25,8 +27,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--duration-scale', type=float, default=1.0, help='scale every segment duration')
     ap.add_argument('--com-generator', choices=('auto', 'ismpc', 'dcm'), default='auto',
                     help='auto: IS-MPC, DCM fallback on a failed solve')
+    ap.add_argument('--mpc-state', choices=MPC_STATES, default=None,
+                    help="what IS-MPC starts from each tick (AgentParams.mpc_state; default: the agent's default)")
     args = ap.parse_args(argv)
-    metrics = write_walk(args.out, args.pattern, args.robot, args.hand_mass, args.duration_scale, args.com_generator)
+    metrics = write_walk(args.out, args.pattern, args.robot, args.hand_mass, args.duration_scale, args.com_generator,
+                         args.mpc_state)
     print(json.dumps(metrics, indent=2))
     return 1 if metrics['fallen'] else 0
 

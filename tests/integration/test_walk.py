@@ -14,6 +14,9 @@ def check_walk(m: dict, min_steps: int, generator: str = 'ismpc') -> None:
     assert m['footstep_error_max_m'] < 0.02, m['footstep_error_max_m']
     assert m['com_tracking_rmse_m'] < 0.03, m['com_tracking_rmse_m']
     assert m['com_generator'] == generator
+    values = [*m['com_acc_slope'].values(), *m['com_acc_r2'].values(), m['zmp_tracking_rmse_m']]
+    assert all(math.isfinite(v) for v in values), values
+    assert 0.0 < m['zmp_tracking_rmse_m'] < 0.2
 
 
 def test_stand_10s_com_drift_below_1cm():

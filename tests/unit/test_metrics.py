@@ -1,4 +1,5 @@
-"""Run metrics: path and velocity errors against the reference, footprint-obstacle clearance."""
+"""Run metrics: path and velocity errors against the reference, footprint-obstacle clearance, whole-body tracking
+(Savitzky-Golay acceleration and its fit, contact ZMP)."""
 
 from __future__ import annotations
 
@@ -9,12 +10,18 @@ import pytest
 
 from coop_control.obstacles import Obstacle
 from coop_sim.metrics import (
+    com_acceleration_fit,
+    contact_zmp_xy,
     follower_velocity_rmse_mps,
     min_obstacle_clearance_m,
     object_path_rmse_m,
     percentiles_ms,
     rectangle_corners,
     rigid_point_reference_velocity,
+    savgol_derivative,
+    slope_r2,
+    zmp_of_wrench,
+    zmp_tracking_rmse_m,
 )
 from coop_sim.scenario import load_scenario, parse_scenario
 
@@ -74,3 +81,67 @@ def test_footprint_clearance_cylinder_and_box():
 def test_percentiles():
     p = percentiles_ms(range(1, 101))
     assert p['p50'] == pytest.approx(50.5) and p['max'] == 100
+
+
+def test_savgol_second_derivative_of_a_parabola_and_a_sine():
+    dt = 0.01
+    t = np.arange(0.0, 5.0, dt)
+    np.testing.assert_allclose(savgol_derivative(1.5 * t**2 - t, dt), 3.0, atol=1e-9)
+    w = 2.0 * math.pi / 1.2                  # a gait-cycle sway
+    acc = savgol_derivative(np.sin(w * t), dt)
+    # a 0.21 s cubic window attenuates a 1.2 s sway by about 2 %
+    np.testing.assert_allclose(acc[30:-30], -w**2 * np.sin(w * t[30:-30]), atol=0.03 * w**2)
+    with pytest.raises(ValueError, match='Savitzky-Golay'):
+        savgol_derivative(t[:10], dt)
+
+
+def test_slope_and_r2_of_a_known_line_with_and_without_noise():
+    x = np.linspace(-1.0, 1.0, 201)
+    assert slope_r2(x, 0.7 * x + 0.1) == pytest.approx((0.7, 1.0))
+    noise = np.random.default_rng(0).normal(0.0, 0.3, x.size)
+    slope, r2 = slope_r2(x, 0.7 * x + noise)
+    assert slope == pytest.approx(0.7, abs=0.1)
+    assert 0.3 < r2 < 0.9
+    assert all(math.isnan(v) for v in slope_r2(np.zeros(10), x[:10]))
+
+
+def test_com_acceleration_fit_recovers_the_realised_fraction_of_a_commanded_sway():
+    """The CoM realises 60 % of the lateral and 110 % of the forward acceleration commanded: the fit gives those
+    slopes with R^2 ~ 1, from the samples after 2 s only (before them the CoM does something else)."""
+    dt = 0.01
+    t = np.arange(0.0, 10.0, dt)
+    w = 2.0 * math.pi / 1.2
+    cmd = np.stack([0.3 * np.cos(0.5 * w * t), -0.4 * np.sin(w * t)], axis=1)
+    com = np.stack([-1.1 * 0.3 / (0.5 * w) ** 2 * np.cos(0.5 * w * t) + 0.1 * t,
+                    0.6 * 0.4 / w**2 * np.sin(w * t)], axis=1)
+    early = t < 1.8                         # further than half a filter window before 2 s
+    com[early] += np.random.default_rng(1).normal(0.0, 0.01, (int(np.sum(early)), 2))
+    fit = com_acceleration_fit(t, com, cmd)
+    assert fit['com_acc_slope']['x'] == pytest.approx(1.1, abs=0.02)      # the filter attenuates the sway ~2 %
+    assert fit['com_acc_slope']['y'] == pytest.approx(0.6, abs=0.02)
+    assert min(fit['com_acc_r2'].values()) > 0.999
+
+
+def test_zmp_of_point_forces_is_their_normal_force_weighted_centre():
+    points = np.array([[0.1, 0.2, 0.0], [-0.1, -0.1, 0.0], [0.3, 0.0, 0.0]])
+    forces = np.array([[5.0, -2.0, 100.0], [0.0, 3.0, 50.0], [-1.0, 0.0, 250.0]])
+    wrench = np.concatenate([forces.sum(axis=0), np.cross(points, forces).sum(axis=0)])
+    expected = (points[:, :2] * forces[:, 2:]).sum(axis=0) / forces[:, 2].sum()
+    np.testing.assert_allclose(zmp_of_wrench(wrench), expected, atol=1e-12)
+    # the same forces applied 1 cm below the ground plane: the tangential forces shift the ZMP
+    low = points - [0.0, 0.0, 0.01]
+    wrench_low = np.concatenate([forces.sum(axis=0), np.cross(low, forces).sum(axis=0)])
+    shift = 0.01 * forces[:, :2].sum(axis=0) / forces[:, 2].sum()
+    np.testing.assert_allclose(zmp_of_wrench(wrench_low), expected + shift, atol=1e-12)
+    feet = np.stack([wrench, wrench_low])
+    np.testing.assert_allclose(contact_zmp_xy(feet), (2 * expected + shift) / 2, atol=1e-12)
+    assert np.all(np.isnan(zmp_of_wrench(np.zeros(6))))
+
+
+def test_zmp_tracking_rmse_skips_the_start_and_samples_without_contact():
+    t = np.arange(0.0, 4.0, 0.01)
+    planned = np.zeros((t.size, 2))
+    contact = np.tile([0.03, 0.04], (t.size, 1))
+    contact[t < 2.0] = 1.0
+    contact[-5:] = np.nan
+    assert zmp_tracking_rmse_m(t, planned, contact) == pytest.approx(0.05)

@@ -108,6 +108,8 @@ class TickOutput:
     wbc_ms: float
     tick_ms: float
     mpc_ok: bool
+    com_acceleration_ref_mps2: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # to the WBC
+    w_hat_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))   # w planned against (eq. 1)
 
 
 @dataclasses.dataclass
@@ -309,6 +311,8 @@ class Agent:
         if self.plan is None:
             ref = self._standing_reference(t, m, hand_forces_world, z_com)
             feet = FootTargets.standing(m)
+            w_hat = (self.load_disturbance(hand_forces_world, ref.yaw_rad)
+                     if self.p.load_feedforward and hand_forces_world is not None else None)
         else:
             plan = self._update_plan(t, planner_args)
             start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, hand_forces_world)
@@ -320,7 +324,9 @@ class Agent:
         cmd = self._solve_wbc(q, v, ref, feet, hand_targets_world, hand_velocities_world, hand_forces_world)
         return TickOutput(command=cmd, plan=self.plan, com_ref_m=ref.position_m, com_m=m.com_m, zmp_ref_xy=ref.zmp_xy,
                           contact=feet.contact, mpc_ms=mpc_ms, wbc_ms=cmd.total_ms,
-                          tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok)
+                          tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok,
+                          com_acceleration_ref_mps2=np.asarray(ref.acceleration_mps2, dtype=float).copy(),
+                          w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy())
 
     def _measure(self, q: np.ndarray, v: np.ndarray) -> Measurement:
         """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``."""

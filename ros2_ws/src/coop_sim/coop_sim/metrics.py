@@ -6,6 +6,7 @@ import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 from coop_control.obstacles import Obstacle
 from coop_control.rotations import rotation_2d
@@ -69,6 +70,87 @@ def follower_velocity_rmse_mps(
             errors.append(np.sum((measured - reference) ** 2))
         t0 += window_s
     return float(math.sqrt(np.mean(errors))) if errors else float('nan')
+
+
+# ----------------------------------------------------------------------------------------------
+# Whole-body tracking: realised vs commanded CoM acceleration, planned vs contact ZMP
+
+SAVGOL_WINDOW_S = 0.21      # Savitzky-Golay window of the realised CoM acceleration (0.15-0.31 s agree)
+SAVGOL_ORDER = 3
+TRACKING_SKIP_S = 2.0       # tracking metrics use the samples with t > this (after the start transients)
+MIN_CONTACT_FORCE_N = 1.0   # below this total normal force there is no contact ZMP
+
+
+def savgol_derivative(samples: np.ndarray, dt_s: float, order: int = 2, window_s: float = SAVGOL_WINDOW_S,
+                      polyorder: int = SAVGOL_ORDER) -> np.ndarray:
+    """The ``order``-th time derivative of uniformly sampled ``samples`` (along axis 0) by a Savitzky-Golay filter
+    of ``window_s`` (rounded to an odd number of samples) and polynomial degree ``polyorder``."""
+    samples = np.asarray(samples, dtype=float)
+    n = int(round(window_s / dt_s)) | 1
+    if n <= polyorder or samples.shape[0] < n:
+        raise ValueError(f'a {window_s} s Savitzky-Golay window needs more than {polyorder} and at most '
+                         f'{samples.shape[0]} samples of {dt_s} s, got {n}')
+    return savgol_filter(samples, n, polyorder, deriv=order, delta=dt_s, axis=0, mode='interp')
+
+
+def slope_r2(commanded: np.ndarray, realised: np.ndarray) -> tuple[float, float]:
+    """Least-squares fit ``realised = slope * commanded + offset``: (slope, R^2); NaN when ``commanded`` is
+    constant or there are fewer than 3 samples."""
+    x, y = np.asarray(commanded, dtype=float), np.asarray(realised, dtype=float)
+    if x.size < 3 or np.ptp(x) == 0.0:
+        return math.nan, math.nan
+    slope, offset = np.polyfit(x, y, 1)
+    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    ss_res = float(np.sum((y - slope * x - offset) ** 2))
+    return float(slope), (1.0 - ss_res / ss_tot) if ss_tot > 0 else math.nan
+
+
+def com_acceleration_fit(times_s: np.ndarray, com_xy: np.ndarray, commanded_acc_xy: np.ndarray,
+                         skip_s: float = TRACKING_SKIP_S, window_s: float = SAVGOL_WINDOW_S) -> dict[str, dict]:
+    """``com_acc_slope`` and ``com_acc_r2`` (each ``{x, y}``): realised CoM acceleration (Savitzky-Golay second
+    derivative of the ground-truth CoM, uniformly sampled at ``times_s``) against the commanded one (what the
+    whole-body QP was asked for), over the samples with ``t > skip_s``."""
+    times_s = np.asarray(times_s, dtype=float)
+    nan_xy = {'x': math.nan, 'y': math.nan}
+    if times_s.size < 2:
+        return {'com_acc_slope': dict(nan_xy), 'com_acc_r2': dict(nan_xy)}
+    dt_s = float(np.median(np.diff(times_s)))
+    realised = savgol_derivative(np.asarray(com_xy, dtype=float)[:, :2], dt_s, 2, window_s)
+    keep = times_s > skip_s
+    fits = [slope_r2(np.asarray(commanded_acc_xy)[keep, k], realised[keep, k]) for k in range(2)]
+    return {'com_acc_slope': {'x': fits[0][0], 'y': fits[1][0]}, 'com_acc_r2': {'x': fits[0][1], 'y': fits[1][1]}}
+
+
+def zmp_of_wrench(wrench: np.ndarray, ground_z_m: float = 0.0) -> np.ndarray:
+    """The ZMP on the plane ``z = ground_z_m`` of a ground reaction wrench (force, moment about the world origin):
+    the point about which the wrench has no horizontal moment; NaN without contact."""
+    f, n = np.asarray(wrench[:3], dtype=float), np.asarray(wrench[3:], dtype=float)
+    if f[2] < MIN_CONTACT_FORCE_N:
+        return np.full(2, math.nan)
+    h = ground_z_m
+    return np.array([(h * f[0] - n[1]) / f[2], (h * f[1] + n[0]) / f[2]])
+
+
+def contact_zmp_xy(foot_wrenches: np.ndarray, ground_z_m: float = 0.0) -> np.ndarray:
+    """The ZMP of the sole contact wrenches of a robot (rows: one foot each, force then moment about the origin)."""
+    return zmp_of_wrench(np.asarray(foot_wrenches, dtype=float).reshape(-1, 6).sum(axis=0), ground_z_m)
+
+
+def zmp_tracking_rmse_m(times_s: np.ndarray, planned_xy: np.ndarray, contact_xy: np.ndarray,
+                        skip_s: float = TRACKING_SKIP_S) -> float:
+    """RMS planar distance between the planned ZMP and the contact ZMP over the samples with ``t > skip_s`` (and a
+    contact ZMP)."""
+    err = np.asarray(planned_xy, dtype=float)[:, :2] - np.asarray(contact_xy, dtype=float)[:, :2]
+    keep = (np.asarray(times_s) > skip_s) & np.all(np.isfinite(err), axis=1)
+    return float(np.sqrt(np.mean(np.sum(err[keep] ** 2, axis=1)))) if keep.any() else math.nan
+
+
+def tracking_metrics(times_s: np.ndarray, com_xy: np.ndarray, commanded_acc_xy: np.ndarray,
+                     planned_zmp_xy: np.ndarray, contact_zmp: np.ndarray) -> dict:
+    """``com_acc_slope``, ``com_acc_r2`` (:func:`com_acceleration_fit`) and ``zmp_tracking_rmse_m``."""
+    out = com_acceleration_fit(times_s, com_xy, commanded_acc_xy)
+    out['zmp_tracking_rmse_m'] = zmp_tracking_rmse_m(times_s, planned_zmp_xy, contact_zmp)
+    return out
 
 
 # ----------------------------------------------------------------------------------------------

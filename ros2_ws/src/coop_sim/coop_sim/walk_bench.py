@@ -19,7 +19,7 @@ from coop_control.constants import GRAVITY_MPS2
 from coop_control.footstep import GaitParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
 from coop_control.robot_model import load_robot
-from coop_sim.metrics import percentiles_ms
+from coop_sim.metrics import contact_zmp_xy, percentiles_ms, tracking_metrics
 from coop_sim.world import RobotPlacement, World
 
 P50_P99 = ('p50', 'p99')
@@ -37,14 +37,20 @@ PATTERNS: dict[str, list[tuple[float, float, float, float]]] = {
 
 
 def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duration_scale: float = 1.0,
-        progress: bool = True, com_generator: str = 'auto') -> dict:
-    """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting)."""
+        progress: bool = True, com_generator: str = 'auto', mpc_state: str | None = None) -> dict:
+    """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting).
+
+    Whole-body tracking (:func:`coop_sim.metrics.tracking_metrics`): the world's ground-truth CoM against the CoM
+    acceleration the agent commanded, and the agent's ZMP reference against the ZMP of the sole contact forces of
+    the control period that followed it. ``mpc_state``: :attr:`AgentParams.mpc_state` (None: its default)."""
+    mpc_state = AgentParams().mpc_state if mpc_state is None else mpc_state
     robot = load_robot(robot_name)
     world = World([RobotPlacement('r0', robot)])
     gait = GaitParams(step_width_m=robot.foot_separation_m)
     hand_force = -GRAVITY_MPS2 * hand_mass_kg
     agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait),
-                  AgentParams(vertical_hand_force_n=2.0 * hand_force, com_generator=com_generator))
+                  AgentParams(vertical_hand_force_n=2.0 * hand_force, com_generator=com_generator,
+                              mpc_state=mpc_state))
     for side in (0, 1):
         world.set_wrist_wrench('r0', side, np.array([0.0, 0.0, hand_force]))
     segments = [(d * duration_scale, vx, vy, wz) for d, vx, vy, wz in PATTERNS[pattern]]
@@ -56,7 +62,7 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
     n_ticks = int(round(t_end / world.control_period_s))
     z_nominal = float(robot.q_standing[2])
     start_walk_t = segments[0][0] if walking else math.inf
-    trace = {k: [] for k in ('t', 'com', 'com_ref', 'zmp_ref', 'base_z')}
+    trace = {k: [] for k in ('t', 'com', 'com_ref', 'zmp_ref', 'base_z', 'com_true', 'com_acc_cmd', 'zmp_contact')}
     mpc_ms, wbc_ms, tick_ms = [], [], []
     fallen, wall0 = False, time.perf_counter()
     min_base_ratio = 1.0
@@ -67,9 +73,13 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
         _, vx, vy, wz = segments[seg]
         if walking and agent.plan is None and t >= start_walk_t - 1e-9:
             agent.start_walking(t)
+        com_true = world.com_m('r0')
         out = agent.tick(s, planner_args=(np.array([vx, vy, wz]),))
         world.apply_command('r0', out.command)
         world.step()
+        trace['com_true'].append(com_true)
+        trace['com_acc_cmd'].append(out.com_acceleration_ref_mps2[:2])
+        trace['zmp_contact'].append(contact_zmp_xy(world.foot_contact_wrenches('r0')))
         if agent.plan is not None:
             mpc_ms.append(out.mpc_ms)
         wbc_ms.append(out.wbc_ms)
@@ -87,6 +97,10 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
     wall = time.perf_counter() - wall0
     com, ref = np.array(trace['com']), np.array(trace['com_ref'])
     errs = [float(np.linalg.norm(L.planned.position - L.measured_xy)) for L in agent.landings]
+    n = len(trace['t'])
+    tracking = tracking_metrics(np.array(trace['t']), np.array(trace['com_true'][:n]),
+                                np.array(trace['com_acc_cmd'][:n]), np.array(trace['zmp_ref']),
+                                np.array(trace['zmp_contact'][:n]))
     return {
         'pattern': pattern, 'robot': robot_name, 'hand_mass_kg': hand_mass_kg,
         'fallen': fallen, 'sim_time_s': float(len(trace['t']) * world.control_period_s), 'wall_time_s': wall,
@@ -98,7 +112,7 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
         'wbc_ms': percentiles_ms(wbc_ms, P50_P99), 'mpc_ms': percentiles_ms(mpc_ms, P50_P99),
         'tick_ms': percentiles_ms(tick_ms, P50_P99),
         'wbc_failures': agent.wbc.failures, 'wbc_cold_retries': agent.wbc.retries,
-        'com_generator': agent.generator_used or 'stand',
+        'com_generator': agent.generator_used or 'stand', 'mpc_state': mpc_state, **tracking,
         'final_base_xy_yaw': [float(com[-1, 0]), float(com[-1, 1]),
                               float(np.mean([L.measured_yaw for L in agent.landings[-2:]])) if errs else 0.0],
         'trace': trace, 'landings': agent.landings,
@@ -146,11 +160,11 @@ def metrics_of(result: dict) -> dict:
 
 
 def write_walk(out: pathlib.Path, pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0,
-               duration_scale: float = 1.0, com_generator: str = 'auto') -> dict:
+               duration_scale: float = 1.0, com_generator: str = 'auto', mpc_state: str | None = None) -> dict:
     """Run a pattern and write ``out/walk.png`` and ``out/walk_metrics.json``; returns the metrics."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    result = run(pattern, robot_name, hand_mass_kg, duration_scale, com_generator=com_generator)
+    result = run(pattern, robot_name, hand_mass_kg, duration_scale, com_generator=com_generator, mpc_state=mpc_state)
     plot(result, out / 'walk.png')
     metrics = metrics_of(result)
     (out / 'walk_metrics.json').write_text(json.dumps(metrics, indent=2))

@@ -114,6 +114,7 @@ class SimRobot:
         self.qvel_adr = np.array([m.jnt_dofadr[j] for j in jids])
         root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, p + 'root')
         self.root_qpos, self.root_qvel = m.jnt_qposadr[root], m.jnt_dofadr[root]
+        self.root_body = int(m.jnt_bodyid[root])
         self.actuators = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, p + n)
                                    for n in self.joint_names])
         self.effort_limit = self.robot.effort_limit_nm.copy()
@@ -248,6 +249,29 @@ class World:
         """One control period: ``substeps`` physics steps with the servos applied at each."""
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
 
+    def com_m(self, name: str) -> np.ndarray:
+        """Ground truth: the robot's centre of mass (world frame), as MuJoCo computed it at the start of the last
+        physics step (one ``timestep_s`` before :attr:`time_s`; exact after :meth:`reset`)."""
+        return self.data.subtree_com[self.robots[name].root_body].copy()
+
+    def foot_contact_wrenches(self, name: str) -> np.ndarray:
+        """Ground truth: (2, 6) the wrench every contact of the sole box (left, right) receives, summed per foot: force
+        (world frame) and moment about the world origin, from the contact forces of the last physics step."""
+        r, d = self.robots[name], self.data
+        wrench, f6 = np.zeros((2, 6)), np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for k in range(2):
+                if r.foot_geoms[k] not in (c.geom1, c.geom2):
+                    continue
+                mujoco.mj_contactForce(self.model, d, i, f6)
+                frame = c.frame.reshape(3, 3)           # rows: normal (geom1 -> geom2), tangents
+                sign = 1.0 if c.geom2 == r.foot_geoms[k] else -1.0     # the force acts on geom2
+                force, torque = sign * frame.T @ f6[:3], sign * frame.T @ f6[3:]
+                wrench[k, :3] += force
+                wrench[k, 3:] += np.cross(c.pos, force) + torque
+        return wrench
+
     def state(self, name: str) -> RobotState:
         """The robot's sensor readout now (computed once per physics state; treat it as read-only)."""
         key = (float(self.data.time), self._version)
@@ -262,15 +286,8 @@ class World:
         r, d = self.robots[name], self.data
         qw = d.qpos[r.root_qpos + 3:r.root_qpos + 7]
         sd = d.sensordata
-        contact, normal = np.zeros(2, dtype=bool), np.zeros(2)
-        f6 = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for k in range(2):
-                if r.foot_geoms[k] in (c.geom1, c.geom2):
-                    mujoco.mj_contactForce(self.model, d, i, f6)
-                    normal[k] += f6[0]
-        contact[:] = normal > 1.0
+        normal = self.foot_contact_wrenches(name)[:, 2]
+        contact = normal > 1.0
         return RobotState(
             t_s=float(d.time), joint_names=r.joint_names,
             joint_positions=d.qpos[r.qpos_adr].copy(), joint_velocities=d.qvel[r.qvel_adr].copy(),
