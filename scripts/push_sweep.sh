@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Largest lateral torso push the carrying follower survives, per IS-MPC mode.
-#   scripts/push_sweep.sh [--scenario h1] [--modes reference observer] [--json FILE]
+# Largest lateral torso push a robot survives, carrying and walking alone, per IS-MPC mode (both directions).
+#   scripts/push_sweep.sh [--scenario h1] [--agent follower|leader] [--modes reference observer] [--json FILE]
 set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091

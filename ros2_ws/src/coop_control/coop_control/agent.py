@@ -110,6 +110,7 @@ class TickOutput:
     mpc_ok: bool
     com_acceleration_ref_mps2: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # to the WBC
     w_hat_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))   # w planned against (eq. 1)
+    mpc_state: str = ''                     # AgentParams.mpc_state
 
 
 @dataclasses.dataclass
@@ -326,7 +327,8 @@ class Agent:
                           contact=feet.contact, mpc_ms=mpc_ms, wbc_ms=cmd.total_ms,
                           tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok,
                           com_acceleration_ref_mps2=np.asarray(ref.acceleration_mps2, dtype=float).copy(),
-                          w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy())
+                          w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy(),
+                          mpc_state=self.p.mpc_state)
 
     def _measure(self, q: np.ndarray, v: np.ndarray) -> Measurement:
         """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``."""

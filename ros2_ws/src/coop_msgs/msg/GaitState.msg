@@ -12,9 +12,12 @@ uint8 STATUS_LET_GO=3      # the hands let go of the object after an abnormal pu
 std_msgs/Header header
 geometry_msgs/Point com                    # m
 geometry_msgs/Vector3 com_velocity         # m/s
-geometry_msgs/Point zmp                    # m
+geometry_msgs/Point zmp                    # m, the planned ZMP (the IS-MPC's ZMP reference this tick)
 geometry_msgs/Point dcm                    # m, divergent component of motion
-geometry_msgs/Vector3 disturbance_estimate # m/s^2, observer estimate of w (x, y)
+geometry_msgs/Vector3 disturbance_estimate # m/s^2, w_hat planned against (x, y): the observer's estimate with
+                                           # mpc_state 'observer', the feed-forward of the nominal load otherwise
+geometry_msgs/Vector3 com_acceleration_command  # m/s^2, the CoM acceleration given to the whole-body QP
+string mpc_state                           # what IS-MPC starts from each tick (AgentParams.mpc_state)
 geometry_msgs/Vector3 delta_p              # m, nominal footstep displacement (x, y) in frame F
 float64 delta_theta                        # rad, nominal footstep rotation
 geometry_msgs/Vector3 average_hand_error   # m, e_h in frame F

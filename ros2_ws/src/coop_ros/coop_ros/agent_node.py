@@ -179,6 +179,10 @@ class AgentNode(Node):
         t = out.tick
         g.com.x, g.com.y, g.com.z = (float(v) for v in t.com_m)
         g.zmp.x, g.zmp.y = (float(v) for v in t.zmp_ref_xy)
+        g.disturbance_estimate.x, g.disturbance_estimate.y = (float(v) for v in t.w_hat_xy)
+        a = g.com_acceleration_command
+        a.x, a.y, a.z = (float(v) for v in t.com_acceleration_ref_mps2)
+        g.mpc_state = t.mpc_state
         g.delta_p.x, g.delta_p.y = (float(v) for v in out.delta_p_xy)
         g.delta_theta = float(out.delta_theta)
         g.average_hand_error.x, g.average_hand_error.y = (float(v) for v in out.hand_error_xy)

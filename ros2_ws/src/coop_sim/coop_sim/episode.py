@@ -10,15 +10,27 @@ from __future__ import annotations
 import json
 import math
 import pathlib
-from collections.abc import Collection
+from collections.abc import Collection, Sequence
 
 import mujoco
 import numpy as np
 
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.footstep import GaitParams
+from coop_control.lip import pendulum_frequency
 from coop_control.rotations import yaw_of_matrix
 from coop_sim.coop_world import CoopWorld, GraspStatus
-from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
+from coop_sim.metrics import (
+    com_acceleration_fit,
+    contact_zmp_xy,
+    follower_velocity_rmse_mps,
+    lip_disturbance_xy,
+    min_obstacle_clearance_m,
+    object_path_rmse_m,
+    observer_w_rmse_ratio,
+    percentiles_ms,
+    zmp_tracking_rmse_m,
+)
 
 TIMING_NAMES = ('mpc', 'footsteps', 'wbc', 'tick')
 HAND_FORCE_FROM_S = 0.2     # max_follower_hand_force_n ignores the grasp's settling transient (about 700 N at t = 0)
@@ -59,6 +71,17 @@ class Episode:
         self.timing: dict[str, list[tuple[float, float, float, float]]] = {a: [] for a in world.agents}
         self.delta_p: dict[str, list[tuple[float, float, float]]] = {a: [] for a in world.agents}
         self.status: dict[str, list[tuple[float, int, int, int]]] = {a: [] for a in world.agents}
+        # what each agent commanded: (t, CoM acceleration x, y to its WBC, planned ZMP x, y, w_hat x, y), its mpc_state
+        self.commanded: dict[str, list[tuple[float, ...]]] = {a: [] for a in world.agents}
+        self.mpc_state: dict[str, str] = {}
+        # ground truth of whole-body tracking per record: the sole contact ZMP and the true w of eq. (1)
+        self.zmp_contact: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
+        self.true_w: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
+        self._last_dynamics: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}   # t, CoM velocity, L
+        robot = world.robot_model
+        # the nominal pendulum of eq. (2): half the object's weight on each robot's hands
+        self.eta_nominal = pendulum_frequency(robot.mass_kg, robot.com_height_m,
+                                              -0.5 * GRAVITY_MPS2 * world.scenario.object.mass_kg)
         self.fallen: dict[str, bool] = dict.fromkeys(world.agents, False)
         self.end_reason = 'completed'
         self._contact = {a: np.ones(2, dtype=bool) for a in world.agents}
@@ -87,6 +110,7 @@ class Episode:
             body = self._root_body[a]
             self.com[a].append(d.subtree_com[body].copy() if body >= 0 else st.base_position_m)
             self.base[a].append(st.base_position_m.copy())
+            self._record_dynamics(a)
             if w.time_s >= HAND_FORCE_FROM_S:      # the welds' first ticks (grasp set at reset) are not the carry
                 self.hand_force[a] = max(self.hand_force[a],
                                          float(np.max(np.linalg.norm(st.wrist_force_n, axis=1))))
@@ -103,6 +127,23 @@ class Episode:
             self.snapshot_t.append(w.time_s)
             self.snapshot_qpos.append(d.qpos.copy())
 
+    def _record_dynamics(self, agent: str) -> None:
+        """The contact ZMP and the true w (eq. 1; z_c'' and L_dot by a difference over the last control period)."""
+        w = self.world
+        zmp = contact_zmp_xy(w.foot_contact_wrenches(agent))
+        velocity, momentum = w.com_velocity_mps(agent), w.angular_momentum(agent)
+        hands = w.hand_wrenches(agent).sum(axis=0)
+        true_w = np.full(2, np.nan)
+        last = self._last_dynamics.get(agent)
+        if last is not None and w.time_s > last[0]:
+            dt = w.time_s - last[0]
+            true_w = lip_disturbance_xy(self.world.robot_model.mass_kg, self.eta_nominal, self.com[agent][-1],
+                                        (velocity[2] - last[1][2]) / dt, (momentum - last[2]) / dt,
+                                        hands[:3], hands[3:], zmp)[0]
+        self._last_dynamics[agent] = (w.time_s, velocity, momentum)
+        self.zmp_contact[agent].append(zmp)
+        self.true_w[agent].append(true_w)
+
     def object_obstacle_clearance_now(self, distmax_m: float = 1.0) -> float:
         """Smallest distance (m) between the object's collision geoms and the obstacles' (negative: penetration),
         capped at ``distmax_m``; ``mujoco.mj_geomDistance`` on the current state."""
@@ -115,11 +156,42 @@ class Episode:
 
     def report(self, agent: str, t_s: float, timings_ms: tuple[float, float, float, float],
                delta_p_xy: tuple[float, float], status: int = 0, rejected_inputs: int = 0,
-               solver_failures: int = 0) -> None:
-        """What an agent says about its own tick (from its gait state; ``status`` is a GaitState STATUS_*)."""
+               solver_failures: int = 0, com_acceleration_xy: Sequence[float] = (math.nan, math.nan),
+               zmp_ref_xy: Sequence[float] = (math.nan, math.nan), w_hat_xy: Sequence[float] = (math.nan, math.nan),
+               mpc_state: str = '') -> None:
+        """What an agent says about its own tick (from its gait state; ``status`` is a GaitState STATUS_*), and what it
+        commanded: the CoM acceleration to its whole-body QP, the planned ZMP, the w_hat it planned against."""
         self.timing[agent].append(tuple(float(v) for v in timings_ms))
         self.delta_p[agent].append((float(t_s), float(delta_p_xy[0]), float(delta_p_xy[1])))
         self.status[agent].append((float(t_s), int(status), int(rejected_inputs), int(solver_failures)))
+        self.commanded[agent].append((float(t_s), *(float(v) for v in (*com_acceleration_xy[:2], *zmp_ref_xy[:2],
+                                                                      *w_hat_xy[:2]))))
+        if mpc_state:
+            self.mpc_state[agent] = mpc_state
+
+    def agent_tracking(self, agent: str) -> dict:
+        """One agent's ``metrics.json`` entry of whole-body tracking: ``com_acc_slope`` and ``com_acc_r2`` ({x, y}: the
+        ground-truth CoM's acceleration vs the commanded one), ``zmp_tracking_rmse_m`` (planned ZMP vs the contact ZMP
+        of the control period that followed), ``observer_w_rmse_ratio`` ({x, y}: w_hat vs the true w of eq. 1) and
+        ``mpc_state``."""
+        nan_xy = {'x': math.nan, 'y': math.nan}
+        out = {'mpc_state': self.mpc_state.get(agent, ''), 'com_acc_slope': dict(nan_xy), 'com_acc_r2': dict(nan_xy),
+               'zmp_tracking_rmse_m': math.nan, 'observer_w_rmse_ratio': dict(nan_xy)}
+        rows = np.array(self.commanded[agent]).reshape(-1, 7)
+        t = np.array(self.t)
+        idx = np.searchsorted(t, rows[:, 0] - 1e-6)        # the record of each commanded tick's instant
+        rows, idx = rows[idx + 1 < len(t)], idx[idx + 1 < len(t)]
+        if len(rows) < 2:
+            return out
+        try:
+            out.update(com_acceleration_fit(rows[:, 0], np.array(self.com[agent])[idx], rows[:, 1:3]))
+        except ValueError:                                 # a run shorter than the derivative's window
+            pass
+        out['zmp_tracking_rmse_m'] = zmp_tracking_rmse_m(rows[:, 0], rows[:, 3:5],
+                                                         np.array(self.zmp_contact[agent])[idx + 1])
+        out['observer_w_rmse_ratio'] = observer_w_rmse_ratio(rows[:, 0], rows[:, 5:7],
+                                                             np.array(self.true_w[agent])[idx])
+        return out
 
     def update_falls(self) -> dict[str, bool]:
         """After a physics step: which agents have fallen so far (a fall is never undone)."""
@@ -199,6 +271,7 @@ class Episode:
         m['rejected_inputs'] = {a: rows[-1][2] for a, rows in self.status.items() if rows}
         m['solver_failures'] = {a: rows[-1][3] for a, rows in self.status.items() if rows}
         m['landed_footsteps'] = {a: len(v) for a, v in self.landed.items()}
+        m['agents'] = {a: self.agent_tracking(a) for a in world.agents}
         return m
 
     def save(self, out: pathlib.Path, metrics: dict) -> None:
@@ -214,6 +287,9 @@ class Episode:
             **{f'landed_{a}': np.array(v).reshape(-1, 5) for a, v in self.landed.items()},
             **{f'delta_p_{a}': np.array(v).reshape(-1, 3) for a, v in self.delta_p.items()},
             **{f'status_{a}': np.array(v).reshape(-1, 4) for a, v in self.status.items()},
+            **{f'commanded_{a}': np.array(v).reshape(-1, 7) for a, v in self.commanded.items()},
+            **{f'zmp_contact_{a}': np.array(v).reshape(-1, 2) for a, v in self.zmp_contact.items()},
+            **{f'true_w_{a}': np.array(v).reshape(-1, 2) for a, v in self.true_w.items()},
             reference=np.array([scenario.reference_pose(ti) for ti in t]).reshape(-1, 3),
             commanded_velocity=np.array([scenario.velocity_at(ti) for ti in t]).reshape(-1, 3),
             object_obstacle_distance=np.array(self.object_obstacle_distance),

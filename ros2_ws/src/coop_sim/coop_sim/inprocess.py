@@ -84,7 +84,8 @@ class InProcessTransport:
             t = out.tick
             self.episode.report(agent, self.episode.world.time_s,
                                 (t.mpc_ms, out.footstep_ms, t.wbc_ms, (time.perf_counter() - t0) * 1e3),
-                                out.delta_p_xy, out.status, out.rejected_inputs, out.solver_failures)
+                                out.delta_p_xy, out.status, out.rejected_inputs, out.solver_failures,
+                                t.com_acceleration_ref_mps2[:2], t.zmp_ref_xy, t.w_hat_xy, t.mpc_state)
             self.outputs[agent] = out
         return commands
 

@@ -8,6 +8,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from scipy.signal import savgol_filter
 
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.obstacles import Obstacle
 from coop_control.rotations import rotation_2d
 from coop_sim.scenario import Scenario
@@ -143,6 +144,41 @@ def zmp_tracking_rmse_m(times_s: np.ndarray, planned_xy: np.ndarray, contact_xy:
     err = np.asarray(planned_xy, dtype=float)[:, :2] - np.asarray(contact_xy, dtype=float)[:, :2]
     keep = (np.asarray(times_s) > skip_s) & np.all(np.isfinite(err), axis=1)
     return float(np.sqrt(np.mean(np.sum(err[keep] ** 2, axis=1)))) if keep.any() else math.nan
+
+
+OBSERVER_SKIP_S = 1.0      # observer_w_rmse_ratio uses the samples with t > this
+
+
+def lip_disturbance_xy(mass_kg: float, eta_nominal: float, com_m: np.ndarray, com_acc_z_mps2: np.ndarray,
+                       angular_momentum_rate: np.ndarray, hand_force_n: np.ndarray, hand_moment_nm: np.ndarray,
+                       zmp_xy: np.ndarray, ground_z_m: float = 0.0) -> np.ndarray:
+    """The true disturbance w of the perturbed LIP (eq. 2) with the nominal ``eta_nominal``: the second term of eq. (1),
+    ``(S (n - L_dot)^xy + z_c f^xy) / (m z_c)``, plus what eq. (1)'s actual pendulum term has beyond the nominal one,
+    ``((m (g + z_c'') - f^z) / (m z_c) - eta^2) (p_c - p_z)^xy`` (the paper lumps it into w). Rows are samples:
+    ``com_m`` (N, 3), ``com_acc_z_mps2`` (N,), ``angular_momentum_rate`` (N, 3) L_dot about the CoM, the hands' total
+    force f (N, 3) and moment n about the CoM (N, 3), the ZMP (N, 2) on the ground ``z = ground_z_m``. S rotates by
+    -pi/2. Returns (N, 2)."""
+    com, f = np.atleast_2d(com_m), np.atleast_2d(hand_force_n)
+    moment = np.atleast_2d(hand_moment_nm) - np.atleast_2d(angular_momentum_rate)
+    z_c = com[:, 2] - ground_z_m
+    s_moment = np.stack([moment[:, 1], -moment[:, 0]], axis=1)
+    pendulum = (mass_kg * (GRAVITY_MPS2 + np.asarray(com_acc_z_mps2)) - f[:, 2]) / (mass_kg * z_c) - eta_nominal**2
+    return (pendulum[:, None] * (com[:, :2] - np.atleast_2d(zmp_xy))
+            + (s_moment + z_c[:, None] * f[:, :2]) / (mass_kg * z_c[:, None]))
+
+
+def observer_w_rmse_ratio(times_s: np.ndarray, w_hat_xy: np.ndarray, w_true_xy: np.ndarray,
+                          skip_s: float = OBSERVER_SKIP_S) -> dict[str, float]:
+    """``{x, y}``: RMSE of an estimate w_hat against the true w over the samples with ``t > skip_s`` (both finite),
+    divided by the RMS of the true w there."""
+    w_hat, w_true = np.asarray(w_hat_xy, dtype=float), np.asarray(w_true_xy, dtype=float)
+    keep = (np.asarray(times_s) > skip_s) & np.all(np.isfinite(w_hat), axis=1) & np.all(np.isfinite(w_true), axis=1)
+    out = {}
+    for k, axis in enumerate('xy'):
+        rms_true = float(np.sqrt(np.mean(w_true[keep, k] ** 2))) if keep.any() else 0.0
+        rmse = float(np.sqrt(np.mean((w_hat[keep, k] - w_true[keep, k]) ** 2))) if keep.any() else math.nan
+        out[axis] = rmse / rms_true if rms_true > 0 else math.nan
+    return out
 
 
 def tracking_metrics(times_s: np.ndarray, com_xy: np.ndarray, commanded_acc_xy: np.ndarray,

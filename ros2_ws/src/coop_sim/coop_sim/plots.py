@@ -208,14 +208,45 @@ def snapshots_figure(npz_path, scenario, png_path: pathlib.Path, frames: int = 8
     plt.close(fig)
 
 
+def observer_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title: str = '') -> None:
+    """``observer.png``: per agent (rows) and axis (columns), the w_hat each agent planned against (its gait state's
+    disturbance estimate) against the true w of eq. (1) computed by the sim (arrays ``commanded_<agent>`` and
+    ``true_w_<agent>``)."""
+    d = np.load(npz_path) if isinstance(npz_path, str | pathlib.Path) else npz_path
+    agents = [a for a in AGENT_COLOURS if f'true_w_{a}' in d and len(d[f'true_w_{a}'])]
+    if not agents:
+        raise ValueError('no true_w_<agent> series in the run')
+    fig, axes = plt.subplots(len(agents), 2, figsize=(11, 3.2 * len(agents)), squeeze=False)
+    t = d['t']
+    for row, agent in zip(axes, agents, strict=True):
+        true_w = d[f'true_w_{agent}']
+        cmd = d[f'commanded_{agent}'] if f'commanded_{agent}' in d else np.zeros((0, 7))
+        for k, (ax, axis) in enumerate(zip(row, 'xy', strict=True)):
+            ax.plot(t[:len(true_w)], true_w[:, k], color='0.6', lw=0.7, label='true w (eq. 1)')
+            if len(cmd):
+                ax.plot(cmd[:, 0], cmd[:, 5 + k], color=AGENT_COLOURS[agent], label='w_hat')
+            ax.set_title(f'{agent}: w_{axis}', fontsize=9)
+            ax.set_xlabel('time [s]')
+            ax.set_ylabel('[m/s^2]')
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=110)
+    plt.close(fig)
+
+
 def run_figures(out: pathlib.Path, scenario, snapshots: bool = True) -> dict[str, str]:
-    """Every figure of a run directory (its ``timeseries.npz``): velocity.png, footsteps.png, snapshots.png.
+    """Every figure of a run directory (its ``timeseries.npz``): velocity.png, footsteps.png, observer.png,
+    snapshots.png.
     Returns {figure: 'ok' or the error}; a figure that fails does not stop the others."""
     out = pathlib.Path(out)
     npz = out / 'timeseries.npz'
     jobs = {'velocity.png': lambda: velocity_figure(npz, out / 'velocity.png', title=scenario.name),
             'footsteps.png': lambda: footsteps_figure(npz, out / 'footsteps.png', obstacles=scenario.obstacles,
-                                                      title=f'{scenario.name}: landed footsteps')}
+                                                      title=f'{scenario.name}: landed footsteps'),
+            'observer.png': lambda: observer_figure(npz, out / 'observer.png',
+                                                    title=f'{scenario.name}: w_hat against the true w')}
     if snapshots:
         jobs['snapshots.png'] = lambda: snapshots_figure(npz, scenario, out / 'snapshots.png', title=scenario.name)
     status = {}

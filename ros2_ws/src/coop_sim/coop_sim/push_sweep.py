@@ -1,10 +1,13 @@
-"""Largest lateral torso push (N over 0.2 s) the follower survives while carrying, per IS-MPC mode.
+"""Largest lateral torso push (N over 0.2 s) a robot survives, carrying and walking alone, per IS-MPC mode.
 
-Each trial is the scenario in one process with a ``push`` fault on the follower's torso at ``t_s``
-(world +y, 0.2 s) and runs ``after_s`` seconds more; the follower's agent uses ``mpc_state`` = the
-mode (``reference``: open loop with the known-load feed-forward, the default; ``observer``: the robust
-IS-MPC of [13], closed on the disturbance observer). :func:`largest_push` bisects to 2 N between 0 and
-the largest push tried.
+Carrying: each trial is the scenario in one process with a ``push`` fault on the torso of ``agent`` (the
+leader or the follower) at ``t_s`` (world +y or -y, 0.2 s), run ``after_s`` seconds more; survived = the
+run completes (nobody fell, the grasp kept) and no hand let go. Walking alone: one G1 walking forward
+(:mod:`coop_sim.walk_bench`) pushed at ``walk_push_t_s``; survived = it did not fall. Every robot's
+agent uses ``mpc_state`` = the mode (``reference``: open loop with the known-load feed-forward;
+``observer``: the robust IS-MPC of [13], closed on the disturbance observer). A push is survived in a
+mode when it is survived towards +y and towards -y; :func:`largest_push` bisects to ``RESOLUTION_N``
+between 0 and the largest push tried.
 """
 
 from __future__ import annotations
@@ -13,50 +16,98 @@ import dataclasses
 import json
 import pathlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 PUSH_DURATION_S = 0.2
 RESOLUTION_N = 2.0
+DIRECTIONS = {'+y': 1.0, '-y': -1.0}     # the push's direction: its sign along world y
+WALK_PATTERN = 'forward'
+WALK_PUSH_T_S = 4.0                     # walking alone: mid-walk (the pattern starts walking at 0.5 s)
 
 
-def survives(scenario_name: str, mode: str, force_n: float, t_s: float, after_s: float) -> bool:
-    """Whether the follower, IS-MPC in ``mode``, is still up and still carrying after the push."""
+def survives_carrying(scenario_name: str, mode: str, force_n: float, t_s: float, after_s: float,
+                      agent: str = 'follower', direction: float = 1.0) -> bool:
+    """Whether the robots, IS-MPC in ``mode``, are still up and still carrying after ``agent`` is pushed by
+    ``force_n`` towards ``direction`` * y."""
     from coop_sim.inprocess import run_inprocess
     from coop_sim.scenario import FaultSpec, load_scenario
 
     base = load_scenario(scenario_name)
-    push = FaultSpec('push', t_s, 'follower', PUSH_DURATION_S, (0.0, float(force_n), 0.0))
+    push = FaultSpec('push', t_s, agent, PUSH_DURATION_S, (0.0, direction * float(force_n), 0.0))
     scenario = dataclasses.replace(base, faults=(push,), duration_s=t_s + after_s)
 
     def configure(roles):
-        agent = roles['follower'].agent
-        agent.p = dataclasses.replace(agent.p, mpc_state=mode)
+        for role in roles.values():
+            role.agent.p = dataclasses.replace(role.agent.p, mpc_state=mode)
 
     m = run_inprocess(scenario, configure=configure)
     return bool(m['completed']) and not m['hands_opened_s']
 
 
-def largest_push(scenario_name: str, mode: str, t_s: float, after_s: float, max_n: float) -> float:
-    """The largest push survived in ``mode`` (``max_n`` when that one is), printing each trial."""
+def survives_walking(mode: str, force_n: float, t_s: float, after_s: float, direction: float = 1.0) -> bool:
+    """Whether one G1 walking alone (IS-MPC in ``mode``) stays up after a push of ``force_n`` towards
+    ``direction`` * y."""
+    from coop_sim import walk_bench
+
+    push = walk_bench.Push(t_s, PUSH_DURATION_S, (0.0, direction * float(force_n), 0.0))
+    total_s = sum(seg[0] for seg in walk_bench.PATTERNS[WALK_PATTERN]) + walk_bench.STAND_S
+    m = walk_bench.run(WALK_PATTERN, progress=False, mpc_state=mode, push=push,
+                       duration_scale=min(1.0, (t_s + after_s) / total_s))
+    return not m['fallen']
+
+
+def largest_push(label: str, trial: Callable[[float], bool], max_n: float) -> float:
+    """The largest force ``trial`` survives (bisection to ``RESOLUTION_N``; ``max_n`` when that one is survived),
+    printing each trial."""
     lo, hi = 0.0, max_n
-    if survives(scenario_name, mode, hi, t_s, after_s):
-        print(f'{mode}: survives the largest push tried, {hi:.0f} N', flush=True)
+    if trial(hi):
+        print(f'{label}: survives the largest push tried, {hi:.0f} N', flush=True)
         return hi
     while hi - lo > RESOLUTION_N:
         mid = 0.5 * (lo + hi)
-        ok = survives(scenario_name, mode, mid, t_s, after_s)
-        print(f'  {mode}: {mid:6.1f} N -> {"survived" if ok else "fell"}', file=sys.stderr, flush=True)
+        ok = trial(mid)
+        print(f'  {label}: {mid:6.1f} N -> {"survived" if ok else "fell"}', file=sys.stderr, flush=True)
         lo, hi = (mid, hi) if ok else (lo, mid)
-    print(f'{mode}: largest lateral push survived {lo:.0f} N over {PUSH_DURATION_S} s '
+    print(f'{label}: largest lateral push survived {lo:.0f} N over {PUSH_DURATION_S} s '
           f'({lo * PUSH_DURATION_S:.1f} N s)', flush=True)
     return lo
 
 
+def _both_directions(label: str, trial: Callable[[float, float], bool], max_n: float) -> dict[str, float]:
+    return {name: largest_push(f'{label} towards {name}', lambda f, d=d: trial(f, d), max_n)
+            for name, d in DIRECTIONS.items()}
+
+
 def push_sweep(scenario_name: str, modes: Sequence[str], t_s: float, after_s: float, max_n: float,
-               json_path: pathlib.Path | str | None = None) -> dict[str, float]:
-    """{mode: largest push survived, N}; written to ``json_path`` when given."""
-    results = {mode: largest_push(scenario_name, mode, t_s, after_s, max_n) for mode in modes}
+               agent: str = 'follower', walking: bool = True,
+               json_path: pathlib.Path | str | None = None) -> dict[str, dict]:
+    """``{mode: {carrying_n, walking_n, carrying_by_direction_n, walking_by_direction_n}}`` (the first two: the
+    smaller of the +y and -y results; ``walking_n`` None when ``walking`` is False), written to ``json_path`` when
+    given, with the ratio of each mode to the first one printed."""
+    results: dict[str, dict] = {}
+    for mode in modes:
+        carrying = _both_directions(f'{mode} carrying ({agent} pushed)',
+                                    lambda f, d, mode=mode: survives_carrying(scenario_name, mode, f, t_s, after_s,
+                                                                               agent, d), max_n)
+        walk = (_both_directions(f'{mode} walking alone',
+                                 lambda f, d, mode=mode: survives_walking(mode, f, WALK_PUSH_T_S, after_s, d), max_n)
+                if walking else {})
+        results[mode] = {'carrying_n': min(carrying.values()), 'walking_n': min(walk.values()) if walk else None,
+                         'carrying_by_direction_n': carrying, 'walking_by_direction_n': walk}
+    print_side_by_side(results)
     if json_path:
-        with open(json_path, 'w') as fh:
-            json.dump({'scenario': scenario_name, 'push_time_s': t_s, 'largest_push_n': results}, fh, indent=2)
+        pathlib.Path(json_path).write_text(json.dumps(results, indent=2))
     return results
+
+
+def print_side_by_side(results: dict[str, dict]) -> None:
+    """One line per mode: carrying and walking-alone pushes and their ratio to the first mode's."""
+    first = next(iter(results.values()), None)
+    for mode, r in results.items():
+        parts = []
+        for key in ('carrying_n', 'walking_n'):
+            if r[key] is None:
+                continue
+            ratio = r[key] / first[key] if first[key] else float('nan')
+            parts.append(f'{key} {r[key]:5.0f} N (x{ratio:.2f})')
+        print(f'{mode:>10}: ' + '   '.join(parts), flush=True)

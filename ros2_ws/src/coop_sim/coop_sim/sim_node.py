@@ -97,7 +97,7 @@ class RosTransport:
 
     def __init__(self, args: argparse.Namespace, world):
         import rclpy
-        from geometry_msgs.msg import PoseStamped, WrenchStamped
+        from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
         from nav_msgs.msg import Odometry
         from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
@@ -144,6 +144,8 @@ class RosTransport:
                 'wrench/left': n.create_publisher(WrenchStamped, f'/{agent}/wrench/left', CONTROL_QOS),
                 'wrench/right': n.create_publisher(WrenchStamped, f'/{agent}/wrench/right', CONTROL_QOS),
                 'fault': n.create_publisher(String, f'/{agent}/fault', CONTROL_QOS),
+                # ground truth no agent reads: the true w of eq. (1) (coop_sim.episode), beside the agent's w_hat
+                'true_disturbance': n.create_publisher(Vector3Stamped, f'/{agent}/true_disturbance', TELEMETRY_QOS),
             }
             n.create_subscription(JointCommand, f'/{agent}/joint_command',
                                   lambda msg, a=agent: self._on_command(a, msg), CONTROL_QOS)
@@ -190,7 +192,10 @@ class RosTransport:
         if self.episode is not None:
             self.episode.report(agent, t, (msg.mpc_solve_ms, msg.footstep_solve_ms, msg.wbc_solve_ms, msg.tick_ms),
                                 (msg.delta_p.x, msg.delta_p.y), msg.status, msg.rejected_inputs,
-                                msg.solver_failures)
+                                msg.solver_failures,
+                                (msg.com_acceleration_command.x, msg.com_acceleration_command.y),
+                                (msg.zmp.x, msg.zmp.y), (msg.disturbance_estimate.x, msg.disturbance_estimate.y),
+                                msg.mpc_state)
 
     # ----------------------------------------------------------------------------- publishing
 
@@ -215,6 +220,7 @@ class RosTransport:
             for k, side in enumerate(('left', 'right')):
                 wrench = np.concatenate([st.wrist_force_n[k], st.wrist_torque_nm[k]])
                 pubs[f'wrench/{side}'].publish(wrench_msg(stamp_ns, wrench, f'{agent}/{side}_wrist'))
+        self._publish_true_disturbance(stamp)
         pos, quat = self.world.object_pose()
         pose = PoseStamped()
         pose.header.stamp = stamp
@@ -223,6 +229,21 @@ class RosTransport:
         o = pose.pose.orientation
         o.w, o.x, o.y, o.z = (float(v) for v in quat)
         self.object_pub.publish(pose)
+
+    def _publish_true_disturbance(self, stamp) -> None:
+        """Each agent's true w (eq. 1) at this tick's record, on ``/<agent>/true_disturbance`` (x, y in m/s^2)."""
+        from geometry_msgs.msg import Vector3Stamped
+
+        if self.episode is None:
+            return
+        for agent, rows in self.episode.true_w.items():
+            if not rows or not np.all(np.isfinite(rows[-1])):
+                continue
+            msg = Vector3Stamped()
+            msg.header.stamp = stamp
+            msg.header.frame_id = 'world'
+            msg.vector.x, msg.vector.y = (float(v) for v in rows[-1])
+            self.pubs[agent]['true_disturbance'].publish(msg)
 
     def run_topics(self) -> list[str]:
         topics = ['/clock', '/object/pose']

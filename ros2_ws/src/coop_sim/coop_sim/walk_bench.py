@@ -7,11 +7,13 @@ all (stand 3 s, forward 2 m at 0.1 m/s, lateral 0.5 m, turn 90 deg, stop). :func
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import pathlib
 import time
 
+import mujoco
 import numpy as np
 
 from coop_control.agent import Agent, AgentParams
@@ -36,13 +38,24 @@ PATTERNS: dict[str, list[tuple[float, float, float, float]]] = {
 }
 
 
+@dataclasses.dataclass(frozen=True)
+class Push:
+    """A constant force on the torso (world frame) from ``t_s`` for ``duration_s``."""
+
+    t_s: float
+    duration_s: float
+    force_n: tuple[float, float, float]
+
+
 def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duration_scale: float = 1.0,
-        progress: bool = True, com_generator: str = 'auto', mpc_state: str | None = None) -> dict:
+        progress: bool = True, com_generator: str = 'auto', mpc_state: str | None = None,
+        push: Push | None = None) -> dict:
     """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting).
 
     Whole-body tracking (:func:`coop_sim.metrics.tracking_metrics`): the world's ground-truth CoM against the CoM
     acceleration the agent commanded, and the agent's ZMP reference against the ZMP of the sole contact forces of
-    the control period that followed it. ``mpc_state``: :attr:`AgentParams.mpc_state` (None: its default)."""
+    the control period that followed it. ``mpc_state``: :attr:`AgentParams.mpc_state` (None: its default). ``push``: a
+torso push during the walk (the run stops early at a fall)."""
     mpc_state = AgentParams().mpc_state if mpc_state is None else mpc_state
     robot = load_robot(robot_name)
     world = World([RobotPlacement('r0', robot)])
@@ -53,6 +66,7 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
                               mpc_state=mpc_state))
     for side in (0, 1):
         world.set_wrist_wrench('r0', side, np.array([0.0, 0.0, hand_force]))
+    torso = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'r0/{robot.torso_frame}')
     segments = [(d * duration_scale, vx, vy, wz) for d, vx, vy, wz in PATTERNS[pattern]]
     walking = pattern != 'stand'
     if walking and pattern != 'all':
@@ -73,6 +87,9 @@ def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duratio
         _, vx, vy, wz = segments[seg]
         if walking and agent.plan is None and t >= start_walk_t - 1e-9:
             agent.start_walking(t)
+        if push is not None:
+            on = push.t_s <= t + 1e-9 < push.t_s + push.duration_s
+            world.data.xfrc_applied[torso, :3] = push.force_n if on else 0.0
         com_true = world.com_m('r0')
         out = agent.tick(s, planner_args=(np.array([vx, vy, wz]),))
         world.apply_command('r0', out.command)

@@ -254,6 +254,24 @@ class World:
         physics step (one ``timestep_s`` before :attr:`time_s`; exact after :meth:`reset`)."""
         return self.data.subtree_com[self.robots[name].root_body].copy()
 
+    def com_velocity_mps(self, name: str) -> np.ndarray:
+        """Ground truth: the velocity of the robot's centre of mass (world frame), at the instant of :meth:`com_m`."""
+        mujoco.mj_subtreeVel(self.model, self.data)
+        return self.data.subtree_linvel[self.robots[name].root_body].copy()
+
+    def angular_momentum(self, name: str) -> np.ndarray:
+        """Ground truth: the robot's centroidal angular momentum L (kg m^2/s, world frame, about its CoM), at the
+        instant of :meth:`com_m`."""
+        mujoco.mj_subtreeVel(self.model, self.data)
+        return self.data.subtree_angmom[self.robots[name].root_body].copy()
+
+    def hand_wrenches(self, name: str) -> np.ndarray:
+        """Ground truth: (2, 6) the external wrench on each hand body (left, right: a grasp's weld, a load applied
+        there): force (world frame) and moment about the robot's CoM (:meth:`com_m`), at the same instant."""
+        r = self.robots[name]
+        ext = self.data.cfrc_ext[r.hand_bodies]      # (torque about the tree's CoM, force), the wrist sensors' stage
+        return np.concatenate([ext[:, 3:], ext[:, :3]], axis=1)
+
     def foot_contact_wrenches(self, name: str) -> np.ndarray:
         """Ground truth: (2, 6) the wrench every contact of the sole box (left, right) receives, summed per foot: force
         (world frame) and moment about the world origin, from the contact forces of the last physics step."""
