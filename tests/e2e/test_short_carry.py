@@ -52,6 +52,25 @@ def test_short_carry_both_up_grasp_held_follower_walks_with_the_leader(two_runs)
     assert set(m['timing_ms']) == {'leader', 'follower'}
 
 
+def test_gait_states_carry_what_each_agent_commanded_into_its_metrics(two_runs):
+    """Over ROS the sim learns each agent's commanded CoM acceleration, planned ZMP, w_hat and mpc_state from its
+    gait state alone, and reports whole-body tracking per agent."""
+    from coop_control.agent import AgentParams
+
+    m, series = two_runs[0]
+    assert set(m['agents']) == {'leader', 'follower'}
+    for agent, entry in m['agents'].items():
+        assert entry['mpc_state'] == AgentParams().mpc_state, (agent, entry)
+        values = [*entry['com_acc_slope'].values(), *entry['com_acc_r2'].values(), entry['zmp_tracking_rmse_m'],
+                  *entry['observer_w_rmse_ratio'].values()]
+        assert all(v is not None and np.isfinite(v) for v in values), (agent, entry)
+        commanded = series[f'commanded_{agent}']          # t, CoM acceleration, planned ZMP, w_hat (x, y each)
+        assert len(commanded) >= 0.9 * DURATION_S / 0.01
+        assert np.all(np.isfinite(commanded))
+        assert np.ptp(commanded[:, 1:3], axis=0).min() > 0.01     # the commanded CoM acceleration moves
+        assert np.abs(commanded[:, 5]).max() > 0.1                # the feed-forward w of the table's weight
+
+
 def test_lockstep_runs_with_the_same_seed_give_the_same_follower_footsteps(two_runs):
     (_, a), (_, b) = two_runs
     steps_a, steps_b = a['landed_follower'], b['landed_follower']     # rows: x, y, yaw, foot, t_s
@@ -75,3 +94,7 @@ def test_one_process_runner_reproduces_the_three_process_run(two_runs, tmp_path)
     for agent in ('leader', 'follower'):
         gap = np.linalg.norm(ros[f'base_{agent}'][:n] - local[f'base_{agent}'][:n], axis=1)
         assert gap.max() < 2e-3, (agent, gap.max())
+        ros_cmd, local_cmd = ros[f'commanded_{agent}'], local[f'commanded_{agent}']
+        k = min(len(ros_cmd), len(local_cmd))
+        np.testing.assert_allclose(ros_cmd[:k, 0], local_cmd[:k, 0], atol=1e-6)
+        np.testing.assert_allclose(ros_cmd[:k, 3:], local_cmd[:k, 3:], atol=5e-3)     # planned ZMP, w_hat

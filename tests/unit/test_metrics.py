@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.obstacles import Obstacle
 from coop_sim.metrics import (
     com_acceleration_fit,
@@ -145,3 +146,37 @@ def test_zmp_tracking_rmse_skips_the_start_and_samples_without_contact():
     contact[t < 2.0] = 1.0
     contact[-5:] = np.nan
     assert zmp_tracking_rmse_m(t, planned, contact) == pytest.approx(0.05)
+
+
+def test_lip_disturbance_of_a_horizontal_hand_force_and_of_a_hand_moment():
+    """At rest (no L_dot, z_c'' = 0) with the ZMP under the CoM: a horizontal force f at the CoM's height gives
+    w = f / m; a moment n_y about the CoM gives w_x = n_y / (m z_c) (S rotates by -pi/2); a vertical force beyond the
+    nominal one tilts the pendulum by (f_bar_z - f_z) / (m z_c) (c - z)."""
+    from coop_sim.metrics import lip_disturbance_xy
+
+    m, z_c = 30.0, 0.6
+    eta = math.sqrt(GRAVITY_MPS2 / z_c)
+    com = np.array([[0.1, -0.2, z_c]])
+    zero = np.zeros((1, 3))
+    w = lip_disturbance_xy(m, eta, com, [0.0], zero, [[6.0, -3.0, 0.0]], zero, com[:, :2])
+    np.testing.assert_allclose(w, [[6.0 / m, -3.0 / m]])
+    w = lip_disturbance_xy(m, eta, com, [0.0], zero, zero, [[0.0, 1.2, 0.0]], com[:, :2])
+    np.testing.assert_allclose(w, [[1.2 / (m * z_c), 0.0]], atol=1e-12)
+    w = lip_disturbance_xy(m, eta, com, [0.0], [[0.0, 1.2, 0.0]], zero, [[0.0, 1.2, 0.0]], com[:, :2])
+    np.testing.assert_allclose(w, 0.0, atol=1e-12)                   # the moment spent on L_dot is no disturbance
+    w = lip_disturbance_xy(m, eta, com, [0.0], zero, [[0.0, 0.0, -20.0]], zero, com[:, :2] - [[0.02, 0.0]])
+    np.testing.assert_allclose(w, [[20.0 / (m * z_c) * 0.02, 0.0]], atol=1e-12)
+
+
+def test_observer_ratio_of_an_exact_a_biased_and_a_zero_estimate():
+    from coop_sim.metrics import observer_w_rmse_ratio
+
+    t = np.arange(0.0, 5.0, 0.01)
+    true_w = np.stack([0.5 + 0.1 * np.sin(t), 0.2 * np.cos(3 * t)], axis=1)
+    true_w[t < 1.0] = 50.0                                            # the first second does not count
+    assert observer_w_rmse_ratio(t, true_w, true_w) == {'x': 0.0, 'y': 0.0}
+    zero = observer_w_rmse_ratio(t, np.zeros_like(true_w), true_w)
+    assert zero['x'] == pytest.approx(1.0) and zero['y'] == pytest.approx(1.0)
+    biased = observer_w_rmse_ratio(t, true_w + [0.05, 0.0], true_w)
+    rms_x = np.sqrt(np.mean(true_w[t > 1.0, 0] ** 2))
+    assert biased['x'] == pytest.approx(0.05 / rms_x)
