@@ -92,12 +92,20 @@ def push_sweep(scenario_name: str, modes: Sequence[str], t_s: float, after_s: fl
         walk = (_both_directions(f'{mode} walking alone',
                                  lambda f, d, mode=mode: survives_walking(mode, f, WALK_PUSH_T_S, after_s, d), max_n)
                 if walking else {})
-        results[mode] = {'carrying_n': min(carrying.values()), 'walking_n': min(walk.values()) if walk else None,
-                         'carrying_by_direction_n': carrying, 'walking_by_direction_n': walk}
+        results[mode] = mode_result(carrying, walk)
     print_side_by_side(results)
     if json_path:
         pathlib.Path(json_path).write_text(json.dumps(results, indent=2))
     return results
+
+
+def mode_result(carrying_by_direction_n: dict[str, float], walking_by_direction_n: dict[str, float]) -> dict:
+    """One mode's entry: ``carrying_n`` and ``walking_n`` are the pushes survived in every direction (``walking_n``
+    None without a walking sweep), beside the results per direction."""
+    return {'carrying_n': min(carrying_by_direction_n.values()),
+            'walking_n': min(walking_by_direction_n.values()) if walking_by_direction_n else None,
+            'carrying_by_direction_n': dict(carrying_by_direction_n),
+            'walking_by_direction_n': dict(walking_by_direction_n)}
 
 
 def print_side_by_side(results: dict[str, dict]) -> None:
