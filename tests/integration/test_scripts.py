@@ -8,7 +8,8 @@ import pytest
 from conftest import REPO_ROOT
 
 SCRIPTS = ('run_scenario.sh', 'run_inprocess.sh', 'run_all_scenarios.sh', 'walk.sh', 'bench.sh', 'plot_run.sh',
-           'monte_carlo.sh', 'record.sh', 'replay.sh', 'teleop.sh', 'push_sweep.sh')
+           'monte_carlo.sh', 'record.sh', 'replay.sh', 'teleop.sh', 'push_sweep.sh',
+           'heaviest_table.sh')
 
 
 def _run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -35,6 +36,8 @@ def test_help(script):
     ('monte_carlo.sh', '--runs', '-2', '--out', '/tmp/coop_bad_args'),
     ('push_sweep.sh', '--scenario', 'h1', '--agent', 'leader'),
     ('push_sweep.sh', '--agent', 'nobody'),
+    ('heaviest_table.sh', '--step', '-1'),
+    ('heaviest_table.sh', '--scenario', 'no_such_scenario'),
     ('walk.sh', '--mpc-state', 'psychic', '--out', '/tmp/coop_bad_args'),
 ])
 def test_bad_arguments_exit_2_with_a_message(args):
