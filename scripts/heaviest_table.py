@@ -38,8 +38,7 @@ def main(argv=None) -> int:
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
-        print(f'heaviest_table: {exc}', file=sys.stderr)
-        return 2
+        p.error(str(exc))
     start = scenario.object.mass_kg if args.start is None else args.start
     heaviest_table(args.scenario, args.modes, start, args.step, args.max, args.duration, args.json)
     return 0
