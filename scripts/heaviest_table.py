@@ -5,8 +5,8 @@ Usage: scripts/heaviest_table.sh [--scenario s1] [--modes reference observer] [-
 
 Each trial runs the scenario in one process with the object's mass replaced and every robot's mpc_state set to
 the mode; the mass rises by --step from --start until a trial fails (a fall, a lost grasp or a hand letting go).
-The joint that ends it is the one most often at its effort (or position) limit in the last second of the
-failed run.
+The joint that ends it is the one most often at its effort (or position) limit in the second before the last
+half second (the fall itself) of the failed run.
 """
 
 from __future__ import annotations

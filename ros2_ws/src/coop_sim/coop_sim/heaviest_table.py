@@ -6,7 +6,9 @@ run completes (nobody fell, the grasp kept) and no hand let go. The sweep raises
 steps from ``start_kg`` until a trial fails (or ``max_kg``). Every tick the world's servo torques and joint
 positions are compared with the robot's limits: a joint is *at its effort limit* when its torque is within
 ``EFFORT_AT_LIMIT`` of the limit, *at its position limit* within ``POSITION_MARGIN_RAD``; the joint that ends
-a failed trial is the one most often at a limit over the ``FINAL_WINDOW_S`` before the run ended.
+a failed trial is the one most often at a limit over the ``FINAL_WINDOW_S`` before the last ``FALLING_S`` of the
+run (a fall is detected when the pelvis is already low: the joints it sweeps through on the way down are not
+what started it).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import numpy as np
 EFFORT_AT_LIMIT = 0.99          # |tau| / tau_max counted as saturated
 POSITION_MARGIN_RAD = 0.02
 FINAL_WINDOW_S = 1.0
+FALLING_S = 0.5
 
 
 class LimitLog:
@@ -45,10 +48,11 @@ class LimitLog:
             self.position.setdefault(agent, []).append((q <= model.lowerPositionLimit[7:] + POSITION_MARGIN_RAD)
                                                        | (q >= model.upperPositionLimit[7:] - POSITION_MARGIN_RAD))
 
-    def fractions(self, since_s: float = -np.inf) -> dict[str, dict[str, float]]:
-        """``{'agent/joint (effort|position)': fraction of the ticks after since_s at that limit}``, non-zero only,
-        largest first."""
-        keep = np.asarray(self.t) >= since_s
+    def fractions(self, since_s: float = -np.inf, until_s: float = np.inf) -> dict[str, float]:
+        """``{'agent/joint (effort|position)': fraction of the ticks in [since_s, until_s] at that limit}``, non-zero
+        only, largest first."""
+        t = np.asarray(self.t)
+        keep = (t >= since_s) & (t <= until_s)
         out = {}
         for kind, log in (('effort', self.effort), ('position', self.position)):
             for agent, rows in log.items():
@@ -72,7 +76,8 @@ def trial(scenario_name: str, mass_kg: float, mode: str, duration_s: float | Non
 
     log = LimitLog()
     m = run_inprocess(scenario, duration_s, on_tick=log, configure=configure)
-    final = log.fractions(since_s=(log.t[-1] if log.t else 0.0) - FINAL_WINDOW_S)
+    end_s = (log.t[-1] if log.t else 0.0) - FALLING_S
+    final = log.fractions(since_s=end_s - FINAL_WINDOW_S, until_s=end_s)
     return {'mass_kg': float(mass_kg), 'survived': bool(m['completed']) and not m['hands_opened_s'],
             'end_reason': m['end_reason'], 'limiting_joint': next(iter(final), None),
             'at_limit_final_window': dict(list(final.items())[:5]),
