@@ -9,7 +9,7 @@ from coop_sim.heaviest_table import trial
 def test_nominal_table_is_carried_and_a_far_too_heavy_one_ends_at_a_named_joint_limit():
     light = trial('s1', 10.0, 'reference', 1.5)
     assert light['survived'], light
-    heavy = trial('s1', 60.0, 'reference', 3.0)
+    heavy = trial('s1', 25.0, 'reference', 6.0)
     assert not heavy['survived'], heavy
     assert heavy['end_reason'] != 'completed'
     agent, rest = heavy['limiting_joint'].split('/')
