@@ -78,8 +78,10 @@ def trial(scenario_name: str, mass_kg: float, mode: str, duration_s: float | Non
     m = run_inprocess(scenario, duration_s, on_tick=log, configure=configure)
     end_s = (log.t[-1] if log.t else 0.0) - FALLING_S
     final = log.fractions(since_s=end_s - FINAL_WINDOW_S, until_s=end_s)
-    return {'mass_kg': float(mass_kg), 'survived': bool(m['completed']) and not m['hands_opened_s'],
-            'end_reason': m['end_reason'], 'limiting_joint': next(iter(final), None),
+    opened = ', '.join(f'{agent} at {t:.2f} s' for agent, t in m['hands_opened_s'].items())
+    return {'mass_kg': float(mass_kg), 'survived': bool(m['completed']) and not opened,
+            'end_reason': m['end_reason'] if not m['completed'] or not opened else f'hands let go: {opened}',
+            'limiting_joint': next(iter(final), None),
             'at_limit_final_window': dict(list(final.items())[:5]),
             'at_limit_run': dict(list(log.fractions().items())[:5])}
 
