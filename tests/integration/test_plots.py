@@ -50,8 +50,9 @@ def test_run_figures_writes_non_trivial_pngs(short_run):
 
     scenario, out, _ = short_run
     status = run_figures(out, scenario)
-    assert status == {'velocity.png': 'ok', 'footsteps.png': 'ok', 'snapshots.png': 'ok'}, status
+    assert status == {'velocity.png': 'ok', 'footsteps.png': 'ok', 'observer.png': 'ok', 'snapshots.png': 'ok'}, status
     _png_ok(out / 'velocity.png', 10_000)
+    _png_ok(out / 'observer.png', 10_000)
     _png_ok(out / 'footsteps.png', 10_000)
     _png_ok(out / 'snapshots.png', 50_000)
 
