@@ -35,25 +35,42 @@ def velocity_at(profile: Sequence[Sequence[float]], t_s: float) -> tuple[float, 
 
 def reference_pose(profile: Sequence[Sequence[float]], t_s: float) -> np.ndarray:
     """Object pose (x, y, yaw) at ``t_s``: the profile integrated in the moving frame, arcs exactly."""
-    x = y = yaw = 0.0
-    breaks = [p[0] for p in profile] + [math.inf]
-    for k, (t0, vx, vy, wz) in enumerate(profile):
-        if t_s <= t0:
-            break
-        dt = min(t_s, breaks[k + 1]) - t0
-        if abs(wz) < 1e-12:
-            c, s = math.cos(yaw), math.sin(yaw)
-            x += (c * vx - s * vy) * dt
-            y += (s * vx + c * vy) * dt
-        else:
-            # integral of R(yaw + wz tau) (vx, vy) over tau in [0, dt]
-            y1 = yaw + wz * dt
-            sx = (math.sin(y1) - math.sin(yaw)) / wz
-            cx = (math.cos(yaw) - math.cos(y1)) / wz
-            x += vx * sx - vy * cx
-            y += vx * cx + vy * sx
-        yaw += wz * dt
-    return np.array([x, y, yaw])
+    return reference_path(profile, [t_s])[0]
+
+
+def _advance(pose: tuple[float, float, float], twist: Sequence[float], dt: float) -> tuple[float, float, float]:
+    """``pose`` moved for ``dt`` by a constant object-frame twist (vx, vy, yaw rate): a straight line or an arc."""
+    x, y, yaw = pose
+    vx, vy, wz = twist
+    if abs(wz) < 1e-12:
+        c, s = math.cos(yaw), math.sin(yaw)
+        return x + (c * vx - s * vy) * dt, y + (s * vx + c * vy) * dt, yaw
+    # integral of R(yaw + wz tau) (vx, vy) over tau in [0, dt]
+    y1 = yaw + wz * dt
+    sx = (math.sin(y1) - math.sin(yaw)) / wz
+    cx = (math.cos(yaw) - math.cos(y1)) / wz
+    return x + vx * sx - vy * cx, y + vx * cx + vy * sx, y1
+
+
+def reference_path(profile: Sequence[Sequence[float]], times_s: Sequence[float]) -> np.ndarray:
+    """(n, 3) object poses (x, y, yaw) at the ``times_s`` (any order): the profile integrated exactly, one pass
+    over the profile (a recorded command of many rows stays linear in its length)."""
+    times = np.asarray(times_s, dtype=float).reshape(-1)
+    out = np.zeros((len(times), 3))
+    rows = [tuple(float(v) for v in r) for r in profile]
+    pose, k, t_pose = (0.0, 0.0, 0.0), -1, 0.0          # pose at t_pose; rows[k] is the twist in force from t_pose
+    for i in np.argsort(times, kind='stable'):
+        t = float(times[i])
+        while k + 1 < len(rows) and rows[k + 1][0] < t:
+            t_next = max(rows[k + 1][0], t_pose)
+            if k >= 0:
+                pose = _advance(pose, rows[k][1:], t_next - t_pose)
+            k, t_pose = k + 1, t_next
+        if k >= 0 and t > t_pose:
+            pose = _advance(pose, rows[k][1:], t - t_pose)
+            t_pose = t
+        out[i] = pose
+    return out
 
 
 def _require_increasing_times(rows: tuple[tuple[float, ...], ...], name: str) -> None:
@@ -88,6 +105,10 @@ class Task(Params):
     def reference_pose(self, t_s: float) -> np.ndarray:
         """Reference object pose (x, y, yaw) at ``t_s``: the exact integral of the velocity profile."""
         return reference_pose(self.velocity_profile, t_s)
+
+    def reference_path(self, times_s: Sequence[float]) -> np.ndarray:
+        """(n, 3) reference object poses at ``times_s`` (:func:`reference_path`)."""
+        return reference_path(self.velocity_profile, times_s)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -10,15 +10,24 @@ from __future__ import annotations
 import json
 import math
 import pathlib
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 
 import mujoco
 import numpy as np
 
 from coop_control.footstep import GaitParams
 from coop_control.rotations import yaw_of_matrix
+from coop_control.task import Task
 from coop_sim.coop_world import CoopWorld, GraspStatus
-from coop_sim.metrics import follower_velocity_rmse_mps, min_obstacle_clearance_m, object_path_rmse_m, percentiles_ms
+from coop_sim.metrics import (
+    Reference,
+    follower_velocity_rmse_mps,
+    min_obstacle_clearance_m,
+    object_path_rmse_m,
+    percentiles_ms,
+)
+
+SCENARIO_REFERENCE = 'scenario'     # metrics.json reference_source of a run that follows its scenario's profile
 
 TIMING_NAMES = ('mpc', 'footsteps', 'wbc', 'tick')
 HAND_FORCE_FROM_S = 0.2     # max_follower_hand_force_n ignores the grasp's settling transient (about 700 N at t = 0)
@@ -76,10 +85,38 @@ class Episode:
         self.snapshot_period_s = snapshot_period_s
         self.snapshot_t: list[float] = []
         self.snapshot_qpos: list[np.ndarray] = []
+        # the object twist commanded at each tick (object frame: vx, vy, yaw rate), what the run is judged by
+        self.commanded: list[tuple[float, float, float]] = []
+        self.reference_source = SCENARIO_REFERENCE
+        self._command_topic = ''
+        self._twist_now: Callable[[], tuple[float, float, float] | None] | None = None
+
+    def follow_commands(self, topic: str, twist_now: Callable[[], tuple[float, float, float] | None]) -> None:
+        """Judge the run by the twists commanded on ``topic`` (a teleoperated run), not by the scenario's profile
+        the leader never saw: ``twist_now()`` is the twist in force, read every tick (None: none has arrived and
+        the leader side still follows the scenario's profile)."""
+        self._command_topic, self._twist_now = topic, twist_now
+
+    def reference_task(self) -> Reference:
+        """What the object was asked to follow: the scenario, or (a teleoperated run) the recorded commanded twists
+        as a :class:`coop_control.task.Task` whose reference path is their integral."""
+        if self.reference_source == SCENARIO_REFERENCE or not self.commanded:
+            return self.scenario
+        rows = []
+        for t, twist in zip(self.t, self.commanded, strict=True):
+            if not rows or (t > rows[-1][0] and tuple(rows[-1][1:]) != twist):
+                rows.append((float(t), *twist))
+        return Task(velocity_profile=tuple(rows))
 
     def record(self) -> None:
         w, d = self.world, self.world.data
         self.t.append(w.time_s)
+        twist = self._twist_now() if self._twist_now is not None else None
+        if twist is None:
+            twist = self.scenario.velocity_at(w.time_s)
+        else:
+            self.reference_source = self._command_topic
+        self.commanded.append(tuple(float(v) for v in twist))
         pos, _ = w.object_pose()
         self.object.append(np.array([pos[0], pos[1], pos[2], w.object_yaw()]))
         for a in w.agents:
@@ -147,6 +184,7 @@ class Episode:
         world, scenario = self.world, self.scenario
         t = np.array(self.t)
         obj = np.array(self.object)
+        reference = self.reference_task()
         m = {
             'scenario': scenario.name,
             'completed': self.end_reason == 'completed',
@@ -156,7 +194,8 @@ class Episode:
             'sim_time_s': float(world.time_s),
             'wall_time_s': float(wall_time_s),
             'realtime_factor': float(world.time_s / max(wall_time_s, 1e-9)),
-            'object_path_rmse_m': object_path_rmse_m(t, obj[:, :2], scenario) if len(t) else None,
+            'object_path_rmse_m': object_path_rmse_m(t, obj[:, :2], reference) if len(t) else None,
+            'reference_source': self.reference_source,
         }
         m.update(extra)
         if 'follower' in world.agents and len(t) > 1:
@@ -164,9 +203,9 @@ class Episode:
             # averaged over whole gait cycles (two steps), so the lateral sway of walking cancels out; the
             # ARCHITECTURE's 1 s windows cut the 1.2 s sway cycle and measure the sway as much as the tracking
             cycle_s = 2.0 * GaitParams().step_duration_s
-            m['follower_velocity_rmse_mps'] = follower_velocity_rmse_mps(t, base[:, :2], scenario, base[0, :2],
+            m['follower_velocity_rmse_mps'] = follower_velocity_rmse_mps(t, base[:, :2], reference, base[0, :2],
                                                                          window_s=cycle_s)
-            m['follower_velocity_rmse_1s_window_mps'] = follower_velocity_rmse_mps(t, base[:, :2], scenario,
+            m['follower_velocity_rmse_1s_window_mps'] = follower_velocity_rmse_mps(t, base[:, :2], reference,
                                                                                    base[0, :2], window_s=1.0)
             m['follower_velocity_window_s'] = cycle_s
             m['follower_base_displacement_m'] = (base[-1, :2] - base[0, :2]).tolist()
@@ -203,7 +242,7 @@ class Episode:
 
     def save(self, out: pathlib.Path, metrics: dict) -> None:
         """``metrics.json`` and ``timeseries.npz`` (what :mod:`coop_sim.plots` draws)."""
-        scenario = self.scenario
+        reference = self.reference_task()
         out.mkdir(parents=True, exist_ok=True)
         (out / 'metrics.json').write_text(json.dumps(json_safe(metrics), indent=2))
         t = np.array(self.t)
@@ -214,8 +253,9 @@ class Episode:
             **{f'landed_{a}': np.array(v).reshape(-1, 5) for a, v in self.landed.items()},
             **{f'delta_p_{a}': np.array(v).reshape(-1, 3) for a, v in self.delta_p.items()},
             **{f'status_{a}': np.array(v).reshape(-1, 4) for a, v in self.status.items()},
-            reference=np.array([scenario.reference_pose(ti) for ti in t]).reshape(-1, 3),
-            commanded_velocity=np.array([scenario.velocity_at(ti) for ti in t]).reshape(-1, 3),
+            reference=reference.reference_path(t).reshape(-1, 3),
+            commanded_velocity=np.array(self.commanded).reshape(-1, 3),
+            reference_source=np.array(self.reference_source),
             object_obstacle_distance=np.array(self.object_obstacle_distance),
             snapshot_t=np.array(self.snapshot_t),
             snapshot_qpos=np.array(self.snapshot_qpos).reshape(len(self.snapshot_t), -1),

@@ -72,6 +72,8 @@ def sim_command(scenario: Scenario, out: pathlib.Path, options: LaunchOptions) -
         cmd.append('--realtime')
     if options.free_run:
         cmd.append('--free-run')
+    if options.task_topic:
+        cmd.append('--task-topic')
     return cmd
 
 

@@ -9,7 +9,12 @@ import numpy as np
 
 from coop_control.obstacles import Obstacle
 from coop_control.rotations import rotation_2d
+from coop_control.task import Task
 from coop_sim.scenario import Scenario
+
+Reference = Scenario | Task
+"""What a run is judged against: a scenario's leader profile, or a :class:`Task` of the commanded twists a
+teleoperated run recorded (``Episode.reference_task``)."""
 
 
 def percentiles_ms(samples_ms: Iterable[float],
@@ -21,13 +26,13 @@ def percentiles_ms(samples_ms: Iterable[float],
     return {n: float(values.max() if n == 'max' else np.percentile(values, float(n[1:]))) for n in names}
 
 
-def object_path_rmse_m(times_s: np.ndarray, object_xy: np.ndarray, scenario: Scenario) -> float:
+def object_path_rmse_m(times_s: np.ndarray, object_xy: np.ndarray, scenario: Reference) -> float:
     """RMS planar distance between the object and the path integrated from the commanded profile."""
-    ref = np.array([scenario.reference_pose(t)[:2] for t in times_s])
+    ref = scenario.reference_path(times_s)[:, :2]
     return float(np.sqrt(np.mean(np.sum((object_xy - ref) ** 2, axis=1))))
 
 
-def rigid_point_reference_velocity(scenario: Scenario, t_s: float, point_in_object: np.ndarray) -> np.ndarray:
+def rigid_point_reference_velocity(scenario: Reference, t_s: float, point_in_object: np.ndarray) -> np.ndarray:
     """World velocity of a point fixed in the reference object frame: v + omega x r."""
     x, y, yaw = scenario.reference_pose(t_s)
     vx, vy, wz = scenario.velocity_at(t_s)
@@ -37,7 +42,7 @@ def rigid_point_reference_velocity(scenario: Scenario, t_s: float, point_in_obje
     return v_world + wz * np.array([-r_world[1], r_world[0]])
 
 
-def rigid_point_reference_position(scenario: Scenario, t_s: float, point_in_object: np.ndarray) -> np.ndarray:
+def rigid_point_reference_position(scenario: Reference, t_s: float, point_in_object: np.ndarray) -> np.ndarray:
     """World position of a point fixed in the reference object frame (object frame = world at t = 0)."""
     x, y, yaw = scenario.reference_pose(t_s)
     return np.array([x, y]) + rotation_2d(yaw) @ point_in_object
@@ -46,7 +51,7 @@ def rigid_point_reference_position(scenario: Scenario, t_s: float, point_in_obje
 def follower_velocity_rmse_mps(
     times_s: np.ndarray,
     follower_xy: np.ndarray,
-    scenario: Scenario,
+    scenario: Reference,
     follower_start_xy: np.ndarray,
     window_s: float = 1.0,
     skip_s: float = 3.0,

@@ -10,79 +10,151 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-
-def _window_velocity(t: np.ndarray, x: np.ndarray, window_s: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
-    """Velocity averaged over a sliding window (one step period), to see through the gait sway."""
-    n = max(1, int(round(window_s / max(np.median(np.diff(t)), 1e-9))))
-    if len(t) <= n:
-        return t, np.zeros_like(t)
-    return t[n:] - 0.5 * window_s, (x[n:] - x[:-n]) / (t[n:] - t[:-n])
-
-
-def velocity_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title: str = '') -> None:
-    """The paper's Fig. 5: x-velocity of leader and follower CoM vs the commanded object velocity; delta_p x.
-
-    ``npz_path``: the sim's ``timeseries.npz``, or a mapping with the same arrays (see
-    :func:`coop_sim.recording_plots.series_from_recording`);
-    without ``commanded_velocity`` the object's measured velocity is drawn instead.
-    """
-    d = np.load(npz_path) if isinstance(npz_path, str | pathlib.Path) else npz_path
-    t = d['t']
-    fig, (ax_v, ax_d) = plt.subplots(1, 2, figsize=(11, 4))
-    if 'commanded_velocity' in d and len(d['commanded_velocity']):
-        ax_v.plot(t, d['commanded_velocity'][:, 0], 'k--', label='object reference')
-    elif 'object' in d and len(d['object']):
-        tv, v = _window_velocity(t, d['object'][:, 0])
-        ax_v.plot(tv, v, 'k--', label='object (measured)')
-    for agent, colour in (('leader', 'tab:red'), ('follower', 'tab:blue')):
-        key = f'com_{agent}'
-        if key in d and len(d[key]):
-            tv, v = _window_velocity(t, d[key][:, 0])
-            ax_v.plot(tv, v, color=colour, label=f'{agent} CoM')
-    ax_v.set_xlabel('time [s]')
-    ax_v.set_ylabel('x velocity [m/s]')
-    ax_v.set_title('CoM x-velocity (0.6 s window)')
-    ax_v.legend()
-    ax_v.grid(alpha=0.3)
-    dp = d['delta_p_follower'] if 'delta_p_follower' in d else np.zeros((0, 3))
-    if len(dp):
-        ax_d.plot(dp[:, 0], dp[:, 1], color='tab:blue')
-    ax_d.set_xlabel('time [s]')
-    ax_d.set_ylabel('delta_p x [m]')
-    ax_d.set_title('follower nominal displacement')
-    ax_d.grid(alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(png_path, dpi=110)
-    plt.close(fig)
-
-
 AGENT_COLOURS = {'leader': 'tab:red', 'follower': 'tab:blue'}
 
 
-def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, obstacles=(), title: str = '',
-                     foot_size_m: tuple[float, float] = (0.18, 0.07), safety_margin_m: float | None = None) -> None:
-    """Top view (the paper's Fig. 9): footsteps of both robots as foot rectangles, obstacles with their
-    safety circles, the object's path (and its reference when there is one).
+def _series(source) -> dict:
+    return np.load(source) if isinstance(source, str | pathlib.Path) else source
 
-    ``series``: ``timeseries.npz`` (path or mapping) or the arrays
-    :func:`coop_sim.recording_plots.series_from_recording` rebuilds from an MCAP.
-    ``steps``: {agent: rows (x, y, yaw, foot, ...)}; None: the landed footsteps ``landed_<agent>`` of the npz.
-    Left feet are drawn filled, right feet hollow. ``obstacles``: :class:`coop_sim.scenario.ObstacleSpec`;
-    an obstacle known to a footstep planner gets a dashed circle, its planner radius (footprint circle +
-    ``safety_margin_m``, the follower planner's margin by default).
+
+def run_agents(series) -> list[str]:
+    """The agents of a time series (its ``com_<agent>`` or ``base_<agent>`` arrays), leader first."""
+    names = {k.split('_', 1)[1] for k in series if k.startswith(('com_', 'base_')) and len(series[k])}
+    return sorted(names, key=lambda a: (a != 'leader', a))
+
+
+def reference_title(series, name: str) -> str:
+    """``name``, and for a teleoperated run what it followed (the ``reference_source`` of the time series)."""
+    source = str(series['reference_source']) if 'reference_source' in series else 'scenario'
+    return name if source == 'scenario' else f'{name}, teleoperated: judged by the twists on {source}'
+
+
+def velocity_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title: str = '') -> None:
+    """The paper's Fig. 5 in the object frame: one row per follower, its CoM's forward and lateral velocity and
+    the object's (gait-cycle windows, :mod:`coop_sim.object_frame`) against the commanded twist in the same frame
+    (the object's, and carried rigidly to the follower's start point: v + w x r), the yaw rate, and delta_p.
+
+    ``npz_path``: the sim's ``timeseries.npz``, or a mapping with the same arrays (see
+    :func:`coop_sim.recording_plots.series_from_recording`); without ``commanded_velocity`` only the measured
+    velocities are drawn.
     """
+    from coop_sim.object_frame import (
+        carried_point_velocity,
+        object_frame_velocity,
+        point_in_object_frame,
+        yaw_rate,
+    )
+
+    d = _series(npz_path)
+    t = np.asarray(d['t'])
+    obj = np.asarray(d['object']) if 'object' in d and len(d['object']) else None
+    commanded = np.asarray(d['commanded_velocity']) if 'commanded_velocity' in d and len(d['commanded_velocity']) \
+        else None
+    followers = [a for a in run_agents(d) if a != 'leader'] or run_agents(d)[:1]
+    rows = max(1, len(followers))
+    fig, axes = plt.subplots(rows, 4, figsize=(17, 3.6 * rows), squeeze=False)
+    yaw = obj[:, 3] if obj is not None else np.zeros(len(t))
+    if obj is not None:
+        t_obj, v_obj = object_frame_velocity(t, obj[:, :2], yaw)
+        t_yaw, w_obj = yaw_rate(t, yaw)
+    for row, agent in zip(axes, followers or [None], strict=True):
+        ax_f, ax_l, ax_w, ax_d = row
+        key = f'com_{agent}' if f'com_{agent}' in d else f'base_{agent}'
+        points = np.asarray(d[key]) if agent is not None and key in d else None
+        for k, ax in ((0, ax_f), (1, ax_l)):
+            if commanded is not None:
+                ax.plot(t, commanded[:, k], 'k--', lw=1.0, label='commanded (object)')
+            if obj is not None:
+                ax.plot(t_obj, v_obj[:, k], color='0.45', lw=1.0, label='object')
+            if points is not None and len(points):
+                if commanded is not None and obj is not None:
+                    r = point_in_object_frame(points[0], obj[0, :2], yaw[0])
+                    ax.plot(t, carried_point_velocity(commanded, r)[:, k], ':', color=AGENT_COLOURS.get(agent, 'C0'),
+                            lw=1.2, label=f'commanded at the {agent}')
+                if obj is not None:
+                    tv, v = object_frame_velocity(t, points[:, :2], yaw)
+                    ax.plot(tv, v[:, k], color=AGENT_COLOURS.get(agent, 'C0'), label=f'{agent} CoM')
+            ax.set_xlabel('time [s]')
+            ax.set_ylabel(('forward' if k == 0 else 'lateral') + ' velocity, object frame [m/s]')
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        ax_f.set_title(f'{agent}: forward (gait-cycle window)')
+        ax_l.set_title(f'{agent}: lateral (gait-cycle window)')
+        if commanded is not None:
+            ax_w.plot(t, commanded[:, 2], 'k--', lw=1.0, label='commanded')
+        if obj is not None:
+            ax_w.plot(t_yaw, w_obj, color='0.45', label='object')
+        ax_w.set_xlabel('time [s]')
+        ax_w.set_ylabel('yaw rate [rad/s]')
+        ax_w.set_title('object yaw rate')
+        ax_w.grid(alpha=0.3)
+        ax_w.legend(fontsize=7)
+        dp = np.asarray(d[f'delta_p_{agent}']) if f'delta_p_{agent}' in d else np.zeros((0, 3))
+        if len(dp):
+            ax_d.plot(dp[:, 0], dp[:, 1], color=AGENT_COLOURS.get(agent, 'C0'), label='x')
+            ax_d.plot(dp[:, 0], dp[:, 2], '--', color=AGENT_COLOURS.get(agent, 'C0'), label='y')
+            ax_d.legend(fontsize=7)
+        ax_d.set_xlabel('time [s]')
+        ax_d.set_ylabel('delta_p [m] (frame F)')
+        ax_d.set_title(f'{agent}: nominal displacement')
+        ax_d.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=100)
+    plt.close(fig)
+
+
+def default_planner_margins_m() -> dict[str, float]:
+    """Each planner's default ``StepLimits.obstacle_margin_m`` (:mod:`coop_control.step_limits`)."""
+    from coop_control.follower_planner import FollowerPlannerParams
+    from coop_control.leader_planner import LeaderPlannerParams
+
+    return {'leader': LeaderPlannerParams().limits.obstacle_margin_m,
+            'follower': FollowerPlannerParams().limits.obstacle_margin_m}
+
+
+def scenario_planner_circles(obstacles, margins_m: dict[str, float] | None = None) -> dict[str, np.ndarray]:
+    """{agent: (n, 3) circles its footstep planner keeps out of}: the obstacles known to it (``known_to``) with
+    its margin (:func:`coop_control.obstacles.planner_circles`; default margins :func:`default_planner_margins_m`)."""
+    from coop_control.obstacles import planner_circles
+
+    margins_m = margins_m or default_planner_margins_m()
+    return {a: planner_circles([o for o in obstacles if a in getattr(o, 'known_to', ())], m)
+            for a, m in margins_m.items()}
+
+
+def run_planner_circles(out: pathlib.Path, scenario) -> dict[str, np.ndarray]:
+    """The planners' circles of a run directory: from each agent's own parameter file there (its own map and, for
+    the follower, its own margin), else from the scenario with the default margins."""
+    from coop_control.follower_config import load_follower_config
+    from coop_control.obstacles import planner_circles
+    from coop_control.task import LeaderParams
+    from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, LEADER_PARAMS_FILE
+
+    out = pathlib.Path(out)
+    circles = scenario_planner_circles(scenario.obstacles)
+    margins = default_planner_margins_m()
+    if (out / FOLLOWER_PARAMS_FILE).exists():
+        config = load_follower_config(out / FOLLOWER_PARAMS_FILE)
+        circles['follower'] = planner_circles(config.obstacles, config.planner.limits.obstacle_margin_m)
+    if (out / LEADER_PARAMS_FILE).exists():
+        circles['leader'] = planner_circles(LeaderParams.from_yaml(out / LEADER_PARAMS_FILE).obstacles,
+                                            margins['leader'])
+    return circles
+
+
+def draw_footsteps(ax, series, steps: dict | None = None, obstacles=(), foot_size_m: tuple[float, float] = (0.18, 0.07),
+                   circles: dict[str, np.ndarray] | None = None) -> None:
+    """The top view of :func:`footsteps_figure` into the axes ``ax``. Each planner circle is a dashed
+    ``Circle`` patch in its agent's colour with ``gid`` ``planner_circle/<agent>``."""
     from matplotlib.patches import Circle, Rectangle
 
-    d = np.load(series) if isinstance(series, str | pathlib.Path) else series
+    d = _series(series)
     if steps is None:
         steps = {a: d[f'landed_{a}'] for a in AGENT_COLOURS if f'landed_{a}' in d}
-    if safety_margin_m is None:
-        from coop_control.follower_planner import FollowerPlannerParams
-
-        safety_margin_m = FollowerPlannerParams().limits.obstacle_margin_m
+    if circles is None:
+        circles = scenario_planner_circles(obstacles)
     length, width = foot_size_m
-    fig, ax = plt.subplots(figsize=(9, 6))
     xs, ys = [], []
     for agent, colour in AGENT_COLOURS.items():
         rows = np.asarray(steps.get(agent, np.zeros((0, 4))), dtype=float)
@@ -107,12 +179,15 @@ def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, 
             corner = (o.x - 0.5 * sx * c + 0.5 * sy * s, o.y - 0.5 * sx * s - 0.5 * sy * c)
             ax.add_patch(Rectangle(corner, sx, sy, angle=float(np.degrees(o.yaw_rad)), color='0.35', alpha=0.6,
                                    label='obstacle' if k == 0 else None))
-        if o.known_to:
-            ax.add_patch(Circle((o.x, o.y), o.footprint_radius_m + safety_margin_m, fill=False, ls='--',
-                                color='k', lw=0.8, label='planner safety circle' if k == 0 else None))
-        r = o.footprint_radius_m + safety_margin_m
-        xs += [o.x - r, o.x + r]
-        ys += [o.y - r, o.y + r]
+        xs += [o.x - o.footprint_radius_m, o.x + o.footprint_radius_m]
+        ys += [o.y - o.footprint_radius_m, o.y + o.footprint_radius_m]
+    for agent, rows in circles.items():
+        for k, (cx, cy, r) in enumerate(np.asarray(rows).reshape(-1, 3)):
+            ax.add_patch(Circle((cx, cy), r, fill=False, ls='--', lw=0.9, color=AGENT_COLOURS.get(agent, 'k'),
+                                gid=f'planner_circle/{agent}',
+                                label=f'{agent} planner: footprint + margin' if k == 0 else None))
+            xs += [cx - r, cx + r]
+            ys += [cy - r, cy + r]
     if 'reference' in d and len(d['reference']):
         ax.plot(d['reference'][:, 0], d['reference'][:, 1], '--', color='0.5', lw=1.0, label='object reference')
     if 'object' in d and len(d['object']):
@@ -128,6 +203,24 @@ def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, 
     ax.set_ylabel('y [m]')
     ax.legend(loc='best', fontsize=7)
     ax.grid(alpha=0.3)
+
+
+def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, obstacles=(), title: str = '',
+                     foot_size_m: tuple[float, float] = (0.18, 0.07),
+                     circles: dict[str, np.ndarray] | None = None) -> None:
+    """Top view (the paper's Fig. 9): footsteps of both robots as foot rectangles, the obstacles, the circles
+    each footstep planner keeps its steps out of (footprint circle + its ``StepLimits.obstacle_margin_m``), the
+    object's path and its reference when there is one.
+
+    ``series``: ``timeseries.npz`` (path or mapping) or the arrays
+    :func:`coop_sim.recording_plots.series_from_recording` rebuilds from an MCAP.
+    ``steps``: {agent: rows (x, y, yaw, foot, ...)}; None: the landed footsteps ``landed_<agent>`` of the npz.
+    Left feet are drawn filled, right feet hollow. ``obstacles``: :class:`coop_sim.scenario.ScenarioObstacle`;
+    ``circles``: {agent: (n, 3) planner circles} (:func:`run_planner_circles`); None: the obstacles known to
+    each planner with its default margin (:func:`scenario_planner_circles`).
+    """
+    fig, ax = plt.subplots(figsize=(9, 6))
+    draw_footsteps(ax, series, steps, obstacles, foot_size_m, circles)
     ax.set_title(title or 'footsteps')
     fig.tight_layout()
     fig.savefig(png_path, dpi=110)
@@ -213,9 +306,11 @@ def run_figures(out: pathlib.Path, scenario, snapshots: bool = True) -> dict[str
     Returns {figure: 'ok' or the error}; a figure that fails does not stop the others."""
     out = pathlib.Path(out)
     npz = out / 'timeseries.npz'
-    jobs = {'velocity.png': lambda: velocity_figure(npz, out / 'velocity.png', title=scenario.name),
+    title = reference_title(np.load(npz), scenario.name) if npz.exists() else scenario.name
+    jobs = {'velocity.png': lambda: velocity_figure(npz, out / 'velocity.png', title=title),
             'footsteps.png': lambda: footsteps_figure(npz, out / 'footsteps.png', obstacles=scenario.obstacles,
-                                                      title=f'{scenario.name}: landed footsteps')}
+                                                      title=f'{title}: landed footsteps',
+                                                      circles=run_planner_circles(out, scenario))}
     if snapshots:
         jobs['snapshots.png'] = lambda: snapshots_figure(npz, scenario, out / 'snapshots.png', title=scenario.name)
     status = {}

@@ -245,6 +245,10 @@ class Scenario(Params):
         """Reference object pose (x, y, yaw) at ``t_s``."""
         return self.leader.reference_pose(t_s)
 
+    def reference_path(self, times_s) -> np.ndarray:
+        """(n, 3) reference object poses (x, y, yaw) at ``times_s``."""
+        return self.leader.reference_path(times_s)
+
     def obstacles_for(self, agent: str) -> tuple[ScenarioObstacle, ...]:
         """The obstacles in ``agent``'s own map (its footstep planner's parameter)."""
         return tuple(o for o in self.obstacles if agent in o.known_to)

@@ -80,6 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help='wall seconds without a command before an agent is declared unresponsive and its '
                         'servos hold the last command (default 2)')
     p.add_argument('--progress', type=float, default=1.0, help='print progress every N sim seconds (0: never)')
+    p.add_argument('--task-topic', action='store_true',
+                   help='the leader robot takes its task from /leader/cmd_vel (teleop): the sim records those twists '
+                        '(telemetry, not control) and judges the run by them instead of the scenario profile')
     p.add_argument('--wait-for-subscriber', metavar='NODE', default=None,
                    help='before the first tick, wait (up to --startup-timeout) until the node NODE (e.g. record) '
                         'subscribes to every topic of the run, so a recording starts at t = 0')
@@ -154,6 +157,11 @@ class RosTransport:
             from geometry_msgs.msg import Twist
 
             n.create_subscription(Twist, '/human/cmd_vel', self._on_human_twist, CONTROL_QOS)
+        self.leader_twist = (0.0, 0.0, 0.0)     # the leader's --task-topic command (zero until one arrives)
+        if args.task_topic and world.human is None:
+            from geometry_msgs.msg import Twist
+
+            self.telemetry_node.create_subscription(Twist, '/leader/cmd_vel', self._on_leader_twist, CONTROL_QOS)
 
     # ----------------------------------------------------------------------------- callbacks
 
@@ -170,6 +178,11 @@ class RosTransport:
             self.node.get_logger().warn('/human/cmd_vel: non-finite twist rejected', throttle_duration_sec=1.0)
             return
         self.world.set_human_twist(*values)
+
+    def _on_leader_twist(self, msg) -> None:
+        values = (msg.linear.x, msg.linear.y, msg.angular.z)
+        if all(math.isfinite(v) for v in values):
+            self.leader_twist = values
 
     def _on_command(self, agent: str, msg) -> None:
         from coop_control.wbc import ServoCommand
@@ -252,6 +265,10 @@ class RosTransport:
 
     def start(self, loop: EpisodeLoop) -> None:
         self.episode, self._faults = loop.episode, loop.faults
+        if self.world.human is not None:          # a teleoperated human: judged by the twists it was sent
+            self.episode.follow_commands('/human/cmd_vel', lambda: self.world.human.twist)
+        elif self.args.task_topic:
+            self.episode.follow_commands('/leader/cmd_vel', lambda: self.leader_twist)
         self._telemetry_thread.start()
         if self.args.wait_for_subscriber:
             self.wait_for_subscriber(self.args.wait_for_subscriber, self.args.startup_timeout)
