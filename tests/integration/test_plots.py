@@ -92,3 +92,76 @@ def test_run_all_scenarios_help():
     result = subprocess.run([sys.executable, str(REPO_ROOT / 'scripts' / 'run_all_scenarios.py'), '--help'],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and '--out' in result.stdout and 'report.md' in result.stdout
+
+
+def _planner_circles_drawn(ax) -> dict[str, list[tuple[float, float, float]]]:
+    from matplotlib.patches import Circle
+
+    drawn: dict[str, list] = {}
+    for p in ax.patches:
+        if isinstance(p, Circle) and (p.get_gid() or '').startswith('planner_circle/'):
+            drawn.setdefault(p.get_gid().split('/', 1)[1], []).append((*p.center, p.radius))
+    return drawn
+
+
+def test_footsteps_figure_draws_each_planners_obstacle_margin():
+    """Every obstacle a planner knows gets that planner's circle: footprint radius + StepLimits.obstacle_margin_m."""
+    import matplotlib.pyplot as plt
+
+    from coop_control.step_limits import StepLimits
+    from coop_sim.plots import draw_footsteps, scenario_planner_circles
+    from coop_sim.scenario import load_scenario
+
+    s2 = load_scenario('s2')
+    t = np.linspace(0.0, 5.0, 501)
+    series = {'t': t, 'object': np.stack([0.1 * t, 0 * t, 0 * t, 0 * t], axis=1)}
+    margin = StepLimits().obstacle_margin_m
+    fig, ax = plt.subplots()
+    draw_footsteps(ax, series, steps={}, obstacles=s2.obstacles)
+    drawn = _planner_circles_drawn(ax)
+    for agent in ('leader', 'follower'):
+        expected = sorted((o.x, o.y, o.footprint_radius_m + margin) for o in s2.obstacles_for(agent))
+        assert len(expected) == 3
+        assert np.array(sorted(drawn[agent])) == pytest.approx(np.array(expected))
+    # the box (0.4 x 0.6 m): its footprint circle 0.36 m, the planners' 0.48 m
+    assert (2.5, -0.1, pytest.approx(0.5 * np.hypot(0.4, 0.6) + margin)) in drawn['follower']
+    path = [line for line in ax.lines if line.get_label() == 'object path']
+    assert len(path) == 1 and path[0].get_xdata()[-1] == pytest.approx(0.5)
+    plt.close(fig)
+    fig, ax = plt.subplots()
+    draw_footsteps(ax, series, steps={}, obstacles=s2.obstacles,
+                   circles=scenario_planner_circles(s2.obstacles, {'follower': 0.3}))
+    assert set(_planner_circles_drawn(ax)) == {'follower'}
+    assert sorted(r for _, _, r in _planner_circles_drawn(ax)['follower']) == pytest.approx(
+        sorted(o.footprint_radius_m + 0.3 for o in s2.obstacles))
+    plt.close(fig)
+
+
+def test_run_planner_circles_come_from_the_agents_own_files(short_run):
+    """s4: only the follower knows the floor cylinder (its own file); the walls are known to no planner."""
+    from coop_sim.plots import run_planner_circles
+
+    scenario, out, _ = short_run
+    circles = run_planner_circles(out, scenario)
+    assert circles['leader'].shape == (0, 3)
+    cylinder = next(o for o in scenario.obstacles if o.kind == 'cylinder')
+    assert circles['follower'] == pytest.approx(np.array([[cylinder.x, cylinder.y, cylinder.radius_m + 0.12]]))
+
+
+def test_velocity_figure_has_one_row_per_follower(short_run, tmp_path):
+    import matplotlib.pyplot as plt
+
+    from coop_sim.plots import velocity_plot
+
+    _, out, _ = short_run
+    d = dict(np.load(out / 'timeseries.npz'))
+    d['com_follower2'] = d['com_follower'] + [0.0, 0.5, 0.0]
+    d['delta_p_follower2'] = d['delta_p_follower']
+    fig = velocity_plot(d)
+    axes = fig.axes
+    assert len(axes) == 8                                      # two followers, four panels each
+    assert [a.get_title() for a in axes[::4]] == ['follower: forward (gait-cycle window)',
+                                                  'follower2: forward (gait-cycle window)']
+    labels = {line.get_label() for line in axes[0].lines}
+    assert {'commanded (object)', 'object', 'follower CoM', 'commanded at the follower'} <= labels
+    plt.close(fig)

@@ -30,13 +30,20 @@ def reference_title(series, name: str) -> str:
 
 
 def velocity_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title: str = '') -> None:
+    """:func:`velocity_plot` of ``npz_path`` written to ``png_path``."""
+    fig = velocity_plot(npz_path, title)
+    fig.savefig(png_path, dpi=100)
+    plt.close(fig)
+
+
+def velocity_plot(npz_path: pathlib.Path | dict, title: str = ''):
     """The paper's Fig. 5 in the object frame: one row per follower, its CoM's forward and lateral velocity and
     the object's (gait-cycle windows, :mod:`coop_sim.object_frame`) against the commanded twist in the same frame
     (the object's, and carried rigidly to the follower's start point: v + w x r), the yaw rate, and delta_p.
 
     ``npz_path``: the sim's ``timeseries.npz``, or a mapping with the same arrays (see
     :func:`coop_sim.recording_plots.series_from_recording`); without ``commanded_velocity`` only the measured
-    velocities are drawn.
+    velocities are drawn. Returns the matplotlib figure (rows of four axes).
     """
     from coop_sim.object_frame import (
         carried_point_velocity,
@@ -100,8 +107,7 @@ def velocity_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title
         ax_d.grid(alpha=0.3)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(png_path, dpi=100)
-    plt.close(fig)
+    return fig
 
 
 def default_planner_margins_m() -> dict[str, float]:
