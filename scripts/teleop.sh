@@ -37,6 +37,8 @@ source "$ROOT/scripts/env.sh"
 node="$ROOT/ros2_ws/install/coop_leader/lib/coop_leader/teleop_node"
 teleop=("$node" "${args[@]}" --ros-args -r "cmd_vel:=$topic")
 if [[ $sim == 0 || " ${args[*]} " == *" --help "* ]]; then exec "${teleop[@]}"; fi
+# the status line reads the run's metrics.json once the sim stops: how it ended
+teleop=("$node" "${args[@]}" --run-metrics "$out/metrics.json" --ros-args -r "cmd_vel:=$topic")
 "$node" "${args[@]}" --check || exit $?      # bad options or no terminal: say so before starting a run
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((101 + $$ % 100))}" ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 run=(python "$ROOT/scripts/run_scenario.py" "$scenario" --out "$out" --realtime --duration "$duration"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import select
 import subprocess
 import termios
 import threading
@@ -124,6 +125,118 @@ def test_teleop_restores_the_terminal():
         os.write(master, b'\x03')
         assert proc.wait(timeout=10) == 0
         assert termios.tcgetattr(slave) == saved
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        os.close(slave)
+        os.close(master)
+
+
+def _clock(t_s: float):
+    from rosgraph_msgs.msg import Clock
+
+    m = Clock()
+    m.clock.sec, m.clock.nanosec = int(t_s), int(round((t_s % 1) * 1e9))
+    return m
+
+
+def _stamped(msg, t_s: float):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t_s), int(round((t_s % 1) * 1e9))
+    return msg
+
+
+def _gait(t_s: float, status: int):
+    from coop_msgs.msg import GaitState
+
+    return _stamped(GaitState(status=status), t_s)
+
+
+def _odom(t_s: float, z_m: float, tilt_rad: float = 0.0):
+    import math
+
+    from nav_msgs.msg import Odometry
+
+    m = _stamped(Odometry(), t_s)
+    m.pose.pose.position.z = z_m
+    m.pose.pose.orientation.x, m.pose.pose.orientation.w = math.sin(tilt_rad / 2), math.cos(tilt_rad / 2)
+    return m
+
+
+def _object(t_s: float, x_m: float):
+    from geometry_msgs.msg import PoseStamped
+
+    m = _stamped(PoseStamped(), t_s)
+    m.pose.position.x = x_m
+    m.pose.orientation.w = 1.0
+    return m
+
+
+def test_status_line_from_real_messages():
+    from coop_leader.teleop_status import RunStatus
+    from coop_msgs.msg import GaitState
+
+    s = RunStatus()
+    assert s.line(0.0) == 'waiting for the sim (/clock)'
+    for k in range(21):                      # 2 s of wall clock at 0.8 x real time, the object at 0.1 m/s
+        wall, sim = 0.1 * k, 0.08 * k
+        s.take_clock(_clock(sim), wall)
+        s.take_object_pose(_object(sim, 0.1 * sim))
+        s.take_gait_state('leader', _gait(sim, GaitState.STATUS_OK))
+        s.take_gait_state('follower', _gait(sim, GaitState.STATUS_HOLD))
+        s.take_odom('leader', _odom(sim, 0.79))
+        s.take_odom('follower', _odom(sim, 0.79))
+    assert s.line(2.0) == 'sim 1.60 s  RTF 0.80 | leader walking | follower holding | object 0.100 m/s'
+    s.take_gait_state('follower', _gait(1.6, GaitState.STATUS_LET_GO))
+    s.take_odom('leader', _odom(1.6, 0.7, tilt_rad=0.9))       # tilted more than 45 degrees
+    assert s.line(2.0) == 'sim 1.60 s  RTF 0.80 | leader fallen | follower let go | object 0.100 m/s'
+    s.take_clock(_clock(3.0), 3.5)            # the follower's gait states stopped 1.4 s of sim time ago
+    assert 'follower silent' in s.line(3.5)
+    assert s.line(6.0).startswith('sim stopped at 3.00 s |')
+    s.take_metrics({'end_reason': 'fall: follower', 'fallen': {'leader': False, 'follower': True}})
+    assert s.line(6.0).startswith('run ended at 3.00 s (fall: follower) | leader fallen | follower fallen')
+
+
+def test_teleop_status_line_shows_a_run_it_sees_over_a_pty(executor):
+    """teleop_node's screen, with a stand-in sim publishing /clock, gait states, odometry and the object pose."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+
+    from coop_msgs.msg import GaitState
+
+    node = rclpy.create_node('teleop_status_sim', context=executor.context)
+    executor.add_node(node)
+    pubs = {'clock': node.create_publisher(Clock, '/clock', 10),
+            'object': node.create_publisher(PoseStamped, '/object/pose', 10),
+            'gait': node.create_publisher(GaitState, '/follower/gait_state', 10),
+            'odom': node.create_publisher(Odometry, '/follower/odom', 10)}
+    master, slave = os.openpty()
+    proc = subprocess.Popen([TELEOP_NODE, '--ros-args', '-r', f'cmd_vel:={TOPIC}_status'],
+                            stdin=slave, stdout=slave, stderr=subprocess.PIPE, start_new_session=True)
+    screen = bytearray()
+    try:
+        start = time.monotonic()
+        k = 0
+        while time.monotonic() - start < 15.0 and b'follower holding' not in screen:
+            sim = 0.01 * k
+            pubs['clock'].publish(_clock(sim))
+            pubs['object'].publish(_object(sim, 0.05 * sim))
+            pubs['gait'].publish(_gait(sim, GaitState.STATUS_HOLD))
+            pubs['odom'].publish(_odom(sim, 0.79))
+            k += 1
+            executor.spin_once(timeout_sec=0.01)
+            while True:
+                ready, _, _ = select.select([master], [], [], 0.0)
+                if not ready:
+                    break
+                screen.extend(os.read(master, 4096))
+        text = screen.decode('utf-8', 'replace')
+        assert 'follower holding' in text, text[-400:]
+        line = text[text.rindex('\x1b[Ksim ') + 3:].split('\r')[0]
+        assert 'RTF ' in line and 'object 0.0' in line, line      # about 0.05 m/s
+        os.write(master, b'\x03')
+        assert proc.wait(timeout=10) == 0
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -4,13 +4,19 @@ Follows the ROS teleop_twist_keyboard convention (see ``coop_leader.teleop_keys`
 in raw mode from the terminal on stdin (restored on exit). The current command is republished at
 ``repeat_rate`` Hz and falls back to zero ``key_timeout`` s after the last key (key repeat keeps
 a held key alive). ``cmd_vel`` is relative: remap it, e.g. ``--ros-args -r cmd_vel:=/leader/cmd_vel``,
-or give ``--topic``.
+or give ``--topic``. Below the keys a status line shows the run being driven twice a second
+(:mod:`coop_leader.teleop_status`: sim time, real-time factor, each robot's state, the object's speed), from
+``/clock``, ``/<agent>/gait_state``, ``/<agent>/odom`` and ``/object/pose``, each sampled (the latest message
+only, best effort: the run is never slowed for it), and once the clock stops from ``--run-metrics`` (the run's
+``metrics.json``: how it ended); ``--no-status`` leaves them alone.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import pathlib
 import select
 import signal
 import sys
@@ -19,6 +25,9 @@ import time
 import tty
 
 from coop_leader.teleop_keys import HELP, TeleopParams, TeleopState, TwistCommand
+from coop_leader.teleop_status import RunStatus
+
+STATUS_PERIOD_S = 0.5       # the status line is redrawn this often
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,6 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help='zero command this long after the last key, s (default 0.5; 0: never)')
     p.add_argument('--repeat-rate', type=float, default=10.0,
                    help='republish the current command at this rate, Hz (default 10; 0: only on change)')
+    p.add_argument('--no-status', action='store_true',
+                   help='no live status line (sim time, real-time factor, robot states, object speed)')
+    p.add_argument('--run-metrics', type=pathlib.Path, default=None,
+                   help="the run's metrics.json: read once the sim's clock stops, for how the run ended")
     p.add_argument('--check', action='store_true', help='validate the options and the terminal, then exit')
     return p
 
@@ -91,10 +104,35 @@ def main(argv: list[str] | None = None) -> int:
             msg.angular.z = cmd.angular_z
             pub.publish(msg)
 
-        return _run(fd, state, publish, pub.topic_name, float(p['repeat_rate']), node)
+        status = None if args.no_status else subscribe_status(node)
+        rc = _run(fd, state, publish, pub.topic_name, float(p['repeat_rate']), node, status, args.run_metrics)
+        from rclpy.duration import Duration
+
+        pub.wait_for_all_acked(Duration(seconds=1.0))     # the last (zero) command reaches its readers
+        return rc
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def subscribe_status(node, agents: tuple[str, ...] = ('leader', 'follower')) -> RunStatus:
+    """A :class:`RunStatus` fed by sampled subscriptions of ``node`` to the run's clock, gait states, odometry and
+    object pose."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+
+    from coop_msgs.msg import GaitState
+    from coop_ros.qos import SAMPLED_QOS
+
+    status = RunStatus(agents)
+    node.create_subscription(Clock, '/clock', lambda m: status.take_clock(m, time.monotonic()), SAMPLED_QOS)
+    node.create_subscription(PoseStamped, '/object/pose', status.take_object_pose, SAMPLED_QOS)
+    for a in agents:
+        node.create_subscription(GaitState, f'/{a}/gait_state', lambda m, a=a: status.take_gait_state(a, m),
+                                 SAMPLED_QOS)
+        node.create_subscription(Odometry, f'/{a}/odom', lambda m, a=a: status.take_odom(a, m), SAMPLED_QOS)
+    return status
 
 
 def _write(text: str) -> None:
@@ -102,8 +140,21 @@ def _write(text: str) -> None:
     sys.stdout.flush()
 
 
-def _run(fd: int, state: TeleopState, publish, topic: str, repeat_rate: float, node) -> int:
-    """Raw-mode key loop; the terminal settings are restored whatever happens."""
+def _read_end(status: RunStatus, metrics_path: pathlib.Path | None, since_s: float) -> None:
+    """Once the clock has stopped: the run's metrics.json, when written after ``since_s`` (wall, epoch)."""
+    if metrics_path is None or status.end_reason is not None or not metrics_path.exists():
+        return
+    try:
+        if metrics_path.stat().st_mtime >= since_s:
+            status.take_metrics(json.loads(metrics_path.read_text()))
+    except (OSError, ValueError):
+        pass                 # being written: read it at the next refresh
+
+
+def _run(fd: int, state: TeleopState, publish, topic: str, repeat_rate: float, node,
+         status: RunStatus | None = None, metrics_path: pathlib.Path | None = None) -> int:
+    """Raw-mode key loop, with ``status``'s line redrawn in place every ``STATUS_PERIOD_S``; the terminal settings
+    are restored whatever happens."""
     import rclpy
 
     stop = {'flag': False}
@@ -116,13 +167,15 @@ def _run(fd: int, state: TeleopState, publish, topic: str, repeat_rate: float, n
     saved = termios.tcgetattr(fd)
     period = 1.0 / repeat_rate if repeat_rate > 0 else None
     last_sent: TwistCommand | None = None
-    next_repeat = time.monotonic()
+    next_repeat = next_status = time.monotonic()
+    started_s = time.time()
+    subscriptions = len(list(node.subscriptions))
     try:
         tty.setraw(fd)
         _write(HELP.format(topic=topic, timeout=state.params.key_timeout_s) + '\n' + state.status() + '\n')
         while not stop['flag'] and rclpy.ok(context=node.context):
             now = time.monotonic()
-            waits = [0.1]
+            waits = [0.1] if status is None else [0.1, next_status - now]
             deadline = state.release_deadline()
             if deadline is not None:
                 waits.append(deadline - now + 1e-3)
@@ -141,7 +194,7 @@ def _run(fd: int, state: TeleopState, publish, topic: str, repeat_rate: float, n
                         stop['flag'] = True
                         break
                     if result.kind == 'speed':
-                        _write(state.status() + '\n')
+                        _write('\r\x1b[K' + state.status() + '\n')
                     pressed = True
             cmd = state.command(now)
             due = period is not None and now >= next_repeat
@@ -151,6 +204,13 @@ def _run(fd: int, state: TeleopState, publish, topic: str, repeat_rate: float, n
                 if period is not None:
                     next_repeat = now + period
             rclpy.spin_once(node, timeout_sec=0.0)
+            if status is not None and now >= next_status:
+                for _ in range(subscriptions):       # the latest of each sampled stream
+                    rclpy.spin_once(node, timeout_sec=0.0)
+                if status.stopped(time.monotonic()):
+                    _read_end(status, metrics_path, started_s)
+                _write('\r\x1b[K' + status.line(time.monotonic()))
+                next_status = now + STATUS_PERIOD_S
         publish(TwistCommand())
         return 0
     finally:
