@@ -84,7 +84,7 @@ class Episode:
         self.snapshot_period_s = snapshot_period_s
         self.snapshot_t: list[float] = []
         self.snapshot_qpos: list[np.ndarray] = []
-        # the object twist commanded at each tick (object frame: vx, vy, yaw rate), what the run is judged by
+        # the object twist commanded for each tick's step (object frame: vx, vy, yaw rate), what the run is judged by
         self.commanded: list[tuple[float, float, float]] = []
         self.reference_source = SCENARIO_REFERENCE
         self._command_topic = ''
@@ -96,26 +96,36 @@ class Episode:
         the leader side still follows the scenario's profile)."""
         self._command_topic, self._twist_now = topic, twist_now
 
+    def record_command(self) -> None:
+        """The object twist in force for the physics step about to run (after this tick's commands and inputs)."""
+        twist = self._twist_now() if self._twist_now is not None else None
+        if twist is None:
+            twist = self.scenario.velocity_at(self.world.time_s)
+        else:
+            self.reference_source = self._command_topic
+        self.commanded.append(tuple(float(v) for v in twist))
+
+    def commanded_per_sample(self) -> np.ndarray:
+        """(len(t), 3) the twist commanded from each recorded instant on (the last one held to the end)."""
+        rows = list(self.commanded[:len(self.t)])
+        if not rows:
+            return np.array([self.scenario.velocity_at(ti) for ti in self.t]).reshape(-1, 3)
+        return np.array(rows + [rows[-1]] * (len(self.t) - len(rows))).reshape(-1, 3)
+
     def reference_task(self) -> Reference:
         """What the object was asked to follow: the scenario, or (a teleoperated run) the recorded commanded twists
         as a :class:`coop_control.task.Task` whose reference path is their integral."""
         if self.reference_source == SCENARIO_REFERENCE or not self.commanded:
             return self.scenario
         rows = []
-        for t, twist in zip(self.t, self.commanded, strict=True):
-            if not rows or (t > rows[-1][0] and tuple(rows[-1][1:]) != twist):
+        for t, twist in zip(self.t, self.commanded_per_sample().tolist(), strict=True):
+            if not rows or (t > rows[-1][0] and list(rows[-1][1:]) != twist):
                 rows.append((float(t), *twist))
         return Task(velocity_profile=tuple(rows))
 
     def record(self) -> None:
         w, d = self.world, self.world.data
         self.t.append(w.time_s)
-        twist = self._twist_now() if self._twist_now is not None else None
-        if twist is None:
-            twist = self.scenario.velocity_at(w.time_s)
-        else:
-            self.reference_source = self._command_topic
-        self.commanded.append(tuple(float(v) for v in twist))
         pos, _ = w.object_pose()
         self.object.append(np.array([pos[0], pos[1], pos[2], w.object_yaw()]))
         for a in w.agents:
@@ -253,7 +263,7 @@ class Episode:
             **{f'delta_p_{a}': np.array(v).reshape(-1, 3) for a, v in self.delta_p.items()},
             **{f'status_{a}': np.array(v).reshape(-1, 4) for a, v in self.status.items()},
             reference=reference.reference_path(t).reshape(-1, 3),
-            commanded_velocity=np.array(self.commanded).reshape(-1, 3),
+            commanded_velocity=self.commanded_per_sample(),
             reference_source=np.array(self.reference_source),
             object_obstacle_distance=np.array(self.object_obstacle_distance),
             snapshot_t=np.array(self.snapshot_t),

@@ -11,7 +11,8 @@ Tick k (sim time t_k = k * period, stamped in integer nanoseconds):
 4. the transport takes the sensors of tick k to the agents and brings back every agent's command of
    tick k (:class:`coop_sim.inprocess.InProcessTransport` calls the role objects,
    ``coop_sim.sim_node.RosTransport`` publishes and waits for stamped commands);
-5. the commands are applied (hands let go where a command says so), the physics steps one period;
+5. the commands are applied (hands let go where a command says so), the episode notes the object twist
+   commanded for this period, the physics steps one period;
 6. end checks: a fall (a crashed agent's fall lets its hands go and does not end the run), a lost grasp.
 
 The agents are the world's list (``world.agents``): nothing here names a leader or a follower.
@@ -160,6 +161,7 @@ class EpisodeLoop:
                 world.release_grasp(agent)
         if self.after_apply is not None:
             self.after_apply()
+        episode.record_command()
         t0 = time.perf_counter()
         world.step()
         self.physics_ms.append((time.perf_counter() - t0) * 1e3)
