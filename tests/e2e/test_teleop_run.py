@@ -43,8 +43,8 @@ def test_keyboard_drives_the_leader_side_and_the_follower_comes_along(tmp_path, 
         end = time.monotonic() + 4.0
         while time.monotonic() < end:                  # hold 'i' (forward): key repeat every 0.1 s
             os.write(primary, b'i')
-            _read_available(primary, 0.1)
-        _read_available(primary, 1.0)
+            screen += _read_available(primary, 0.1)
+        screen += _read_available(primary, 1.0)
         os.write(primary, b'\x03')                    # Ctrl-C: teleop exits, the run is stopped
         proc.wait(timeout=60)
     finally:
@@ -69,3 +69,11 @@ def test_keyboard_drives_the_leader_side_and_the_follower_comes_along(tmp_path, 
     leader_side = set() if mode == 'human' else {'leader'}
     assert '--realtime' in procs['sim'] and set(procs) == {'sim', 'follower', 'record'} | leader_side
     assert m['realtime_factor'] <= 1.05, m['realtime_factor']     # paced: never ahead of the wall clock
+    # judged by what the keyboard sent (0.05 m/s for about 4 s, integrated), not by the scenario's profile
+    assert m['reference_source'] == ('/human/cmd_vel' if mode == 'human' else '/leader/cmd_vel')
+    assert 0.1 < series['reference'][-1, 0] < 0.3, series['reference'][-1]
+    assert m['object_path_rmse_m'] < 0.1
+    # the live status line: sim time, real-time factor, the follower walking, the object moving
+    status = screen.decode('utf-8', 'replace').split('\x1b[K')
+    assert any(line.startswith('sim ') and 'RTF 0.' in line and 'follower walking' in line for line in status), \
+        status[-3:]

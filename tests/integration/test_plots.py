@@ -165,3 +165,44 @@ def test_velocity_figure_has_one_row_per_follower(short_run, tmp_path):
     labels = {line.get_label() for line in axes[0].lines}
     assert {'commanded (object)', 'object', 'follower CoM', 'commanded at the follower'} <= labels
     plt.close(fig)
+
+
+def test_a_teleop_recording_is_plotted_against_its_commanded_twists(tmp_path):
+    """An MCAP with gait states, the object pose and /leader/cmd_vel (a key pressed at 1 s, a turn at 2 s):
+    series_from_recording holds the commanded twists and the reference they integrate to."""
+    from geometry_msgs.msg import PoseStamped, Twist
+    from rclpy.serialization import serialize_message
+
+    from coop_control.task import reference_path
+    from coop_msgs.msg import GaitState
+    from coop_ros import mcap_io
+    from coop_sim.recording_plots import recording_figures, series_from_recording
+
+    path = tmp_path / 'teleop.mcap'
+    with mcap_io.RecordingWriter(path) as writer:
+        gait = writer.add_topic('/follower/gait_state', 'coop_msgs/msg/GaitState')
+        pose = writer.add_topic('/object/pose', 'geometry_msgs/msg/PoseStamped')
+        cmd = writer.add_topic('/leader/cmd_vel', 'geometry_msgs/msg/Twist')
+        for k in range(300):
+            ns = k * 10_000_000
+            g, p = GaitState(), PoseStamped()
+            for m in (g, p):
+                m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            g.com.x = p.pose.position.x = 0.1 * max(0.0, k * 0.01 - 1.0)
+            p.pose.orientation.w = 1.0
+            writer.write(gait, serialize_message(g), ns)
+            writer.write(pose, serialize_message(p), ns)
+            if k % 10 == 0:                        # the teleop republishes at 10 Hz
+                twist = Twist()
+                twist.linear.x = 0.1 if k >= 100 else 0.0
+                twist.angular.z = 0.2 if k >= 200 else 0.0
+                writer.write(cmd, serialize_message(twist), ns)
+    series, steps = series_from_recording(path)
+    t = series['t']
+    assert str(series['reference_source']) == '/leader/cmd_vel'
+    assert series['commanded_velocity'][t < 0.995] == pytest.approx(np.zeros((100, 3)))
+    assert series['commanded_velocity'][t > 2.005][:, [0, 2]] == pytest.approx(np.tile([0.1, 0.2], (99, 1)))
+    expected = reference_path([(0.0, 0.0, 0.0, 0.0), (1.0, 0.1, 0.0, 0.0), (2.0, 0.1, 0.0, 0.2)], t)
+    assert series['reference'] == pytest.approx(expected, abs=1e-9)
+    recording_figures(series, steps, tmp_path / 'plots', 'teleop.mcap')
+    _png_ok(tmp_path / 'plots' / 'velocity.png', 10_000)

@@ -1,10 +1,11 @@
 """The figures of a run from its MCAP recording alone (no sim output needed).
 
 :func:`series_from_recording` reads ``/leader/gait_state``, ``/follower/gait_state`` (CoM, delta_p),
-``/object/pose`` and the ``footstep_plan`` topics, by their header stamps (sim time), into the
-``timeseries.npz`` layout; :func:`recording_figures` draws ``velocity.png`` (the paper's Fig. 5, with the
-object's measured velocity as reference) and ``footsteps.png`` (every planned support footstep of each
-agent, and the object's path) from them.
+``/object/pose`` and the ``footstep_plan`` topics, by their header stamps (sim time), and the teleop's
+``/leader/cmd_vel`` or ``/human/cmd_vel`` twists, by their log times (sim time when recorded with ``--clock
+sim``), into the ``timeseries.npz`` layout; :func:`recording_figures` draws ``velocity.png`` (the paper's
+Fig. 5 in the object frame, against the recorded commanded twists when there are any) and ``footsteps.png``
+(every planned support footstep of each agent, and the object's path) from them.
 """
 
 from __future__ import annotations
@@ -14,8 +15,11 @@ import pathlib
 import numpy as np
 
 from coop_control.rotations import yaw_of_quat_wxyz
+from coop_control.task import reference_path
 from coop_ros import mcap_io
-from coop_sim.plots import footsteps_figure, velocity_figure
+from coop_sim.plots import footsteps_figure, reference_title, velocity_figure
+
+COMMAND_TOPICS = ('/leader/cmd_vel', '/human/cmd_vel')     # what a teleoperated run followed (object frame)
 
 
 def _stamp_s(msg) -> float:
@@ -32,7 +36,8 @@ def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[di
     delta_p: list = []
     obj: list = []
     supports: dict[str, dict] = {'leader': {}, 'follower': {}}
-    for topic, _, msg in mcap_io.read_messages(path, salvage=salvage):
+    commands: dict[str, list] = {c: [] for c in COMMAND_TOPICS}
+    for topic, log_time_ns, msg in mcap_io.read_messages(path, salvage=salvage):
         agent = topic.split('/')[1] if topic.count('/') >= 2 else ''
         if topic.endswith('/gait_state') and agent in com:
             t = _stamp_s(msg)
@@ -42,6 +47,8 @@ def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[di
         elif topic.endswith('/footstep_plan') and agent in supports:
             for s in msg.steps:
                 supports[agent][round(s.t_start, 3)] = (s.x, s.y, s.theta, s.foot)
+        elif topic in commands:
+            commands[topic].append((1e-9 * log_time_ns, msg.linear.x, msg.linear.y, msg.angular.z))
         elif topic == '/object/pose':
             q = msg.pose.orientation
             yaw = yaw_of_quat_wxyz(q.w, q.x, q.y, q.z)
@@ -58,13 +65,32 @@ def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[di
     if obj:
         a = np.array(sorted(obj))
         out['object'] = np.stack([np.interp(t, a[:, 0], a[:, k]) for k in (1, 2, 3, 4)], axis=1)
+    source = next((c for c in COMMAND_TOPICS if commands[c]), None)
+    if source is not None:
+        rows = _profile(sorted(commands[source]))
+        at = np.searchsorted([r[0] for r in rows], t, side='right') - 1
+        out['commanded_velocity'] = np.array([rows[k][1:] if k >= 0 else (0.0, 0.0, 0.0) for k in at])
+        out['reference'] = reference_path(rows, t)
+        out['reference_source'] = np.array(source)
     steps = {a: np.array([v for _, v in sorted(s.items())]).reshape(-1, 4) for a, s in supports.items()}
     return out, steps
+
+
+def _profile(twists: list[tuple[float, float, float, float]]) -> list[tuple[float, float, float, float]]:
+    """Rows (t, vx, vy, yaw rate) where the recorded twist changes (a velocity profile, times increasing)."""
+    rows: list[tuple[float, float, float, float]] = []
+    for row in twists:
+        if not rows or (row[0] > rows[-1][0] and row[1:] != rows[-1][1:]):
+            rows.append(row)
+        elif row[0] <= rows[-1][0]:
+            rows[-1] = (rows[-1][0], *row[1:])       # the same instant: the later message counts
+    return rows
 
 
 def recording_figures(series: dict, steps: dict, out: pathlib.Path, name: str) -> None:
     """``out/velocity.png`` and ``out/footsteps.png`` of a recording's :func:`series_from_recording`."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    velocity_figure(series, out / 'velocity.png', title=name)
-    footsteps_figure(series, out / 'footsteps.png', steps=steps, title=f'{name}: planned supports')
+    title = reference_title(series, name)
+    velocity_figure(series, out / 'velocity.png', title=title)
+    footsteps_figure(series, out / 'footsteps.png', steps=steps, title=f'{title}: planned supports')
