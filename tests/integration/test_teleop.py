@@ -109,6 +109,15 @@ def test_teleop_over_a_pty_publishes_forward_then_zero_after_timeout(executor):
     assert 'u    i    o' in text and 'speed 0.100 m/s' in text and 'speed 0.110 m/s' in text
 
 
+def _end(proc: subprocess.Popen, master: int, slave: int) -> None:
+    """Kill a teleop_node still running, close its pseudo-terminal."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    os.close(slave)
+    os.close(master)
+
+
 def test_teleop_restores_the_terminal():
     """Raw mode is on while running and the saved settings are back after exit."""
     master, slave = os.openpty()
@@ -126,11 +135,7 @@ def test_teleop_restores_the_terminal():
         assert proc.wait(timeout=10) == 0
         assert termios.tcgetattr(slave) == saved
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        os.close(slave)
-        os.close(master)
+        _end(proc, master, slave)
 
 
 def _clock(t_s: float):
@@ -238,8 +243,4 @@ def test_teleop_status_line_shows_a_run_it_sees_over_a_pty(executor):
         os.write(master, b'\x03')
         assert proc.wait(timeout=10) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        os.close(slave)
-        os.close(master)
+        _end(proc, master, slave)
