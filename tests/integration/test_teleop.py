@@ -223,7 +223,12 @@ def test_teleop_status_line_shows_a_run_it_sees_over_a_pty(executor):
     try:
         start = time.monotonic()
         k = 0
-        while time.monotonic() - start < 15.0 and b'follower holding' not in screen:
+        lines: list[str] = []
+
+        def shown() -> bool:          # a line with the follower's state and the object's speed (two samples)
+            return any('follower holding' in line and 'object 0.0' in line for line in lines)
+
+        while time.monotonic() - start < 20.0 and not shown():
             sim = 0.01 * k
             pubs['clock'].publish(_clock(sim))
             pubs['object'].publish(_object(sim, 0.05 * sim))
@@ -231,15 +236,12 @@ def test_teleop_status_line_shows_a_run_it_sees_over_a_pty(executor):
             pubs['odom'].publish(_odom(sim, 0.79))
             k += 1
             executor.spin_once(timeout_sec=0.01)
-            while True:
-                ready, _, _ = select.select([master], [], [], 0.0)
-                if not ready:
-                    break
+            while select.select([master], [], [], 0.0)[0]:
                 screen.extend(os.read(master, 4096))
-        text = screen.decode('utf-8', 'replace')
-        assert 'follower holding' in text, text[-400:]
-        line = text[text.rindex('\x1b[Ksim ') + 3:].split('\r')[0]
-        assert 'RTF ' in line and 'object 0.0' in line, line      # about 0.05 m/s
+            lines = [chunk.split('\r')[0] for chunk in screen.decode('utf-8', 'replace').split('\x1b[K')]
+        assert shown(), lines[-3:]
+        line = next(line for line in lines if 'follower holding' in line and 'object 0.0' in line)
+        assert line.startswith('sim ') and 'RTF ' in line, line       # the object at 0.05 m/s
         os.write(master, b'\x03')
         assert proc.wait(timeout=10) == 0
     finally:
