@@ -187,9 +187,10 @@ def draw_footsteps(ax, series, steps: dict | None = None, obstacles=(), foot_siz
                                    label='obstacle' if k == 0 else None))
         xs += [o.x - o.footprint_radius_m, o.x + o.footprint_radius_m]
         ys += [o.y - o.footprint_radius_m, o.y + o.footprint_radius_m]
-    for agent, rows in circles.items():
+    for i, (agent, rows) in enumerate(circles.items()):
+        dashes = (4.0 * i, (4.0, 4.0 * (len(circles) - 1) or 4.0))    # one agent's dashes between the other's
         for k, (cx, cy, r) in enumerate(np.asarray(rows).reshape(-1, 3)):
-            ax.add_patch(Circle((cx, cy), r, fill=False, ls='--', lw=0.9, color=AGENT_COLOURS.get(agent, 'k'),
+            ax.add_patch(Circle((cx, cy), r, fill=False, ls=dashes, lw=0.9, color=AGENT_COLOURS.get(agent, 'k'),
                                 gid=f'planner_circle/{agent}',
                                 label=f'{agent} planner: footprint + margin' if k == 0 else None))
             xs += [cx - r, cx + r]
