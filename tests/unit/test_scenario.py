@@ -94,6 +94,32 @@ def test_reference_path_matches_fine_numerical_integration():
     assert reference_pose(profile, 10.0) == pytest.approx(np.array([x, y, yaw]), abs=1e-6)
 
 
+def test_reference_path_at_many_times_is_the_pose_at_each():
+    """One pass over a long profile (a recorded teleop command) for times in any order, before, at and
+    between its rows."""
+    from coop_control.task import reference_path
+
+    rng = np.random.default_rng(0)
+    profile = [[0.5 * k, *rng.uniform(-0.1, 0.1, 2), rng.uniform(-0.2, 0.2)] for k in range(1, 200)]
+    times = np.concatenate([[0.0, 0.2, 0.5, 0.5, 37.25, 120.0], rng.uniform(0.0, 110.0, 50)])
+    rng.shuffle(times)
+    path = reference_path(profile, times)
+    for t, pose in zip(times, path, strict=True):
+        expected = (0.0, 0.0, 0.0)      # each row's twist from its start to the next row's, one segment after another
+        for k, (t0, vx, vy, wz) in enumerate(profile):
+            t1 = min(t, profile[k + 1][0] if k + 1 < len(profile) else math.inf)
+            if t1 <= t0:
+                break
+            expected = _compose(expected, reference_pose([[0.0, vx, vy, wz]], t1 - t0))
+        assert pose == pytest.approx(expected, abs=1e-9)
+
+
+def _compose(a, b):
+    """Pose b (relative to frame a) in the world."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2])
+
+
 def test_the_leader_file_holds_the_task_the_stance_and_its_own_map(tmp_path):
     from coop_control.task import LeaderParams
 
