@@ -157,17 +157,6 @@ def _gait(t_s: float, status: int):
     return _stamped(GaitState(status=status), t_s)
 
 
-def _odom(t_s: float, z_m: float, tilt_rad: float = 0.0):
-    import math
-
-    from nav_msgs.msg import Odometry
-
-    m = _stamped(Odometry(), t_s)
-    m.pose.pose.position.z = z_m
-    m.pose.pose.orientation.x, m.pose.pose.orientation.w = math.sin(tilt_rad / 2), math.cos(tilt_rad / 2)
-    return m
-
-
 def _object(t_s: float, x_m: float):
     from geometry_msgs.msg import PoseStamped
 
@@ -189,23 +178,20 @@ def test_status_line_from_real_messages():
         s.take_object_pose(_object(sim, 0.1 * sim))
         s.take_gait_state('leader', _gait(sim, GaitState.STATUS_OK))
         s.take_gait_state('follower', _gait(sim, GaitState.STATUS_HOLD))
-        s.take_odom('leader', _odom(sim, 0.79))
-        s.take_odom('follower', _odom(sim, 0.79))
     assert s.line(2.0) == 'sim 1.60 s  RTF 0.80 | leader walking | follower holding | object 0.100 m/s'
     s.take_gait_state('follower', _gait(1.6, GaitState.STATUS_LET_GO))
-    s.take_odom('leader', _odom(1.6, 0.7, tilt_rad=0.9))       # tilted more than 45 degrees
-    assert s.line(2.0) == 'sim 1.60 s  RTF 0.80 | leader fallen | follower let go | object 0.100 m/s'
+    s.take_gait_state('leader', _gait(1.6, GaitState.STATUS_FALLBACK))
+    assert s.line(2.0) == 'sim 1.60 s  RTF 0.80 | leader walking (fallback) | follower let go | object 0.100 m/s'
     s.take_clock(_clock(3.0), 3.5)            # the follower's gait states stopped 1.4 s of sim time ago
     assert 'follower silent' in s.line(3.5)
     assert s.line(6.0).startswith('sim stopped at 3.00 s |')
     s.take_metrics({'end_reason': 'fall: follower', 'fallen': {'leader': False, 'follower': True}})
-    assert s.line(6.0).startswith('run ended at 3.00 s (fall: follower) | leader fallen | follower fallen')
+    assert s.line(6.0) == 'run ended at 3.00 s (fall: follower) | leader silent | follower fallen | object 0.100 m/s'
 
 
 def test_teleop_status_line_shows_a_run_it_sees_over_a_pty(executor):
-    """teleop_node's screen, with a stand-in sim publishing /clock, gait states, odometry and the object pose."""
+    """teleop_node's screen, with a stand-in sim publishing /clock, a gait state and the object pose."""
     from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
 
     from coop_msgs.msg import GaitState
@@ -214,8 +200,7 @@ def test_teleop_status_line_shows_a_run_it_sees_over_a_pty(executor):
     executor.add_node(node)
     pubs = {'clock': node.create_publisher(Clock, '/clock', 10),
             'object': node.create_publisher(PoseStamped, '/object/pose', 10),
-            'gait': node.create_publisher(GaitState, '/follower/gait_state', 10),
-            'odom': node.create_publisher(Odometry, '/follower/odom', 10)}
+            'gait': node.create_publisher(GaitState, '/follower/gait_state', 10)}
     master, slave = os.openpty()
     proc = subprocess.Popen([TELEOP_NODE, '--ros-args', '-r', f'cmd_vel:={TOPIC}_status'],
                             stdin=slave, stdout=slave, stderr=subprocess.PIPE, start_new_session=True)
@@ -233,7 +218,6 @@ def test_teleop_status_line_shows_a_run_it_sees_over_a_pty(executor):
             pubs['clock'].publish(_clock(sim))
             pubs['object'].publish(_object(sim, 0.05 * sim))
             pubs['gait'].publish(_gait(sim, GaitState.STATUS_HOLD))
-            pubs['odom'].publish(_odom(sim, 0.79))
             k += 1
             executor.spin_once(timeout_sec=0.01)
             while select.select([master], [], [], 0.0)[0]:

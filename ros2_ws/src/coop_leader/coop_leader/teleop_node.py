@@ -6,9 +6,9 @@ in raw mode from the terminal on stdin (restored on exit). The current command i
 a held key alive). ``cmd_vel`` is relative: remap it, e.g. ``--ros-args -r cmd_vel:=/leader/cmd_vel``,
 or give ``--topic``. Below the keys a status line shows the run being driven twice a second
 (:mod:`coop_leader.teleop_status`: sim time, real-time factor, each robot's state, the object's speed), from
-``/clock``, ``/<agent>/gait_state``, ``/<agent>/odom`` and ``/object/pose``, each sampled (the latest message
-only, best effort: the run is never slowed for it), and once the clock stops from ``--run-metrics`` (the run's
-``metrics.json``: how it ended); ``--no-status`` leaves them alone.
+``/clock``, ``/<agent>/gait_state`` and ``/object/pose``, each sampled (the latest message only, best effort:
+never acknowledged), and once the clock stops from ``--run-metrics`` (the run's ``metrics.json``: how it ended,
+who fell); ``--no-status`` subscribes to nothing.
 """
 
 from __future__ import annotations
@@ -116,10 +116,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def subscribe_status(node, agents: tuple[str, ...] = ('leader', 'follower')) -> RunStatus:
-    """A :class:`RunStatus` fed by sampled subscriptions of ``node`` to the run's clock, gait states, odometry and
-    object pose."""
+    """A :class:`RunStatus` fed by sampled subscriptions of ``node`` to the run's clock, gait states and object
+    pose."""
     from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
 
     from coop_msgs.msg import GaitState
@@ -131,7 +130,6 @@ def subscribe_status(node, agents: tuple[str, ...] = ('leader', 'follower')) -> 
     for a in agents:
         node.create_subscription(GaitState, f'/{a}/gait_state', lambda m, a=a: status.take_gait_state(a, m),
                                  SAMPLED_QOS)
-        node.create_subscription(Odometry, f'/{a}/odom', lambda m, a=a: status.take_odom(a, m), SAMPLED_QOS)
     return status
 
 

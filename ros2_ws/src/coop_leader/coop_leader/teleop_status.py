@@ -2,11 +2,10 @@
 
 Fed with the messages the teleop node subscribes to (read by attribute only, so nothing here imports ROS):
 ``/clock`` (sim time, and with the wall clock the real-time factor), each robot's ``gait_state`` (its
-``status``, :mod:`coop_control.carrier_role` ``STATUS_*``), each robot's ``odom`` (the sim's floating base: a
-fall, :func:`coop_control.falls.has_fallen`, with the first base height seen as the standing one) and
-``/object/pose`` (the object's planar speed). The sim ends a run on a fall before publishing the fallen state,
-so once the clock has stopped the run's ``metrics.json`` (:meth:`RunStatus.take_metrics`) says how it ended.
-A line reads, e.g.::
+``status``, :mod:`coop_control.carrier_role` ``STATUS_*``) and ``/object/pose`` (the object's planar speed).
+A robot is fallen when the sim says so: it ends a run on a fall, and the run's ``metrics.json``
+(:meth:`RunStatus.take_metrics`) says who fell once the clock has stopped; a robot that falls while the
+run goes on (a crashed leader) stops publishing its gait state and shows as silent. A line reads, e.g.::
 
     sim 12.30 s  RTF 0.97 | leader walking | follower holding | object 0.098 m/s
 """
@@ -17,7 +16,6 @@ import collections
 import math
 
 from coop_control.carrier_role import STATUS_FALLBACK, STATUS_HOLD, STATUS_LET_GO, STATUS_OK
-from coop_control.falls import has_fallen
 
 STATE_NAMES = {STATUS_OK: 'walking', STATUS_FALLBACK: 'walking (fallback)', STATUS_HOLD: 'holding',
                STATUS_LET_GO: 'let go'}
@@ -39,7 +37,6 @@ class RunStatus:
         self.agents = agents
         self.clock: collections.deque[tuple[float, float]] = collections.deque()    # (wall, sim) samples
         self.gait: dict[str, tuple[float, int]] = {}                                  # agent -> (stamp, status)
-        self.nominal_base_height_m: dict[str, float] = {}
         self.fell: dict[str, bool] = {}
         self.object: collections.deque[tuple[float, float, float]] = collections.deque()  # (stamp, x, y)
         self.end_reason: str | None = None
@@ -60,11 +57,6 @@ class RunStatus:
 
     def take_gait_state(self, agent: str, msg) -> None:
         self.gait[agent] = (stamp_s(msg), int(msg.status))
-
-    def take_odom(self, agent: str, msg) -> None:
-        p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        nominal = self.nominal_base_height_m.setdefault(agent, p.z)
-        self.fell[agent] = self.fell.get(agent, False) or has_fallen(p.z, (q.x, q.y, q.z, q.w), nominal)
 
     def take_object_pose(self, msg) -> None:
         t = stamp_s(msg)
@@ -91,7 +83,7 @@ class RunStatus:
         return math.hypot(x1 - x0, y1 - y0) / (t1 - t0)
 
     def agent_state(self, agent: str) -> str:
-        """fallen (the sim's odometry), else its own gait status, 'silent' when its gait states stopped while
+        """fallen (the sim's metrics), else its own gait status, 'silent' when its gait states stopped while
         the clock goes on, '-' before any."""
         if self.fell.get(agent):
             return 'fallen'

@@ -15,7 +15,6 @@ from collections.abc import Callable, Collection
 import mujoco
 import numpy as np
 
-from coop_control.falls import has_fallen
 from coop_control.footstep import GaitParams
 from coop_control.rotations import yaw_of_matrix
 from coop_control.task import Task
@@ -35,9 +34,11 @@ HAND_FORCE_FROM_S = 0.2     # max_follower_hand_force_n ignores the grasp's sett
 
 
 def fallen(world: CoopWorld, agent: str, nominal_base_height_m: float) -> bool:
-    """:func:`coop_control.falls.has_fallen` of ``agent``'s base now."""
+    """Base below 70 % of its nominal height, or tilted by more than 45 degrees."""
     st = world.state(agent)
-    return has_fallen(float(st.base_position_m[2]), st.base_quat_xyzw, nominal_base_height_m)
+    x, y, _, _ = st.base_quat_xyzw
+    up_z = 1 - 2 * (x * x + y * y)     # z component of the base z axis
+    return bool(st.base_position_m[2] < 0.7 * nominal_base_height_m or up_z < math.cos(math.radians(45)))
 
 
 def json_safe(value):
