@@ -3,9 +3,10 @@
 Usage: scripts/plot_run.sh FILE.mcap --out DIR [--salvage]
 
 Reads ``/leader/gait_state``, ``/follower/gait_state`` (CoM, delta_p), ``/object/pose`` and the
-``footstep_plan`` topics, by their header stamps (sim time), and writes DIR/velocity.png (the paper's
-Fig. 5, with the object's measured velocity as reference) and DIR/footsteps.png (every planned
-support footstep of each agent, and the object's path).
+``footstep_plan`` topics, by their header stamps (sim time), and a teleop's ``/leader/cmd_vel`` or
+``/human/cmd_vel``, and writes DIR/velocity.png (the paper's Fig. 5 in the object frame, against the
+recorded commanded twists when there are any) and DIR/footsteps.png (every planned support footstep of
+each agent, and the object's path).
 """
 
 from __future__ import annotations
