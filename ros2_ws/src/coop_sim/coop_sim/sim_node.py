@@ -5,7 +5,9 @@ per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the 
 ``/object/pose``, takes each agent's ``joint_command`` back (applied as joint servos at every physics
 step), and tells a crashed agent on its ``fault`` topic. With a human leader (``leader.kind: human``) the
 sim moves the human's compliant hands itself, from the scenario's profile or from
-``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives.
+``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives. A teleoperated run is judged by the twists it
+was sent (``Episode.follow_commands``): a human's ``/human/cmd_vel``, or with ``--task-topic`` the leader robot's
+``/leader/cmd_vel``, which the sim then only records (telemetry; the leader takes it itself).
 Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every agent,
 then advances one control period, as fast as the agents answer. ``--realtime``: the same lockstep, paced
 so that sim time never runs ahead of the wall clock (what a person at the keyboard needs); when the agents
