@@ -5,7 +5,9 @@ per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the 
 ``/object/pose``, takes each agent's ``joint_command`` back (applied as joint servos at every physics
 step), and tells a crashed agent on its ``fault`` topic. With a human leader (``leader.kind: human``) the
 sim moves the human's compliant hands itself, from the scenario's profile or from
-``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives.
+``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives. A teleoperated run is judged by the twists it
+was sent (``Episode.follow_commands``): a human's ``/human/cmd_vel``, or with ``--task-topic`` the leader robot's
+``/leader/cmd_vel``, which the sim then only records (telemetry; the leader takes it itself).
 Lockstep (default): publishes sensors stamped t_k, waits for a command stamped t_k from every agent,
 then advances one control period, as fast as the agents answer. ``--realtime``: the same lockstep, paced
 so that sim time never runs ahead of the wall clock (what a person at the keyboard needs); when the agents
@@ -80,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help='wall seconds without a command before an agent is declared unresponsive and its '
                         'servos hold the last command (default 2)')
     p.add_argument('--progress', type=float, default=1.0, help='print progress every N sim seconds (0: never)')
+    p.add_argument('--task-topic', action='store_true',
+                   help='the leader robot takes its task from /leader/cmd_vel (teleop): the sim records those twists '
+                        '(telemetry, not control) and judges the run by them instead of the scenario profile')
     p.add_argument('--wait-for-subscriber', metavar='NODE', default=None,
                    help='before the first tick, wait (up to --startup-timeout) until the node NODE (e.g. record) '
                         'subscribes to every topic of the run, so a recording starts at t = 0')
@@ -156,6 +161,11 @@ class RosTransport:
             from geometry_msgs.msg import Twist
 
             n.create_subscription(Twist, '/human/cmd_vel', self._on_human_twist, CONTROL_QOS)
+        self.leader_twist = (0.0, 0.0, 0.0)     # the leader's --task-topic command (zero until one arrives)
+        if args.task_topic and world.human is None:
+            from geometry_msgs.msg import Twist
+
+            self.telemetry_node.create_subscription(Twist, '/leader/cmd_vel', self._on_leader_twist, CONTROL_QOS)
 
     # ----------------------------------------------------------------------------- callbacks
 
@@ -172,6 +182,11 @@ class RosTransport:
             self.node.get_logger().warn('/human/cmd_vel: non-finite twist rejected', throttle_duration_sec=1.0)
             return
         self.world.set_human_twist(*values)
+
+    def _on_leader_twist(self, msg) -> None:
+        values = (msg.linear.x, msg.linear.y, msg.angular.z)
+        if all(math.isfinite(v) for v in values):
+            self.leader_twist = values
 
     def _on_command(self, agent: str, msg) -> None:
         from coop_control.wbc import ServoCommand
@@ -273,6 +288,10 @@ class RosTransport:
 
     def start(self, loop: EpisodeLoop) -> None:
         self.episode, self._faults = loop.episode, loop.faults
+        if self.world.human is not None:          # a teleoperated human: judged by the twists it was sent
+            self.episode.follow_commands('/human/cmd_vel', lambda: self.world.human.twist)
+        elif self.args.task_topic:
+            self.episode.follow_commands('/leader/cmd_vel', lambda: self.leader_twist)
         self._telemetry_thread.start()
         if self.args.wait_for_subscriber:
             self.wait_for_subscriber(self.args.wait_for_subscriber, self.args.startup_timeout)
