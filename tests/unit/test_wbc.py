@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from coop_control.constants import GRAVITY_MPS2
 from coop_control.robot_model import load_robot
 from coop_control.wbc import WbcParams, WbcTargets, WholeBodyController
 
@@ -111,3 +112,33 @@ def test_posture_task_on_the_diagonal_equals_its_jacobian_form(g1):
     np.testing.assert_allclose(H, H_ref, atol=1e-15)
     np.testing.assert_allclose(g, g_ref, atol=1e-12)
     assert np.count_nonzero(g[6:g1.nv]) == g1.nv - 6 and not g[:6].any()
+
+
+
+@pytest.mark.parametrize('contact', [(True, True), (False, True)])
+@pytest.mark.parametrize('zmp_offset', [(0.04, 0.0), (0.0, -0.02), (-0.02, 0.02)])
+def test_realised_com_acceleration_is_the_commanded_one(g1, contact, zmp_offset):
+    """The commanded CoM acceleration is the LIP's for a ZMP inside the support, ``g / z_c (c - p)``, with every
+    other task satisfied at rest (hands, feet and torso where they are, standing posture): the QP's CoM acceleration
+    ``J_com qdd`` and the one its contact forces give, ``sum f / m - g``, are the commanded one within 10 % of its
+    size per axis, in double and in single support (the LIP the IS-MPC plans with then holds)."""
+    wbc = WholeBodyController(g1, WbcParams())
+    q, v = g1.q_standing, np.zeros(g1.nv)
+    t = standing_targets(g1, q)
+    t.contact = contact
+    m, d = g1.model, g1.model.createData()
+    pin.computeAllTerms(m, d, q, v)
+    pin.updateFramePlacements(m, d)
+    support = np.mean([t.foot_position_m[k, :2] for k in range(2) if contact[k]], axis=0)
+    zmp = support + np.array(zmp_offset)
+    a_cmd = np.zeros(3)
+    a_cmd[:2] = GRAVITY_MPS2 / g1.com_height_m * (d.com[0][:2] - zmp)
+    t.com_acceleration_mps2 = a_cmd
+    cmd = wbc.solve(q, v, t)
+    assert cmd.ok
+    a_qdd = d.Jcom @ cmd.qdd
+    forces = sum(d.oMf[g1.frame_id(f)].rotation @ cmd.wrenches[k, :3] for k, f in enumerate(g1.sole_frames))
+    a_forces = forces / g1.mass_kg - np.array([0.0, 0.0, GRAVITY_MPS2])
+    tol = 0.1 * np.linalg.norm(a_cmd)
+    for a in (a_qdd, a_forces):
+        assert np.all(np.abs(a[:2] - a_cmd[:2]) <= tol), (a, a_cmd)

@@ -53,7 +53,7 @@ class WbcParams(Params):
     ask for internal yaw torques between the feet in double support that spin them. 0 drops the row.
     """
 
-    w_com: float = 100.0
+    w_com: float = 1000.0
     kp_com: float = 100.0
     kd_com: float = 20.0
     w_foot: float = 100.0
@@ -63,12 +63,12 @@ class WbcParams(Params):
     w_pelvis: float = 10.0
     kp_orientation: float = 100.0
     kd_orientation: float = 20.0
-    w_hand: float = 10.0
+    w_hand: float = 100.0
     kp_hand: float = 100.0
     kd_hand: float = 20.0
     hand_error_clip_m: float = 0.05
-    w_angular_momentum: float = 10.0
-    kd_angular_momentum: float = 10.0
+    w_angular_momentum: float = 1.0
+    kd_angular_momentum: float = 2.0
     w_posture: float = 0.5
     kp_posture: float = 50.0
     kd_posture: float = 14.0
