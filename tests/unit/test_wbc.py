@@ -118,14 +118,15 @@ def test_posture_task_on_the_diagonal_equals_its_jacobian_form(g1):
 @pytest.mark.parametrize('contact', [(True, True), (False, True)])
 @pytest.mark.parametrize('zmp_offset', [(0.04, 0.0), (0.0, -0.02), (-0.02, 0.02)])
 def test_realised_com_acceleration_is_the_commanded_one(g1, contact, zmp_offset):
-    """The commanded CoM acceleration is the LIP's for a ZMP inside the support, ``g / z_c (c - p)``, with every
-    other task satisfied at rest (hands, feet and torso where they are, standing posture): the QP's CoM acceleration
-    ``J_com qdd`` and the one its contact forces give, ``sum f / m - g``, are the commanded one within 10 % of its
-    size per axis, in double and in single support (the LIP the IS-MPC plans with then holds)."""
+    """The commanded CoM acceleration is the LIP's for a ZMP inside the support, ``g / z_c (c - p)``, with no other
+    task asking for anything else (no hand targets, feet and torso where they are, standing posture): the QP's CoM
+    acceleration ``J_com qdd`` and the one its contact forces give, ``sum f / m - g``, are the commanded one within
+    10 % of its size per axis, in double and in single support (the LIP the IS-MPC plans with then holds). With the
+    former weights (CoM 100, angular momentum damping 10 at kd 10) it was not."""
     wbc = WholeBodyController(g1, WbcParams())
     q, v = g1.q_standing, np.zeros(g1.nv)
     t = standing_targets(g1, q)
-    t.contact = contact
+    t.contact, t.hand_position_m = contact, None
     m, d = g1.model, g1.model.createData()
     pin.computeAllTerms(m, d, q, v)
     pin.updateFramePlacements(m, d)

@@ -53,7 +53,7 @@ class WbcParams(Params):
     ask for internal yaw torques between the feet in double support that spin them. 0 drops the row.
     """
 
-    w_com: float = 1000.0
+    w_com: float = 300.0
     kp_com: float = 100.0
     kd_com: float = 20.0
     w_foot: float = 100.0
@@ -63,7 +63,7 @@ class WbcParams(Params):
     w_pelvis: float = 10.0
     kp_orientation: float = 100.0
     kd_orientation: float = 20.0
-    w_hand: float = 100.0
+    w_hand: float = 30.0
     kp_hand: float = 100.0
     kd_hand: float = 20.0
     hand_error_clip_m: float = 0.05
