@@ -99,3 +99,16 @@ def test_parameter_validation():
     with pytest.raises(ParameterError) as exc:
         ObserverParams.from_dict({'pole_rates_radps': [10.0, 12.0]})
     assert exc.value.key == 'pole_rates_radps'
+
+
+def test_reset_with_a_known_disturbance_starts_there_and_still_converges():
+    """Reset with the nominal load's w: the first estimate is that w (not zero), and the estimate still moves to the
+    true w when the known one was wrong; a plain reset starts from zero again."""
+    w_known, w_true = np.array([-0.5, 0.1]), np.array([-0.3, 0.2])
+    observer = DisturbanceObserver(ObserverParams(), ETA, DELTA)
+    observer.reset(w_known)
+    history, _ = _drive(observer, w_true, 200)
+    np.testing.assert_allclose(history[0], w_known)
+    np.testing.assert_allclose(history[-1], w_true, rtol=1e-3)
+    observer.reset()
+    np.testing.assert_allclose(observer.update(np.zeros(2), None, np.zeros(2)), np.zeros(2))

@@ -47,9 +47,8 @@ class AgentParams(Params):
     ``mpc_feedback_gain`` towards the measured state each tick) or ``'observer'`` (the disturbance observer's CoM
     estimate from the measured CoM, and w_hat in the stability constraint) [13]. In the closed-loop modes the
     WBC is given the MPC state at t_k (not its prediction at t_k + delta) with the LIP acceleration of the ZMP
-    planned over [t_k, t_k + delta], and its CoM task weight is raised to ``closed_loop_com_weight``: at the
-    default w_com = 100 the QP realises only ~7 % of the commanded CoM acceleration while walking (the LIP model
-    the MPC relies on then does not hold).
+    planned over [t_k, t_k + delta], and its CoM task weight is raised to ``closed_loop_com_weight``. With
+    ``'observer'`` and ``load_feedforward`` the observer's w_hat starts from the known load's disturbance.
 
     ``load_feedforward``: the known object load (``hand_forces_world``) enters the MPC as the disturbance it
     causes (eq. 1), so the CoM plans to lean against it; without it the whole-body QP has to find that offset
@@ -413,7 +412,10 @@ class Agent:
             st[0] += g * (com[:2] - st[0])
             st[1] += g * (vcom[:2] - st[1])
         elif self.p.mpc_state == 'observer':
-            # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors
+            # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors; it starts
+            # from the nominal load's disturbance (with load_feedforward), as the open loop plans with it
+            if self.observer.state is None and self.p.load_feedforward and hand_forces_world is not None:
+                self.observer.reset(self.load_disturbance(hand_forces_world, plan.steps[0].theta))
             w_hat = self.observer.update(com[:2], vcom[:2], st[2])
             est = self.observer.state
             st[0], st[1] = est[0], est[1]

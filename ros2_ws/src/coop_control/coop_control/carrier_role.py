@@ -110,6 +110,8 @@ class CarrierRole:
             h.f_ref_world3 = self.nominal_hand_force_world[0].copy()
         self._walking = False
         self.frame: LocalFrame | None = None
+        self._frame_t_s: float | None = None
+        self.frame_velocity_mps = np.zeros(3)   # o_F' (world, ground plane): F's origin moves as the feet step
         self.solver_failures = 0
         self.consecutive_failures = 0
         self.stops = 0                       # times stepping was stopped by a hold
@@ -175,6 +177,15 @@ class CarrierRole:
         support_yaw = plan.steps[0].theta if plan is not None else 0.5 * (left.theta + right.theta)
         return local_frame(left.position, right.position, support_yaw)
 
+    def _frame_origin_velocity(self, frame: LocalFrame, t_s: float) -> np.ndarray:
+        """``o_F'`` over the last control period (zero on the first tick and after a gap). The hands' world velocity
+        reference is the derivative of their target ``o_F + R_F r``: ``o_F' + R_F r'``; R_F (the support foot's
+        yaw) is constant between support changes and its change at one is a relabelling, not a motion."""
+        prev, prev_t = self.frame, self._frame_t_s
+        if prev is None or prev_t is None or not 0.0 < t_s - prev_t <= 1.5 * CONTROL_PERIOD_S:
+            return np.zeros(3)
+        return (frame.origin3 - prev.origin3) / (t_s - prev_t)
+
     def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
         """The role's new plan (None: keep the agent's) and the time it took (ms)."""
         raise NotImplementedError
@@ -218,7 +229,8 @@ class CarrierRole:
         if first:
             self.agent.tick(sensors)            # measure the feet once (standing command, discarded)
         frame = self._frame_from_agent(t)
-        self.frame = frame
+        self.frame_velocity_mps = self._frame_origin_velocity(frame, t)
+        self.frame, self._frame_t_s = frame, t
         self.measured_hands_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
                                               for p in self._measured_hands_world])
         if first:
@@ -250,7 +262,7 @@ class CarrierRole:
         hand_vel = np.array([h.r_dot for h in self.hands])
         ground = self.agent._ground_z
         targets = np.array([frame.to_world(r) + [0, 0, ground] for r in hand_pos])
-        velocities = np.array([frame.vector_to_world(v) for v in hand_vel])
+        velocities = np.array([frame.vector_to_world(v) + self.frame_velocity_mps for v in hand_vel])
         # the WBC carries the nominal load as a known force; feeding the measured force back through the
         # stiff grasp is an algebraic loop that destabilises both robots
         out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities,

@@ -74,10 +74,12 @@ class DisturbanceObserver:
         self._timestep_s = float(timestep_s)
         self.reset()
 
-    def reset(self) -> None:
-        """Forget the estimate; the next update initialises from the measurement with w_hat = 0."""
+    def reset(self, w_initial_xy: np.ndarray | None = None) -> None:
+        """Forget the estimate; the next update initialises from the measurement with w_hat = ``w_initial_xy``
+        (a disturbance known beforehand, e.g. the nominal load; None: zero)."""
         self._xi: np.ndarray | None = None      # (3, 2): rows com, com velocity, w; columns x, y
         self._zmp: np.ndarray | None = None
+        self._w_initial = np.zeros(2) if w_initial_xy is None else np.asarray(w_initial_xy, dtype=float).reshape(2)
 
     @property
     def estimate(self) -> np.ndarray:
@@ -101,6 +103,7 @@ class DisturbanceObserver:
         if self._xi is None:
             self._xi = np.zeros((3, 2))
             self._xi[0] = com
+            self._xi[2] = self._w_initial
             if vel is not None and np.all(np.isfinite(vel)):
                 self._xi[1] = vel
             self._zmp = zmp

@@ -48,6 +48,12 @@ from coop_control.wbc_tasks import (
 class WbcParams(Params):
     """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains, solver settings.
 
+    The weights make the QP realise the CoM acceleration IS-MPC plans (its LIP then holds): the CoM task (300)
+    outweighs the hands (30), torso and pelvis (10) and the posture (0.5), and the centroidal angular momentum is
+    only lightly damped (1, kd 2): a stiff damping (10, kd 10) takes the CoM's forward acceleration for itself
+    (``scripts/walk.sh --pattern all``: realised vs commanded slope 0.55 forward, 0.67 lateral there; 0.94, 0.96
+    here). The swing leg's angular momentum rate is what still separates the contact ZMP from the planned one.
+
     ``yaw_friction_mu`` bounds the yaw torque of each sole, ``|tz| <= yaw_friction_mu fz`` (m): the simulator's
     box feet resist yaw only through friction at their contact points, and without this row the QP is free to
     ask for internal yaw torques between the feet in double support that spin them. 0 drops the row.
