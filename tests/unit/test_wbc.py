@@ -121,9 +121,9 @@ def test_realised_com_acceleration_is_the_commanded_one(g1, contact, zmp_offset)
     """The commanded CoM acceleration is the LIP's for a ZMP inside the support, ``g / z_c (c - p)``, with no other
     task asking for anything else (no hand targets, feet and torso where they are, standing posture): the QP's CoM
     acceleration ``J_com qdd`` and the one its contact forces give, ``sum f / m - g``, are the commanded one within
-    10 % of its size per axis, in double and in single support (the LIP the IS-MPC plans with then holds). With the
-    former weights (CoM 100, angular momentum damping 10 at kd 10) it was not."""
-    wbc = WholeBodyController(g1, WbcParams())
+    10 % of its size per axis, in double and in single support (the LIP the IS-MPC plans with then holds), with the
+    weights of :meth:`WbcParams.lip_tracking` (the default's angular momentum damping takes part of it)."""
+    wbc = WholeBodyController(g1, WbcParams.lip_tracking())
     q, v = g1.q_standing, np.zeros(g1.nv)
     t = standing_targets(g1, q)
     t.contact, t.hand_position_m = contact, None

@@ -48,18 +48,18 @@ from coop_control.wbc_tasks import (
 class WbcParams(Params):
     """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains, solver settings.
 
-    The weights make the QP realise the CoM acceleration IS-MPC plans (its LIP then holds): the CoM task (300)
-    outweighs the hands (30), torso and pelvis (10) and the posture (0.5), and the centroidal angular momentum is
-    only lightly damped (1, kd 2): a stiff damping (10, kd 10) takes the CoM's forward acceleration for itself
-    (``scripts/walk.sh --pattern all``: realised vs commanded slope 0.55 forward, 0.67 lateral there; 0.94, 0.96
-    here). The swing leg's angular momentum rate is what still separates the contact ZMP from the planned one.
+    The default weights let the angular momentum damping (10, kd 10) and the posture take part of the CoM
+    acceleration IS-MPC plans (``scripts/walk.sh --pattern all``: realised vs commanded slope 0.55 forward, 0.67
+    lateral); they are kept because they recover from lateral pushes on a carrying follower that
+    :meth:`lip_tracking` does not (40 N at 2 s with the human leader). :meth:`lip_tracking` is the set under which
+    the QP realises the plan (slope 0.94 / 0.96, R^2 0.94 / 0.99).
 
     ``yaw_friction_mu`` bounds the yaw torque of each sole, ``|tz| <= yaw_friction_mu fz`` (m): the simulator's
     box feet resist yaw only through friction at their contact points, and without this row the QP is free to
     ask for internal yaw torques between the feet in double support that spin them. 0 drops the row.
     """
 
-    w_com: float = 300.0
+    w_com: float = 100.0
     kp_com: float = 100.0
     kd_com: float = 20.0
     w_foot: float = 100.0
@@ -69,12 +69,12 @@ class WbcParams(Params):
     w_pelvis: float = 10.0
     kp_orientation: float = 100.0
     kd_orientation: float = 20.0
-    w_hand: float = 30.0
+    w_hand: float = 10.0
     kp_hand: float = 100.0
     kd_hand: float = 20.0
     hand_error_clip_m: float = 0.05
-    w_angular_momentum: float = 1.0
-    kd_angular_momentum: float = 2.0
+    w_angular_momentum: float = 10.0
+    kd_angular_momentum: float = 10.0
     w_posture: float = 0.5
     kp_posture: float = 50.0
     kd_posture: float = 14.0
@@ -90,6 +90,15 @@ class WbcParams(Params):
     eps_abs: float = 1e-5
     eps_primal_inf: float = 1e-2
     max_iter: int = 200
+
+    @classmethod
+    def lip_tracking(cls, **overrides) -> WbcParams:
+        """Weights under which the QP realises the CoM acceleration IS-MPC plans (its LIP then holds): the CoM task
+        (300) outweighs the hands (30), torso and pelvis (10) and the posture (0.5), and the centroidal angular
+        momentum is only lightly damped (1, kd 2). The swing leg's angular momentum rate is what still separates
+        the contact ZMP from the planned one (2 cm RMS walking forward)."""
+        return cls(**{'w_com': 300.0, 'w_hand': 30.0, 'w_angular_momentum': 1.0, 'kd_angular_momentum': 2.0,
+                      **overrides})
 
     def validate(self) -> None:
         require_positive(self, 'friction_mu', 'eps_abs', 'max_iter')
