@@ -72,7 +72,16 @@ class SceneClient(threading.Thread):
         self.log.append(f'connected at {time.monotonic():.1f}')
         with ws:
             subscribed = False
+            scene_channel, sub_id, last_data_s = None, 0, time.monotonic()
             while time.monotonic() < self.deadline_s:
+                if subscribed and not self.frames and time.monotonic() - last_data_s > 2.0:
+                    # the server can refuse a subscription made right after the advertisement ("unknown
+                    # channel"); a client that saw nothing for 2 s subscribes again
+                    sub_id += 1
+                    ws.send(json.dumps({'op': 'subscribe',
+                                        'subscriptions': [{'id': sub_id, 'channelId': scene_channel}]}))
+                    self.log.append(f'subscribed again at {time.monotonic():.1f}')
+                    last_data_s = time.monotonic()
                 try:
                     frame = ws.recv(timeout=1.0)
                 except TimeoutError:
@@ -86,13 +95,14 @@ class SceneClient(threading.Thread):
                         for channel in msg['channels']:
                             self.advertised.add(channel['topic'])
                             if channel['topic'] == '/scene' and not subscribed:
+                                scene_channel, sub_id = channel['id'], 1
                                 ws.send(json.dumps({'op': 'subscribe',
-                                                    'subscriptions': [{'id': 1, 'channelId': channel['id']}]}))
-                                subscribed = True
+                                                    'subscriptions': [{'id': sub_id, 'channelId': scene_channel}]}))
+                                subscribed, last_data_s = True, time.monotonic()
                                 self.log.append(f'subscribed at {time.monotonic():.1f}')
                 elif frame[0] == MESSAGE_DATA_OPCODE:
                     _, sub, log_ns = struct.unpack_from('<BIQ', frame)
-                    if sub == 1:
+                    if 1 <= sub <= sub_id:
                         self.frames.append((log_ns, bytes(frame[13:])))
 
 
