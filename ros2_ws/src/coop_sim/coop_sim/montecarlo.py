@@ -21,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from coop_control.params import Params, require_positive
+from coop_sim.metrics import percentiles_ms
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,8 +76,7 @@ def _distribution(values: Sequence[float]) -> dict[str, float] | None:
     v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
     if not len(v):
         return None
-    return {'min': float(v.min()), 'p50': float(np.percentile(v, 50)), 'p90': float(np.percentile(v, 90)),
-            'max': float(v.max()), 'mean': float(v.mean())}
+    return {'min': float(v.min()), **percentiles_ms(v, ('p50', 'p90', 'max')), 'mean': float(v.mean())}
 
 
 def summarize(runs: Sequence[dict]) -> dict:

@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 
+from coop_control.rotations import matrix_from_quat_xyzw
 from coop_sim.episode import Episode
 from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
 from coop_sim.faults import FaultEvent
@@ -225,7 +226,7 @@ class RosTransport:
         self.clock_pub.publish(self._clock_msg)
         for agent, st in self._sensors.items():
             x, y, z, w = st.base_quat_xyzw
-            rot = _quat_matrix_wxyz(w, x, y, z)
+            rot = matrix_from_quat_xyzw(st.base_quat_xyzw)
             pubs = self.pubs[agent]
             pubs['joint_states'].publish(joint_state_msg(stamp_ns, st.joint_names, st.joint_positions,
                                                          st.joint_velocities))
@@ -364,12 +365,6 @@ class RosTransport:
     def destroy(self) -> None:
         self.node.destroy_node()
         self.telemetry_node.destroy_node()
-
-
-def _quat_matrix_wxyz(w: float, x: float, y: float, z: float) -> np.ndarray:
-    from coop_control.rotations import matrix_from_quat_xyzw
-
-    return matrix_from_quat_xyzw(np.array([x, y, z, w]))
 
 
 def run(args: argparse.Namespace) -> int:
