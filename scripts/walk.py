@@ -15,6 +15,7 @@ import pathlib
 import sys
 
 from coop_control.agent import MPC_STATES
+from coop_control.wbc import WbcParams
 from coop_sim.walk_bench import PATTERNS, write_walk
 
 
@@ -29,9 +30,12 @@ def main(argv: list[str] | None = None) -> int:
                     help='auto: IS-MPC, DCM fallback on a failed solve')
     ap.add_argument('--mpc-state', choices=MPC_STATES, default=None,
                     help="what IS-MPC starts from each tick (AgentParams.mpc_state; default: the agent's default)")
+    ap.add_argument('--wbc', choices=('default', 'lip_tracking'), default='default',
+                    help="the whole-body QP's weights: WbcParams() or WbcParams.lip_tracking()")
     args = ap.parse_args(argv)
+    wbc = WbcParams.lip_tracking() if args.wbc == 'lip_tracking' else WbcParams()
     metrics = write_walk(args.out, args.pattern, args.robot, args.hand_mass, args.duration_scale, args.com_generator,
-                         args.mpc_state)
+                         args.mpc_state, wbc)
     print(json.dumps(metrics, indent=2))
     return 1 if metrics['fallen'] else 0
 

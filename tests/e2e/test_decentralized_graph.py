@@ -96,7 +96,7 @@ def test_follower_subscribes_only_to_its_own_namespace_and_clock(rclpy_context, 
     outside = sorted(t for t in follower_subs if not (t.startswith('/follower/') or t == '/clock'))
     assert not outside, f'the follower subscribes outside /follower/* and /clock: {outside}'
     assert {'/follower/joint_states', '/follower/odom', '/follower/wrench/left', '/follower/wrench/right',
-            '/clock'} <= follower_subs
+            '/follower/sole_wrench/left', '/follower/sole_wrench/right', '/clock'} <= follower_subs
     shared = sorted((leader_topics & follower_subs) - {'/clock'})
     assert not shared, f'the follower hears leader topics: {shared}'
     assert '/object/pose' not in follower_subs

@@ -42,6 +42,7 @@ def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_f
         stamps.setdefault(topic, []).append((log_ns, stamp.sec * 1_000_000_000 + stamp.nanosec))
     per_tick = ['/clock', '/object/pose'] + [f'/{a}/{n}' for a in ('leader', 'follower')
                                              for n in ('joint_states', 'odom', 'wrench/left', 'wrench/right',
+                                                       'sole_wrench/left', 'sole_wrench/right',
                                                        'joint_command', 'gait_state')]
     tick_ns = 10_000_000
     for topic in per_tick:

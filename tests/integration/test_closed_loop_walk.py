@@ -11,6 +11,7 @@ from coop_control.agent import Agent, AgentParams
 from coop_control.footstep import GaitParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
 from coop_control.robot_model import load_robot
+from coop_control.wbc import WbcParams
 from coop_sim.world import RobotPlacement, World
 
 
@@ -18,7 +19,8 @@ def _walker(params: AgentParams) -> tuple[World, Agent]:
     robot = load_robot('g1')
     world = World([RobotPlacement('r0', robot)])
     gait = GaitParams(step_width_m=robot.foot_separation_m)
-    return world, Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), params)
+    return world, Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), params,
+                        wbc_params=WbcParams.lip_tracking())     # the closed loops need the QP to realise the plan
 
 
 @pytest.mark.parametrize('mode', ['measured', 'observer'])
@@ -52,7 +54,6 @@ def test_closed_loop_walk_short(mode):
     assert len(errs) >= 4
     assert max(errs) < 0.02
     assert com[-1, 0] > 0.15
-    assert agent.wbc.p.w_com == AgentParams().closed_loop_com_weight
     assert max(ref_err) > 1e-4       # the prediction at t_k + delta is not what the WBC tracks
     if mode == 'measured':
         assert max(meas_err) < 1e-9

@@ -15,5 +15,9 @@ def test_modes_validate():
         AgentParams(mpc_state='bogus')
     with pytest.raises(ParameterError):
         AgentParams(mpc_state='blend', mpc_feedback_gain=0.0)
-    with pytest.raises(ParameterError):
-        AgentParams(closed_loop_com_weight=-1.0)
+    with pytest.raises(ParameterError, match='observer_zmp'):
+        AgentParams(observer_zmp='contact')
+
+
+def test_the_observer_reads_the_measured_zmp_by_default():
+    assert AgentParams().observer_zmp == 'measured'

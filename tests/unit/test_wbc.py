@@ -115,15 +115,10 @@ def test_posture_task_on_the_diagonal_equals_its_jacobian_form(g1):
 
 
 
-@pytest.mark.parametrize('contact', [(True, True), (False, True)])
-@pytest.mark.parametrize('zmp_offset', [(0.04, 0.0), (0.0, -0.02), (-0.02, 0.02)])
-def test_realised_com_acceleration_is_the_commanded_one(g1, contact, zmp_offset):
-    """The commanded CoM acceleration is the LIP's for a ZMP inside the support, ``g / z_c (c - p)``, with no other
-    task asking for anything else (no hand targets, feet and torso where they are, standing posture): the QP's CoM
-    acceleration ``J_com qdd`` and the one its contact forces give, ``sum f / m - g``, are the commanded one within
-    10 % of its size per axis, in double and in single support (the LIP the IS-MPC plans with then holds), with the
-    weights of :meth:`WbcParams.lip_tracking` (the default's angular momentum damping takes part of it)."""
-    wbc = WholeBodyController(g1, WbcParams.lip_tracking())
+def _realised_com_accelerations(g1, params, contact, zmp_offset):
+    """(commanded, QP's J_com qdd, the contact forces' sum f / m - g) for a LIP CoM acceleration towards a ZMP at
+    ``zmp_offset`` from the support centre, at the standing posture with nothing else asked for."""
+    wbc = WholeBodyController(g1, params)
     q, v = g1.q_standing, np.zeros(g1.nv)
     t = standing_targets(g1, q)
     t.contact, t.hand_position_m = contact, None
@@ -139,7 +134,25 @@ def test_realised_com_acceleration_is_the_commanded_one(g1, contact, zmp_offset)
     assert cmd.ok
     a_qdd = d.Jcom @ cmd.qdd
     forces = sum(d.oMf[g1.frame_id(f)].rotation @ cmd.wrenches[k, :3] for k, f in enumerate(g1.sole_frames))
-    a_forces = forces / g1.mass_kg - np.array([0.0, 0.0, GRAVITY_MPS2])
+    return a_cmd, a_qdd, forces / g1.mass_kg - np.array([0.0, 0.0, GRAVITY_MPS2])
+
+
+@pytest.mark.parametrize('contact', [(True, True), (False, True)])
+@pytest.mark.parametrize('zmp_offset', [(0.04, 0.0), (0.0, -0.02), (-0.02, 0.02)])
+def test_realised_com_acceleration_is_the_commanded_one(g1, contact, zmp_offset):
+    """The commanded CoM acceleration is the LIP's for a ZMP inside the support, ``g / z_c (c - p)``, with no other
+    task asking for anything else (no hand targets, feet and torso where they are, standing posture): the QP's CoM
+    acceleration ``J_com qdd`` and the one its contact forces give, ``sum f / m - g``, are the commanded one within
+    10 % of its size per axis, in double and in single support (the LIP the IS-MPC plans with then holds), with the
+    weights of :meth:`WbcParams.lip_tracking`."""
+    a_cmd, a_qdd, a_forces = _realised_com_accelerations(g1, WbcParams.lip_tracking(), contact, zmp_offset)
     tol = 0.1 * np.linalg.norm(a_cmd)
     for a in (a_qdd, a_forces):
         assert np.all(np.abs(a[:2] - a_cmd[:2]) <= tol), (a, a_cmd)
+
+
+def test_default_weights_do_not_realise_it(g1):
+    """Under the default weights the angular momentum damping takes part of the commanded CoM acceleration: the same
+    check fails in single support (so the check above can fail)."""
+    a_cmd, a_qdd, _ = _realised_com_accelerations(g1, WbcParams(), (False, True), (0.04, 0.0))
+    assert np.max(np.abs(a_qdd[:2] - a_cmd[:2])) > 0.1 * np.linalg.norm(a_cmd)

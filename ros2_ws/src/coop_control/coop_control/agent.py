@@ -34,6 +34,7 @@ from coop_control.rotations import mean_yaw, rotation_z, yaw_of_matrix
 from coop_control.sensors import q_from_sensors
 from coop_control.swing import swing_pose
 from coop_control.wbc import JointCommand, WbcParams, WbcTargets, WholeBodyController
+from coop_control.zmp import sole_zmp_xy
 
 MPC_STATES = ('reference', 'measured', 'blend', 'observer')
 
@@ -42,13 +43,16 @@ MPC_STATES = ('reference', 'measured', 'blend', 'observer')
 class AgentParams(Params):
     """Agent-level settings.
 
-    ``mpc_state`` is what the MPC starts from each tick: ``'reference'`` (its own previous output, open loop),
-    ``'measured'`` (the measured CoM position and velocity), ``'blend'`` (the reference moved by
-    ``mpc_feedback_gain`` towards the measured state each tick) or ``'observer'`` (the disturbance observer's CoM
-    estimate from the measured CoM, and w_hat in the stability constraint) [13]. In the closed-loop modes the
-    WBC is given the MPC state at t_k (not its prediction at t_k + delta) with the LIP acceleration of the ZMP
-    planned over [t_k, t_k + delta], and its CoM task weight is raised to ``closed_loop_com_weight``. With
-    ``'observer'`` and ``load_feedforward`` the observer's w_hat starts from the known load's disturbance.
+    ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]:
+    the disturbance observer's CoM position and velocity, estimated from the measured CoM and the ZMP of the sole
+    force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; it needs the WBC weights of
+    :meth:`~coop_control.wbc.WbcParams.lip_tracking`), ``'reference'`` (the default: its own previous output, open
+    loop, with the nominal load's disturbance fed forward), ``'measured'`` (the measured CoM
+    position and velocity) or ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state
+    each tick). The ZMP the MPC starts from is its own previous one (the input is the ZMP velocity). In the
+    closed-loop modes the WBC is given the MPC state at t_k (not its prediction at t_k + delta) with the LIP
+    acceleration of the ZMP planned over [t_k, t_k + delta]. With ``'observer'`` and ``load_feedforward`` the
+    observer's w_hat starts from the known load's disturbance. ``observer_zmp``: see :meth:`Agent._observer_zmp`.
 
     ``load_feedforward``: the known object load (``hand_forces_world``) enters the MPC as the disturbance it
     causes (eq. 1), so the CoM plans to lean against it; without it the whole-body QP has to find that offset
@@ -69,7 +73,7 @@ class AgentParams(Params):
     posture_from_start: bool = True         # posture task reference: the joint angles of the first tick
     load_feedforward_ramp_s: float = 0.5    # standing from t = 0: the CoM leans back against the load this gradually
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
-    closed_loop_com_weight: float = 1000.0  # WbcParams.w_com in the closed-loop modes (0: leave it)
+    observer_zmp: str = 'measured'          # the observer's ZMP: 'measured' (sole F/T sensors) or 'planned'
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
 
     def validate(self) -> None:
@@ -80,8 +84,8 @@ class AgentParams(Params):
             raise ParameterError('mpc_state', f'must be one of {MPC_STATES}, got {self.mpc_state!r}')
         if not 0.0 < self.mpc_feedback_gain <= 1.0:
             raise ParameterError('mpc_feedback_gain', f'must be in (0, 1], got {self.mpc_feedback_gain!r}')
-        if self.closed_loop_com_weight < 0:
-            raise ParameterError('closed_loop_com_weight', f'must not be negative, got {self.closed_loop_com_weight!r}')
+        if self.observer_zmp not in ('measured', 'planned'):
+            raise ParameterError('observer_zmp', f"must be 'measured' or 'planned', got {self.observer_zmp!r}")
 
 
 @dataclasses.dataclass
@@ -120,6 +124,8 @@ class Measurement:
     com_velocity_mps: np.ndarray    # (3,)
     sole_position_m: np.ndarray     # (2, 3) left, right
     sole_yaw_rad: np.ndarray        # (2,)
+    zmp_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.full(2, np.nan))  # sole F/T sensors' ZMP
+    sole_sensors: bool = False      # the sole force/torque sensors gave a reading
 
 
 @dataclasses.dataclass
@@ -303,7 +309,7 @@ class Agent:
         t = float(sensors.t_s)
         last_tick_s, self._last_tick_s = self._last_tick_s, t
         q, v = q_from_sensors(sensors)
-        m = self._measure(q, v)
+        m = self._measure(q, v, sensors)
         self._init_from_first_tick(q, m)
         self._stop_if_requested(t)
         z_com = self._ground_z + self.robot.com_height_m
@@ -329,16 +335,21 @@ class Agent:
                           w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy(),
                           mpc_state=self.p.mpc_state)
 
-    def _measure(self, q: np.ndarray, v: np.ndarray) -> Measurement:
-        """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``."""
+    def _measure(self, q: np.ndarray, v: np.ndarray, sensors: Any) -> Measurement:
+        """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``, and the ZMP of the
+        sole force/torque sensors (NaN without them or without contact)."""
         model, d = self.robot.model, self._data
         pin.forwardKinematics(model, d, q, v)
         pin.updateFramePlacements(model, d)
         com = pin.centerOfMass(model, d, q, v, False).copy()
         vcom = d.vcom[0].copy()
-        pos = np.array([d.oMf[f].translation for f in self._sole_ids])
-        yaw = np.array([yaw_of_matrix(d.oMf[f].rotation) for f in self._sole_ids])
-        self._measured = Measurement(com, vcom, pos, yaw)
+        soles = [d.oMf[f] for f in self._sole_ids]
+        pos = np.array([s.translation for s in soles])
+        yaw = np.array([yaw_of_matrix(s.rotation) for s in soles])
+        ground_z = self._ground_z if self._stand_com is not None else float(pos[:, 2].mean())
+        zmp = sole_zmp_xy(sensors.sole_force_n, sensors.sole_torque_nm, [s.rotation for s in soles], pos, ground_z)
+        sole_sensors = bool(np.all(np.isfinite(sensors.sole_force_n)) and np.all(np.isfinite(sensors.sole_torque_nm)))
+        self._measured = Measurement(com, vcom, pos, yaw, zmp, sole_sensors)
         return self._measured
 
     def _init_from_first_tick(self, q: np.ndarray, m: Measurement) -> None:
@@ -402,9 +413,6 @@ class Agent:
             st[0], st[1] = com[:2], vcom[:2]
             self.skipped_tick_resets += 1
         w_hat = None
-        w_closed = self.p.closed_loop_com_weight
-        if self._closed_loop and w_closed > 0 and self.wbc.p.w_com != w_closed:
-            self.wbc.p = dataclasses.replace(self.wbc.p, w_com=w_closed)
         if self.p.mpc_state == 'measured':
             st[0], st[1] = com[:2], vcom[:2]
         elif self.p.mpc_state == 'blend':
@@ -412,11 +420,10 @@ class Agent:
             st[0] += g * (com[:2] - st[0])
             st[1] += g * (vcom[:2] - st[1])
         elif self.p.mpc_state == 'observer':
-            # the ZMP the WBC was asked for drives the observer: w_hat also absorbs ZMP tracking errors; it starts
-            # from the nominal load's disturbance (with load_feedforward), as the open loop plans with it
+            # w_hat starts from the nominal load's disturbance (with load_feedforward), as the open loop plans with it
             if self.observer.state is None and self.p.load_feedforward and hand_forces_world is not None:
                 self.observer.reset(self.load_disturbance(hand_forces_world, plan.steps[0].theta))
-            w_hat = self.observer.update(com[:2], vcom[:2], st[2])
+            w_hat = self.observer.update(com[:2], vcom[:2], self._observer_zmp(m, st[2]))
             est = self.observer.state
             st[0], st[1] = est[0], est[1]
         elif self.p.load_feedforward and hand_forces_world is not None:
@@ -424,6 +431,15 @@ class Agent:
             # standing posture holds them (not where the admittance moved them)
             w_hat = self.load_disturbance(hand_forces_world, plan.steps[0].theta)
         return st, w_hat
+
+    def _observer_zmp(self, m: Measurement, planned_zmp_xy: np.ndarray) -> np.ndarray:
+        """The ZMP the observer's LIP is driven with (``observer_zmp``): the sole sensors' (measured, the default:
+        then w_hat is the disturbance the robot feels) or the planned one (the ZMP the WBC was asked for: where the
+        WBC realises the plan, c'' = eta^2 (c - z_planned) + w_hat holds for any w_hat, so w is unobservable and
+        w_hat drifts). The planned one also where the robot has no sole sensors."""
+        if self.p.observer_zmp == 'measured' and m.sole_sensors:
+            return m.zmp_xy                 # NaN without contact: the observer skips that tick
+        return planned_zmp_xy
 
     @property
     def _closed_loop(self) -> bool:

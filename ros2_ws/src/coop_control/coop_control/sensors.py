@@ -1,7 +1,7 @@
 """The measurements of one control tick and the gate that keeps bad ones out of the controllers.
 
 :class:`SensorData` is what a robot (or the simulator) gives each tick: joint encoders, floating-base
-odometry, the two wrist force/torque sensors. :func:`q_from_sensors` is the one conversion of those
+odometry, the two wrist and the two sole force/torque sensors. :func:`q_from_sensors` is the one conversion of those
 fields to Pinocchio's free-flyer ``(q, v)``. :class:`InputGate` sits before every controller:
 non-finite or implausible values are rejected and counted, the last good value is held, and a
 stream that has not delivered anything new for ``stale_after_s`` is reported stale so that the
@@ -32,6 +32,10 @@ class SensorData:
     base_angular_velocity_rps: np.ndarray   # base frame
     wrist_force_n: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
     wrist_torque_nm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
+    # sole force/torque sensors (left, right): the ground's wrench on each sole in the sole frame, torque about the
+    # sole frame's origin (as the HRP-4's ankle sensors give it); NaN: the robot has none
+    sole_force_n: np.ndarray = dataclasses.field(default_factory=lambda: np.full((2, 3), np.nan))
+    sole_torque_nm: np.ndarray = dataclasses.field(default_factory=lambda: np.full((2, 3), np.nan))
 
 
 def q_from_sensors(sensors: Any) -> tuple[np.ndarray, np.ndarray]:

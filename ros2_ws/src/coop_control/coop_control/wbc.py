@@ -48,11 +48,12 @@ from coop_control.wbc_tasks import (
 class WbcParams(Params):
     """Task weights and gains (PD gains in 1/s^2 and 1/s), contact model, servo gains, solver settings.
 
-    The default weights let the angular momentum damping (10, kd 10) and the posture take part of the CoM
-    acceleration IS-MPC plans (``scripts/walk.sh --pattern all``: realised vs commanded slope 0.55 forward, 0.67
-    lateral); they are kept because they recover from lateral pushes on a carrying follower that
-    :meth:`lip_tracking` does not (40 N at 2 s with the human leader). :meth:`lip_tracking` is the set under which
-    the QP realises the plan (slope 0.94 / 0.96, R^2 0.94 / 0.99).
+    The default weights (CoM 100, hands 10, centroidal angular momentum damping 10 with kd 10, torso and pelvis 10,
+    posture 0.5) let the angular momentum damping and the posture take part of the CoM acceleration IS-MPC plans
+    (``scripts/walk.sh --pattern all``: realised vs commanded slope about 0.55 forward, 0.67 lateral); the robust
+    IS-MPC closes that gap from the measured state each tick. :meth:`lip_tracking` is the set under which the QP
+    realises the plan (the LIP then holds), not the default because with it the grasp guards let go on the bar
+    scenarios and with the human leader (measured in the closed-loop issue's note).
 
     ``yaw_friction_mu`` bounds the yaw torque of each sole, ``|tz| <= yaw_friction_mu fz`` (m): the simulator's
     box feet resist yaw only through friction at their contact points, and without this row the QP is free to
@@ -93,11 +94,13 @@ class WbcParams(Params):
 
     @classmethod
     def lip_tracking(cls, **overrides) -> WbcParams:
-        """Weights under which the QP realises the CoM acceleration IS-MPC plans (its LIP then holds): the CoM task
-        (300) outweighs the hands (30), torso and pelvis (10) and the posture (0.5), and the centroidal angular
-        momentum is only lightly damped (1, kd 2). The swing leg's angular momentum rate is what still separates
-        the contact ZMP from the planned one (2 cm RMS walking forward)."""
-        return cls(**{'w_com': 300.0, 'w_hand': 30.0, 'w_angular_momentum': 1.0, 'kd_angular_momentum': 2.0,
+        """Weights under which the QP realises the CoM acceleration IS-MPC plans and the contact ZMP stays on the
+        planned one: the CoM task (3000) outweighs the centroidal angular momentum damping (100, with a low gain,
+        kd 2, so that it does not brake the body's rotation after a push), the hands (30), torso and pelvis (10) and
+        the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
+        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --wbc lip_tracking``: slope 0.88 / 0.94 (x / y),
+        R^2 0.89 / 1.00, planned vs contact ZMP 1.3 cm RMS."""
+        return cls(**{'w_com': 3000.0, 'w_hand': 30.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0,
                       **overrides})
 
     def validate(self) -> None:

@@ -1,10 +1,11 @@
 """The agent node skeleton shared by the leader and the follower.
 
 Subscribes (relative names, so the node's namespace ``/leader`` or ``/follower`` scopes them) to
-``joint_states``, ``odom``, ``wrench/left`` and ``wrench/right``, and, through ``use_sim_time``, to
+``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` (wrists), ``sole_wrench/left`` and
+``sole_wrench/right`` (the soles' force/torque sensors), and, through ``use_sim_time``, to
 ``/clock``. Nothing else: a follower built on this skeleton cannot read what the leader knows.
 
-Lockstep: when all four sensor messages stamped t_k have arrived, the role object ticks once and
+Lockstep: when all six sensor messages stamped t_k have arrived, the role object ticks once and
 ``joint_command`` stamped t_k is published, with ``footstep_plan`` and ``gait_state``. A repeated
 stamp (the sim resends on discovery races) republishes the same command. Real-time mode (the sim's
 ``--realtime``) is the same code: the sim stamps sensors on the wall clock and holds commands.
@@ -43,7 +44,7 @@ from coop_ros.conversions import (
 )
 from coop_ros.qos import CONTROL_QOS, TELEMETRY_QOS
 
-SENSOR_TOPICS = ('joint_states', 'odom', 'wrench/left', 'wrench/right')
+SENSOR_TOPICS = ('joint_states', 'odom', 'wrench/left', 'wrench/right', 'sole_wrench/left', 'sole_wrench/right')
 
 
 class Role(Protocol):
@@ -73,8 +74,8 @@ class AgentNode(Node):
         self.gait_pub = self.create_publisher(GaitState, 'gait_state', TELEMETRY_QOS)
         self.create_subscription(JointState, 'joint_states', lambda m: self._on('joint_states', m), CONTROL_QOS)
         self.create_subscription(Odometry, 'odom', lambda m: self._on('odom', m), CONTROL_QOS)
-        self.create_subscription(WrenchStamped, 'wrench/left', lambda m: self._on('wrench/left', m), CONTROL_QOS)
-        self.create_subscription(WrenchStamped, 'wrench/right', lambda m: self._on('wrench/right', m), CONTROL_QOS)
+        for topic in SENSOR_TOPICS[2:]:
+            self.create_subscription(WrenchStamped, topic, lambda m, t=topic: self._on(t, m), CONTROL_QOS)
         self.create_subscription(String, 'fault', self._on_fault, CONTROL_QOS)
         self._last_plan_key: tuple | None = None
         # a dropped sensor stream: /clock keeps coming, so the agent still ticks (and holds) on it. The node's
@@ -142,8 +143,10 @@ class AgentNode(Node):
 
         lin_world = matrix_from_quat_xyzw(quat_xyzw) @ lin_base if odom is not None else nan3
         left, right = wrench_array(msgs['wrench/left']), wrench_array(msgs['wrench/right'])
+        sole_l, sole_r = wrench_array(msgs['sole_wrench/left']), wrench_array(msgs['sole_wrench/right'])
         return SensorData(ns_to_s(stamp_ns), q, qd, pos, quat_xyzw, lin_world, ang,
-                          np.array([left[:3], right[:3]]), np.array([left[3:], right[3:]]))
+                          np.array([left[:3], right[:3]]), np.array([left[3:], right[3:]]),
+                          np.array([sole_l[:3], sole_r[:3]]), np.array([sole_l[3:], sole_r[3:]]))
 
     def _tick(self, stamp_ns: int, msgs: dict[str, object]) -> None:
         t0 = time.perf_counter()

@@ -12,6 +12,7 @@ from coop_control.constants import GRAVITY_MPS2
 from coop_control.obstacles import Obstacle
 from coop_control.rotations import rotation_2d
 from coop_control.task import Task
+from coop_control.zmp import zmp_of_wrench
 from coop_sim.scenario import Scenario
 
 Reference = Scenario | Task
@@ -84,7 +85,6 @@ def follower_velocity_rmse_mps(
 SAVGOL_WINDOW_S = 0.21      # Savitzky-Golay window of the realised CoM acceleration (0.15-0.31 s agree)
 SAVGOL_ORDER = 3
 TRACKING_SKIP_S = 2.0       # tracking metrics use the samples with t > this (after the start transients)
-MIN_CONTACT_FORCE_N = 1.0   # below this total normal force there is no contact ZMP
 
 
 def savgol_derivative(samples: np.ndarray, dt_s: float, order: int = 2, window_s: float = SAVGOL_WINDOW_S,
@@ -125,16 +125,6 @@ def com_acceleration_fit(times_s: np.ndarray, com_xy: np.ndarray, commanded_acc_
     keep = times_s > skip_s
     fits = [slope_r2(np.asarray(commanded_acc_xy)[keep, k], realised[keep, k]) for k in range(2)]
     return {'com_acc_slope': {'x': fits[0][0], 'y': fits[1][0]}, 'com_acc_r2': {'x': fits[0][1], 'y': fits[1][1]}}
-
-
-def zmp_of_wrench(wrench: np.ndarray, ground_z_m: float = 0.0) -> np.ndarray:
-    """The ZMP on the plane ``z = ground_z_m`` of a ground reaction wrench (force, moment about the world origin):
-    the point about which the wrench has no horizontal moment; NaN without contact."""
-    f, n = np.asarray(wrench[:3], dtype=float), np.asarray(wrench[3:], dtype=float)
-    if f[2] < MIN_CONTACT_FORCE_N:
-        return np.full(2, math.nan)
-    h = ground_z_m
-    return np.array([(h * f[0] - n[1]) / f[2], (h * f[1] + n[0]) / f[2]])
 
 
 def contact_zmp_xy(foot_wrenches: np.ndarray, ground_z_m: float = 0.0) -> np.ndarray:

@@ -1,7 +1,8 @@
 """sim_node: the MuJoCo world of a scenario, the only thing coupling the agents.
 
 The episode loop (:mod:`coop_sim.episode_loop`) over ROS 2: :class:`RosTransport` publishes ``/clock``,
-per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the ground-truth
+per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` (wrists), ``sole_wrench/left``,
+``sole_wrench/right`` (the soles' force/torque sensors) and the ground-truth
 ``/object/pose``, takes each agent's ``joint_command`` back (applied as joint servos at every physics
 step), and tells a crashed agent on its ``fault`` topic. With a human leader (``leader.kind: human``) the
 sim moves the human's compliant hands itself, from the scenario's profile or from
@@ -149,6 +150,8 @@ class RosTransport:
                 'odom': n.create_publisher(Odometry, f'/{agent}/odom', CONTROL_QOS),
                 'wrench/left': n.create_publisher(WrenchStamped, f'/{agent}/wrench/left', CONTROL_QOS),
                 'wrench/right': n.create_publisher(WrenchStamped, f'/{agent}/wrench/right', CONTROL_QOS),
+                'sole_wrench/left': n.create_publisher(WrenchStamped, f'/{agent}/sole_wrench/left', CONTROL_QOS),
+                'sole_wrench/right': n.create_publisher(WrenchStamped, f'/{agent}/sole_wrench/right', CONTROL_QOS),
                 'fault': n.create_publisher(String, f'/{agent}/fault', CONTROL_QOS),
                 # ground truth no agent reads: the true w of eq. (1) (coop_sim.episode), beside the agent's w_hat
                 'true_disturbance': n.create_publisher(Vector3Stamped, f'/{agent}/true_disturbance', TELEMETRY_QOS),
@@ -236,6 +239,8 @@ class RosTransport:
             for k, side in enumerate(('left', 'right')):
                 wrench = np.concatenate([st.wrist_force_n[k], st.wrist_torque_nm[k]])
                 pubs[f'wrench/{side}'].publish(wrench_msg(stamp_ns, wrench, f'{agent}/{side}_wrist'))
+                sole = np.concatenate([st.sole_force_n[k], st.sole_torque_nm[k]])
+                pubs[f'sole_wrench/{side}'].publish(wrench_msg(stamp_ns, sole, f'{agent}/{side}_sole'))
         self._publish_true_disturbance(stamp)
         pos, quat = self.world.object_pose()
         pose = PoseStamped()
@@ -265,6 +270,7 @@ class RosTransport:
         topics = ['/clock', '/object/pose']
         for agent in self.world.agents:
             topics += [f'/{agent}/{name}' for name in ('joint_states', 'odom', 'wrench/left', 'wrench/right',
+                                                       'sole_wrench/left', 'sole_wrench/right',
                                                        'joint_command', 'gait_state', 'footstep_plan')]
         return topics
 

@@ -21,6 +21,7 @@ from coop_control.constants import GRAVITY_MPS2
 from coop_control.footstep import GaitParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
 from coop_control.robot_model import load_robot
+from coop_control.wbc import WbcParams
 from coop_sim.metrics import contact_zmp_xy, percentiles_ms, tracking_metrics
 from coop_sim.world import RobotPlacement, World
 
@@ -49,13 +50,14 @@ class Push:
 
 def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duration_scale: float = 1.0,
         progress: bool = True, com_generator: str = 'auto', mpc_state: str | None = None,
-        push: Push | None = None) -> dict:
+        push: Push | None = None, wbc_params: WbcParams | None = None) -> dict:
     """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting).
 
     Whole-body tracking (:func:`coop_sim.metrics.tracking_metrics`): the world's ground-truth CoM against the CoM
     acceleration the agent commanded, and the agent's ZMP reference against the ZMP of the sole contact forces of
     the control period that followed it. ``mpc_state``: :attr:`AgentParams.mpc_state` (None: its default). ``push``: a
-torso push during the walk (the run stops early at a fall)."""
+torso push during the walk (the run stops early at a fall). ``wbc_params``: the whole-body QP's weights (None: the
+    defaults)."""
     mpc_state = AgentParams().mpc_state if mpc_state is None else mpc_state
     robot = load_robot(robot_name)
     world = World([RobotPlacement('r0', robot)])
@@ -63,7 +65,7 @@ torso push during the walk (the run stops early at a fall)."""
     hand_force = -GRAVITY_MPS2 * hand_mass_kg
     agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait),
                   AgentParams(vertical_hand_force_n=2.0 * hand_force, com_generator=com_generator,
-                              mpc_state=mpc_state))
+                              mpc_state=mpc_state), wbc_params=wbc_params)
     for side in (0, 1):
         world.set_wrist_wrench('r0', side, np.array([0.0, 0.0, hand_force]))
     torso = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'r0/{robot.torso_frame}')
@@ -177,11 +179,13 @@ def metrics_of(result: dict) -> dict:
 
 
 def write_walk(out: pathlib.Path, pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0,
-               duration_scale: float = 1.0, com_generator: str = 'auto', mpc_state: str | None = None) -> dict:
+               duration_scale: float = 1.0, com_generator: str = 'auto', mpc_state: str | None = None,
+               wbc_params: WbcParams | None = None) -> dict:
     """Run a pattern and write ``out/walk.png`` and ``out/walk_metrics.json``; returns the metrics."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    result = run(pattern, robot_name, hand_mass_kg, duration_scale, com_generator=com_generator, mpc_state=mpc_state)
+    result = run(pattern, robot_name, hand_mass_kg, duration_scale, com_generator=com_generator, mpc_state=mpc_state,
+                 wbc_params=wbc_params)
     plot(result, out / 'walk.png')
     metrics = metrics_of(result)
     (out / 'walk_metrics.json').write_text(json.dumps(metrics, indent=2))

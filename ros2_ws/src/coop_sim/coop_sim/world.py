@@ -15,6 +15,8 @@ Frames and conventions: world z up. Base pose is the floating-base body (pelvis)
 Wrist wrenches are MuJoCo force/torque sensors at the wrist site, in the site frame (the hand frame):
 the force the hand exerts on the wrist is ``-force``... MuJoCo reports the interaction wrench
 between the hand body and its parent, acting on the hand, expressed in the site frame.
+Sole force/torque sensors: the ground contact wrench on each foot box (:meth:`World.foot_contact_wrenches`) in the
+sole frame (the box's axes at the centre of its bottom face, the robot model's sole frame), torque about that point.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from coop_control.robot_model import RobotModel
 from coop_control.rotations import matrix_from_quat_xyzw
 from coop_control.sensors import SensorData, q_from_sensors
 from coop_control.wbc import ServoCommand
+from coop_control.zmp import wrench_in_frame
 
 FLOOR_FRICTION = (1.0, 0.005, 0.0001)
 
@@ -304,8 +307,11 @@ class World:
         r, d = self.robots[name], self.data
         qw = d.qpos[r.root_qpos + 3:r.root_qpos + 7]
         sd = d.sensordata
-        normal = self.foot_contact_wrenches(name)[:, 2]
+        feet = self.foot_contact_wrenches(name)
+        normal = feet[:, 2]
         contact = normal > 1.0
+        sole = [self._sole_pose(r, k) for k in range(2)]
+        sole_ft = [wrench_in_frame(feet[k], *sole[k]) for k in range(2)]
         return RobotState(
             t_s=float(d.time), joint_names=r.joint_names,
             joint_positions=d.qpos[r.qpos_adr].copy(), joint_velocities=d.qvel[r.qvel_adr].copy(),
@@ -316,5 +322,13 @@ class World:
             wrist_force_n=np.array([sd[r.sensor_adr[0]:r.sensor_adr[0] + 3], sd[r.sensor_adr[2]:r.sensor_adr[2] + 3]]),
             wrist_torque_nm=np.array([sd[r.sensor_adr[1]:r.sensor_adr[1] + 3],
                                       sd[r.sensor_adr[3]:r.sensor_adr[3] + 3]]),
+            sole_force_n=np.array([sole_ft[0][0], sole_ft[1][0]]),
+            sole_torque_nm=np.array([sole_ft[0][1], sole_ft[1][1]]),
             foot_contact=contact, foot_normal_force_n=normal,
         )
+
+    def _sole_pose(self, r: SimRobot, foot: int) -> tuple[np.ndarray, np.ndarray]:
+        """(rotation, origin) of a sole frame: the foot box's axes, at the centre of its bottom face."""
+        g = r.foot_geoms[foot]
+        rot = self.data.geom_xmat[g].reshape(3, 3)
+        return rot, self.data.geom_xpos[g] - self.model.geom_size[g][2] * rot[:, 2]     # box half sizes
