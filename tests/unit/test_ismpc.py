@@ -218,3 +218,33 @@ def test_optimum_matches_an_independent_formulation(yaw_rate_radps, horizon_samp
     assert np.any(np.abs(offsets) > HALF_BOX - 1e-6)       # the optimum touches the moving box
     np.testing.assert_allclose(res.zmp_trajectory, z_ref, atol=1e-6)
     np.testing.assert_allclose(res.zmp_velocity, u0_ref, atol=1e-4)
+
+
+@pytest.mark.parametrize('yaw_wobble', [0.0, 1e-7])      # split, coupled formulation
+def test_soft_stability_constraint_equals_the_hard_one_where_it_can_hold(yaw_wobble):
+    steps, prev0 = walking_steps()
+    steps = [Footstep(s.x, s.y, 0.3 + yaw_wobble * (i % 2), s.foot, s.t_start_s, s.duration_s)
+             for i, s in enumerate(steps)]
+    prev0 = Footstep(0.0, 0.0, 0.3, Foot.LEFT, prev0.t_start_s, prev0.duration_s)
+    plan, state = plan_at(steps, prev0, 2.15), walked_state(steps, prev0, 2.15)
+    hard = IsMpc(MpcParams(), GAIT, ETA).step(2.15, state, plan, W_TRUE)
+    soft = IsMpc(MpcParams(stability_slack_weight=1e8), GAIT, ETA).step(2.15, state, plan, W_TRUE)
+    assert hard.ok and soft.ok and soft.coupled == hard.coupled == (yaw_wobble > 0)
+    np.testing.assert_allclose(soft.zmp_trajectory, hard.zmp_trajectory, atol=1e-6)
+
+
+@pytest.mark.parametrize('yaw_wobble', [0.0, 1e-7])
+def test_soft_stability_constraint_plans_towards_a_state_the_boxes_cannot_bring_back(yaw_wobble):
+    """Where the hard constraint is infeasible (the DCM far ahead of every box) the soft one still solves, with the
+    ZMP at the front edge of the boxes (as far towards the DCM as they allow)."""
+    steps, prev0 = walking_steps()
+    steps = [Footstep(s.x, s.y, s.theta + yaw_wobble * (i % 2), s.foot, s.t_start_s, s.duration_s)
+             for i, s in enumerate(steps)]
+    plan = plan_at(steps, prev0, 1.5)
+    state = MpcState(np.array([1.0, 0.0]), np.array([2.0, 0.0]), np.array([0.0, 0.1]))
+    assert not IsMpc(MpcParams(), GAIT, ETA).step(1.5, state, plan, np.zeros(2)).ok
+    mpc = IsMpc(MpcParams(stability_slack_weight=1e8), GAIT, ETA)
+    res = mpc.step(1.5, state, plan, np.zeros(2))
+    assert res.ok and not res.fallback
+    front = res.box_centres[:, 0] + HALF_BOX * np.cos(res.box_yaws)
+    np.testing.assert_allclose(res.zmp_trajectory[10:, 0], front[10:], atol=2e-3)

@@ -50,6 +50,11 @@ class MpcParams(Params):
     ``zmp_offset_x_m`` moves the moving box off the sole centre: the G1's ankle axis lies 3.5 cm behind its sole
     centre, and a ZMP nearer the ankle leaves the ankle pitch torque room both ways (the agent sets it from the
     load). ``eps_abs`` is tight because a looser ProxSuite tolerance leaves cost gaps of about 1 %.
+
+    ``stability_slack_weight``: 0 keeps the stability constraint an equality, as in the paper; a positive weight
+    adds one slack per axis, ``sum_i q_i z_i + s = b``, with ``weight * s^2`` in the cost, so that a state the boxes
+    cannot bring back (a measured state after a push, with the footsteps fixed) still gives the ZMP plan that comes
+    nearest to it instead of an infeasible QP (where the constraint can hold, s is below a micrometre at 1e8).
     """
 
     horizon_samples: int = 166          # C
@@ -61,6 +66,7 @@ class MpcParams(Params):
     yaw_tolerance_rad: float = 1e-9     # box yaws within this over the horizon -> x/y split in the box frame
     eps_abs: float = 1e-8               # ProxSuite absolute tolerance
     max_iter: int = 100                 # ProxSuite iterations per solve (warm solves take a few)
+    stability_slack_weight: float = 0.0  # > 0: the stability constraint is soft (this weight on its violation, m^-2)
 
     def validate(self) -> None:
         require_positive(self, 'horizon_samples', 'zmp_box_x_m', 'zmp_box_y_m',
@@ -69,6 +75,8 @@ class MpcParams(Params):
             raise ParameterError('zmp_centre_weight', f'must not be negative, got {self.zmp_centre_weight!r}')
         if self.yaw_tolerance_rad < 0:
             raise ParameterError('yaw_tolerance_rad', f'must not be negative, got {self.yaw_tolerance_rad!r}')
+        if self.stability_slack_weight < 0:
+            raise ParameterError('stability_slack_weight', f'must not be negative, got {self.stability_slack_weight!r}')
 
 
 @dataclasses.dataclass
@@ -186,14 +194,20 @@ class IsMpc:
         main[-1] = 1.0
         h1 = sp.diags([2.0 * (main + self._w_c), -2.0 * np.ones(n - 1), -2.0 * np.ones(n - 1)], [0, 1, -1],
                       format='csc')
+        # per axis the variables are z_1..z_C, then the stability slack s where the constraint is soft
+        self._ns = 1 if params.stability_slack_weight > 0 else 0
+        ns = self._ns
+        if ns:
+            h1 = sp.block_diag([h1, sp.csc_matrix([[2.0 * params.stability_slack_weight]])], format='csc')
         self._h1 = h1
-        self._a1 = sp.csc_matrix(self._q.reshape(1, -1))
-        self._c1 = sp.identity(n, format='csc')
+        self._a1 = sp.csc_matrix(np.concatenate([self._q, np.ones(ns)]).reshape(1, -1))
+        self._c1 = sp.hstack([sp.identity(n), sp.csc_matrix((n, ns))], format='csc')
         self._h2 = sp.block_diag([h1, h1], format='csc')
         self._a2 = sp.block_diag([self._a1, self._a1], format='csc')
         cols = np.arange(n)
-        self._c2_indices = np.concatenate([np.stack([cols, cols + n], 1).ravel()] * 2)
-        self._c2_indptr = np.arange(0, 4 * n + 1, 2)
+        self._c2_indices = np.concatenate([np.stack([cols, cols + n], 1).ravel()] * 2)   # rows of each column
+        per_axis = np.concatenate([np.full(n, 2), np.zeros(ns, dtype=int)])             # a slack column is empty
+        self._c2_indptr = np.concatenate([[0], np.cumsum(np.concatenate([per_axis, per_axis]))])
         self._grid = delta * np.arange(n + self._tail_n + 1)
         self._split_qp: list = [None, None]
         self._coupled_qp = None
@@ -224,7 +238,7 @@ class IsMpc:
                     warm: np.ndarray | None):
         qp = self._split_qp[axis]
         if qp is None:
-            qp = self._new_qp(self._n, 1, self._n)
+            qp = self._new_qp(self._n + self._ns, 1, self._n)
             qp.init(self._h1, g, self._a1, b, self._c1, lo, hi)
             self._split_qp[axis] = qp
         else:
@@ -237,7 +251,7 @@ class IsMpc:
         n = self._n
         qp = self._coupled_qp
         if qp is None:
-            qp = self._new_qp(2 * n, 2, 2 * n)
+            qp = self._new_qp(2 * (n + self._ns), 2, 2 * n)
             qp.init(self._h2, g, self._a2, b, rows, lo, hi)
             self._coupled_qp = qp
         else:
@@ -289,16 +303,17 @@ class IsMpc:
             build_ms = (time.perf_counter() - t0) * 1e3
             t1 = time.perf_counter()
             status = 'solved'
+            slack = np.zeros(self._ns)
             for a in range(2):
-                g = -2.0 * self._w_c * mb_b[:, a]
+                g = np.concatenate([-2.0 * self._w_c * mb_b[:, a], slack])
                 g[0] -= 2.0 * z0_b[a]
                 lo, hi = mb_b[:, a] - half[a], mb_b[:, a] + half[a]
-                warm = None if shifted is None else np.clip(shifted @ rot[:, a], lo, hi)
+                warm = None if shifted is None else np.concatenate([np.clip(shifted @ rot[:, a], lo, hi), slack])
                 res = self._solve_axis(a, g, rhs_b[a:a + 1], lo, hi, warm)
                 if res.info.status != _SOLVED:
                     status = f'axis {a}: {res.info.status.name}'
                     break
-                sol[:, a] = res.x
+                sol[:, a] = res.x[:n]
             solve_ms = (time.perf_counter() - t1) * 1e3
             if status != 'solved':
                 return self._fallback(t0, solve_ms, state, disturbance_xy, status, build_ms)
@@ -306,19 +321,21 @@ class IsMpc:
         else:
             cos, sin = np.cos(yaw_h), np.sin(yaw_h)
             data = np.concatenate([np.stack([cos, -sin], 1).ravel(), np.stack([sin, cos], 1).ravel()])
-            rows = sp.csc_matrix((data, self._c2_indices, self._c2_indptr), shape=(2 * n, 2 * n))
+            rows = sp.csc_matrix((data, self._c2_indices, self._c2_indptr), shape=(2 * n, 2 * (n + self._ns)))
             mb_bx = cos * mb[:, 0] + sin * mb[:, 1]
             mb_by = -sin * mb[:, 0] + cos * mb[:, 1]
             lo = np.concatenate([mb_bx - half[0], mb_by - half[1]])
             hi = np.concatenate([mb_bx + half[0], mb_by + half[1]])
-            g = -2.0 * self._w_c * np.concatenate([mb[:, 0], mb[:, 1]])
+            slack = np.zeros(self._ns)
+            g = -2.0 * self._w_c * np.concatenate([mb[:, 0], slack, mb[:, 1], slack])
+            m = n + self._ns
             g[0] -= 2.0 * z0[0]
-            g[n] -= 2.0 * z0[1]
+            g[m] -= 2.0 * z0[1]
             warm = None
             if shifted is not None:     # shifted previous plan, projected into the current boxes
                 bx = np.clip(cos * shifted[:, 0] + sin * shifted[:, 1], lo[:n], hi[:n])
                 by = np.clip(-sin * shifted[:, 0] + cos * shifted[:, 1], lo[n:], hi[n:])
-                warm = np.concatenate([cos * bx - sin * by, sin * bx + cos * by])
+                warm = np.concatenate([cos * bx - sin * by, slack, sin * bx + cos * by, slack])
             build_ms = (time.perf_counter() - t0) * 1e3
             t1 = time.perf_counter()
             res = self._solve_coupled(g, rhs, rows, lo, hi, warm)
@@ -326,7 +343,8 @@ class IsMpc:
             if res.info.status != _SOLVED:
                 return self._fallback(t0, solve_ms, state, disturbance_xy, f'coupled: {res.info.status.name}',
                                       build_ms)
-            z_world = np.stack([res.x[:n], res.x[n:]], 1)
+            m = n + self._ns
+            z_world = np.stack([res.x[:n], res.x[m:m + n]], 1)
         if not np.all(np.isfinite(z_world)):
             return self._fallback(t0, solve_ms, state, disturbance_xy, 'non-finite solution', build_ms)
         self._prev_z = z_world
