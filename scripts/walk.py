@@ -30,10 +30,11 @@ def main(argv: list[str] | None = None) -> int:
                     help='auto: IS-MPC, DCM fallback on a failed solve')
     ap.add_argument('--mpc-state', choices=MPC_STATES, default=None,
                     help="what IS-MPC starts from each tick (AgentParams.mpc_state; default: the agent's default)")
-    ap.add_argument('--wbc', choices=('default', 'lip_tracking'), default='default',
-                    help="the whole-body QP's weights: WbcParams() or WbcParams.lip_tracking()")
+    ap.add_argument('--wbc', choices=('auto', 'default', 'lip_tracking'), default='auto',
+                    help="the whole-body QP's weights: auto (those the MPC state needs, coop_control.agent."
+                         "wbc_params_for), WbcParams() or WbcParams.lip_tracking()")
     args = ap.parse_args(argv)
-    wbc = WbcParams.lip_tracking() if args.wbc == 'lip_tracking' else WbcParams()
+    wbc = {'auto': None, 'default': WbcParams(), 'lip_tracking': WbcParams.lip_tracking()}[args.wbc]
     metrics = write_walk(args.out, args.pattern, args.robot, args.hand_mass, args.duration_scale, args.com_generator,
                          args.mpc_state, wbc)
     print(json.dumps(metrics, indent=2))

@@ -19,14 +19,14 @@ def _walker(params: AgentParams) -> tuple[World, Agent]:
     robot = load_robot('g1')
     world = World([RobotPlacement('r0', robot)])
     gait = GaitParams(step_width_m=robot.foot_separation_m)
-    return world, Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), params,
-                        wbc_params=WbcParams.lip_tracking())     # the closed loops need the QP to realise the plan
+    return world, Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), params)
 
 
 @pytest.mark.parametrize('mode', ['measured', 'observer'])
 def test_closed_loop_walk_short(mode):
     """About 4 steps forward with the MPC started from the measured state: stand 0.5 s, 3 s at 0.1 m/s, stop."""
     world, agent = _walker(AgentParams(mpc_state=mode))
+    assert agent.wbc.p == WbcParams.lip_tracking()      # the closed loops need the QP to realise the plan
     z0 = float(agent.robot.q_standing[2])
     ref_err, meas_err, com, com_ref = [], [], [], []
     fallen = False

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from coop_control.agent import MPC_STATES, AgentParams
+from coop_control.agent import MPC_STATES, AgentParams, wbc_params_for
 from coop_control.params import ParameterError
+from coop_control.wbc import WbcParams
 
 
 def test_modes_validate():
@@ -21,3 +22,9 @@ def test_modes_validate():
 
 def test_the_observer_reads_the_measured_zmp_by_default():
     assert AgentParams().observer_zmp == 'measured'
+
+
+def test_closed_loops_get_the_weights_that_realise_the_plan():
+    assert wbc_params_for('reference') == WbcParams()
+    for mode in ('observer', 'measured', 'blend'):
+        assert wbc_params_for(mode) == WbcParams.lip_tracking()

@@ -45,8 +45,8 @@ class AgentParams(Params):
 
     ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]:
     the disturbance observer's CoM position and velocity, estimated from the measured CoM and the ZMP of the sole
-    force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; it needs the WBC weights of
-    :meth:`~coop_control.wbc.WbcParams.lip_tracking`), ``'reference'`` (the default: its own previous output, open
+    force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the WBC weights of
+    :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open
     loop, with the nominal load's disturbance fed forward), ``'measured'`` (the measured CoM
     position and velocity) or ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state
     each tick). The ZMP the MPC starts from is its own previous one (the input is the ZMP velocity). In the
@@ -86,6 +86,14 @@ class AgentParams(Params):
             raise ParameterError('mpc_feedback_gain', f'must be in (0, 1], got {self.mpc_feedback_gain!r}')
         if self.observer_zmp not in ('measured', 'planned'):
             raise ParameterError('observer_zmp', f"must be 'measured' or 'planned', got {self.observer_zmp!r}")
+
+
+def wbc_params_for(mpc_state: str) -> WbcParams:
+    """The whole-body QP weights an agent uses unless given others: the closed loops (every ``mpc_state`` but
+    ``'reference'``) need the QP to realise the CoM acceleration the MPC plans from the measured state
+    (:meth:`WbcParams.lip_tracking`; with the default weights the robot falls within a few steps), the open loop
+    keeps the default weights."""
+    return WbcParams() if mpc_state == 'reference' else WbcParams.lip_tracking()
 
 
 @dataclasses.dataclass
@@ -178,7 +186,7 @@ class Agent:
         self.p = params or AgentParams()
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
         self.planner = planner
-        self.wbc = WholeBodyController(robot, wbc_params or WbcParams())
+        self.wbc = WholeBodyController(robot, wbc_params or wbc_params_for(self.p.mpc_state))
         self._mpc_params = mpc_params or MpcParams()
         self._observer_params = observer_params or ObserverParams()
         self.set_vertical_hand_force(self.p.vertical_hand_force_n)
@@ -246,6 +254,12 @@ class Agent:
         n = sum(np.cross(R @ r[k], f[k]) for k in range(2))
         s_n = np.array([n[1], -n[0]])                   # S: rotation by -pi/2
         return (s_n + z_c * f[:, :2].sum(axis=0)) / (self.robot.mass_kg * z_c)
+
+    def set_mpc_state(self, mpc_state: str) -> None:
+        """Switch :attr:`AgentParams.mpc_state` (before walking) together with the WBC weights it needs
+        (:func:`wbc_params_for`)."""
+        self.p = dataclasses.replace(self.p, mpc_state=mpc_state)
+        self.wbc.p = wbc_params_for(mpc_state)
 
     def set_mpc_params(self, params: MpcParams) -> None:
         """New IS-MPC parameters; the MPC is rebuilt (kept across :meth:`set_vertical_hand_force`)."""

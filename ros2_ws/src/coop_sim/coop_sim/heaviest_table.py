@@ -72,7 +72,7 @@ def trial(scenario_name: str, mass_kg: float, mode: str, duration_s: float | Non
 
     def configure(roles):
         for role in roles.values():
-            role.agent.p = dataclasses.replace(role.agent.p, mpc_state=mode)
+            role.agent.set_mpc_state(mode)
 
     log = LimitLog()
     m = run_inprocess(scenario, duration_s, on_tick=log, configure=configure)

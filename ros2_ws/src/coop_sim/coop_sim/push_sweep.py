@@ -5,7 +5,8 @@ leader or the follower) at ``t_s`` (world +y or -y, 0.2 s), run ``after_s`` seco
 run completes (nobody fell, the grasp kept) and no hand let go. Walking alone: one G1 walking forward
 (:mod:`coop_sim.walk_bench`) pushed at ``walk_push_t_s``; survived = it did not fall. Every robot's
 agent uses ``mpc_state`` = the mode (``reference``: open loop with the known-load feed-forward;
-``observer``: the robust IS-MPC of [13], closed on the disturbance observer). A push is survived in a
+``observer``: the robust IS-MPC of [13], closed on the disturbance observer, with the WBC weights it needs,
+``coop_control.agent.wbc_params_for``). A push is survived in a
 mode when it is survived towards +y and towards -y; :func:`largest_push` bisects to ``RESOLUTION_N``
 between 0 and the largest push tried.
 """
@@ -38,7 +39,7 @@ def survives_carrying(scenario_name: str, mode: str, force_n: float, t_s: float,
 
     def configure(roles):
         for role in roles.values():
-            role.agent.p = dataclasses.replace(role.agent.p, mpc_state=mode)
+            role.agent.set_mpc_state(mode)
 
     m = run_inprocess(scenario, configure=configure)
     return bool(m['completed']) and not m['hands_opened_s']
