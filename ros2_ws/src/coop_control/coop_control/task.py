@@ -113,12 +113,19 @@ class Task(Params):
 
 @dataclasses.dataclass(frozen=True)
 class LeaderParams(Params):
-    """The leader's own parameter file: its task, the distance from its stance centre to the object centre
-    at t = 0 (where the world placed it), and the obstacles of its own footstep map."""
+    """The leader's own parameter file: its task, its stance centre in the object frame at t = 0 (where the
+    world placed it: ``stance_distance_m`` ahead of the object centre, ``stance_lateral_m`` to the object's left),
+    and the obstacles of its own footstep map."""
 
     stance_distance_m: float
     task: Task = Task()
     obstacles: tuple[Obstacle, ...] = ()
+    stance_lateral_m: float = 0.0
 
     def validate(self) -> None:
         require_positive(self, 'stance_distance_m')
+
+    @property
+    def stance_in_object_xy(self) -> np.ndarray:
+        """The stance centre in the object frame at t = 0 (what the leader role carries with the object)."""
+        return np.array([self.stance_distance_m, self.stance_lateral_m])

@@ -8,6 +8,7 @@ the obstacles of its own map. With ``--task-topic`` the task is the latest ``geo
 YAML::
 
     stance_distance_m: 0.7
+    stance_lateral_m: 0.0                     # optional: the stance centre's offset to the object's left
     task: {velocity_profile: [[0.0, 0.05, 0.0, 0.0]], lift_profile: [[0.0, 0.0], [5.0, 0.1]]}
     obstacles: [{x: 2.0, y: -0.6, radius_m: 0.15}]
 """
@@ -40,7 +41,6 @@ def main(argv=None) -> int:
     except ParameterError as exc:
         print(f'leader_node: {exc}', file=sys.stderr)
         return 2
-    import numpy as np
     import rclpy
     from geometry_msgs.msg import Twist
 
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
     task = params.task
     velocity = (lambda t: latest['twist']) if args.task_topic else task.velocity_at
     lift = task.lift_at if task.lift_profile and not args.task_topic else None
-    role = LeaderRole(robot, velocity, np.array([params.stance_distance_m, 0.0]), lift=lift,
+    role = LeaderRole(robot, velocity, params.stance_in_object_xy, lift=lift,
                       obstacles=params.obstacles)
     node = AgentNode('leader', 'leader', role, robot.joint_names)
     if args.task_topic:

@@ -1,10 +1,12 @@
-"""The cooperative world of a scenario: two humanoids facing each other across a carried object.
+"""The cooperative world of a scenario: humanoids holding one carried object, each at its own grasp.
 
 ROS-free. Built on :class:`coop_sim.world.World` (robots, servos, wrist F/T sensors) with the object
-added to the same ``MjSpec``: a free body (table top or bar with handles) whose grasps are MuJoCo
-weld equality constraints between each hand and the object, set to the relative pose of the
-standing grasp at reset. Frames: at t = 0 the object frame is the world frame; its x axis points
-from the follower (at -x, facing +x) to the leader (at +x, facing -x).
+added to the same ``MjSpec``: a free body (a table top, a long table, a bar with handles, a stretcher)
+whose grasps are MuJoCo weld equality constraints between each hand and the object, set to the relative
+pose of the standing grasp at reset. Frames: at t = 0 the object frame is the world frame; its x axis
+points from the followers' end (back) to the leader's (front). Where each carrier stands and holds is
+the scenario's (:attr:`coop_sim.scenario.Scenario.carrier_placements`, :mod:`coop_sim.objects`); without
+a ``carriers:`` list, the paper's two: the follower at -x facing +x, the leader at +x facing -x.
 """
 
 from __future__ import annotations
@@ -19,29 +21,45 @@ from coop_control.constants import GRAVITY_MPS2
 from coop_control.robot_model import RobotModel, grasp_posture, load_robot, one_handle_grasp_targets
 from coop_control.rotations import rotation_z, yaw_of_quat_wxyz
 from coop_control.wbc import ServoCommand
+from coop_sim.objects import OBJECTS, STRETCHER_BED_M, STRETCHER_HANDLE_BAR_M, STRETCHER_HANDLE_GAP_M
 from coop_sim.scenario import Scenario
 from coop_sim.world import RobotPlacement, World
-
-AGENT_YAW_RAD = {'follower': 0.0, 'leader': math.pi}
-AGENT_SIDE = {'follower': -1.0, 'leader': 1.0}
 
 
 @dataclasses.dataclass(frozen=True)
 class GraspStatus:
     kept: bool
     max_error_m: float
+    error_by_agent_m: dict[str, float] = dataclasses.field(default_factory=dict)   # each carrier's worst hand
+
+    @property
+    def worst_agent(self) -> str:
+        """The robot whose hand is furthest from its grasp point ('' without robots)."""
+        return max(self.error_by_agent_m, key=self.error_by_agent_m.get, default='')
 
 
-OBJECT_HALF_LENGTH_M = 0.5
+OBJECT_HALF_LENGTH_M = 0.5      # the paper's table and bar
 
 
 def stance_distance_m(robot: RobotModel) -> float:
-    """Distance from each robot's stance centre to the object centre at t = 0."""
+    """Distance from each robot's stance centre to the object centre at t = 0 (the paper's two carriers)."""
     return OBJECT_HALF_LENGTH_M + float(robot.spec.hand_target_m[0])
 
 
+def _add_parts(body, mass_kg: float, parts: list[dict]) -> None:
+    """Geoms sharing ``mass_kg`` by their volume (uniform density): MuJoCo takes the body's inertia from them."""
+    def volume(p: dict) -> float:
+        size = p['size']
+        if p['type'] == mujoco.mjtGeom.mjGEOM_BOX:
+            return 8.0 * size[0] * size[1] * size[2]
+        return math.pi * size[0] ** 2 * 2.0 * size[1]      # a cylinder: radius, half length
+    total = sum(volume(p) for p in parts)
+    for p in parts:
+        body.add_geom(**p, mass=mass_kg * volume(p) / total)
+
+
 class CoopWorld(World):
-    """Leader and follower robots, the scenario's object welded to their hands, and its obstacles."""
+    """The scenario's robot carriers, its object welded to their hands, and its obstacles."""
 
     OBJECT = 'object'
 
@@ -49,16 +67,16 @@ class CoopWorld(World):
         self.scenario = scenario
         self.robot_model = robot or load_robot('g1')
         self.grasp_loss_error_m = grasp_loss_error_m
-        self.agents = ('leader', 'follower') if scenario.leader.kind == 'robot' else ('follower',)
-        self.object_half_length_m = OBJECT_HALF_LENGTH_M
+        self.agents = scenario.robot_names
+        self.followers = scenario.follower_names
+        self.object_half_length_m = 0.5 * OBJECTS[scenario.object.kind].length_m
         self.stance_distance_m = stance_distance_m(self.robot_model)
         posture = None
         if scenario.object.grasp == 'one_handle':    # both hands one above the other on the bar's end handle
             posture = grasp_posture(self.robot_model, one_handle_grasp_targets(self.robot_model))
-        placements = [
-            RobotPlacement(a, self.robot_model, AGENT_SIDE[a] * self.stance_distance_m, 0.0, AGENT_YAW_RAD[a], posture)
-            for a in self.agents
-        ]
+        places = {p.name: p for p in scenario.carrier_placements}
+        placements = [RobotPlacement(a, self.robot_model, float(places[a].stance_xy[0]), float(places[a].stance_xy[1]),
+                                     places[a].yaw_rad, posture) for a in self.agents]
         self._rng = np.random.default_rng(scenario.seed)
         super().__init__(placements, scenario.obstacles)
         m = self.model
@@ -86,20 +104,43 @@ class CoopWorld(World):
         body.add_freejoint(name='object_root')
         mass = scenario.object.mass_kg
         half = self.object_half_length_m
+        box, cylinder = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
+        along_x = [math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0]      # a cylinder's axis turned onto x
+        along_y = [math.cos(math.pi / 4), math.sin(math.pi / 4), 0, 0]      # and onto y
+        wood, legs, metal = [0.55, 0.35, 0.2, 1], [0.45, 0.3, 0.15, 1], [0.3, 0.3, 0.35, 1]
         if scenario.object.kind == 'table':
-            body.add_geom(name='object_top', type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, 0.3, 0.015],
-                          pos=[0, 0, 0.0], mass=mass, contype=2, conaffinity=2, rgba=[0.55, 0.35, 0.2, 1])
+            body.add_geom(name='object_top', type=box, size=[half, 0.3, 0.015],
+                          pos=[0, 0, 0.0], mass=mass, contype=2, conaffinity=2, rgba=wood)
             for sx in (-1, 1):
                 for sy in (-1, 1):
-                    body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.02, 0.3, 0],
+                    body.add_geom(type=cylinder, size=[0.02, 0.3, 0],
                                   pos=[sx * (half - 0.05), sy * 0.25, -0.3], mass=1e-3,
-                                  contype=0, conaffinity=0, rgba=[0.45, 0.3, 0.15, 1])
+                                  contype=0, conaffinity=0, rgba=legs)
+        elif scenario.object.kind == 'long_table':     # a 3 cm top on four legs, mass spread by volume
+            half_width = 0.5 * OBJECTS['long_table'].width_m
+            parts = [dict(name='object_top', type=box, size=[half, half_width, 0.015], pos=[0, 0, 0],
+                          contype=2, conaffinity=2, rgba=wood)]
+            parts += [dict(type=box, size=[0.025, 0.025, 0.3], contype=0, conaffinity=0, rgba=legs,
+                           pos=[sx * (half - 0.08), sy * (half_width - 0.08), -0.315])
+                      for sx in (-1, 1) for sy in (-1, 1)]
+            _add_parts(body, mass, parts)
+        elif scenario.object.kind == 'stretcher':     # a bed on two side poles, a transverse handle bar at each end
+            bed_half = 0.5 * STRETCHER_BED_M[0]
+            pole_y = 0.5 * STRETCHER_BED_M[1]
+            parts = [dict(name='object_top', type=box, size=[bed_half, pole_y, 0.01], pos=[0, 0, 0],
+                          contype=2, conaffinity=2, rgba=[0.2, 0.45, 0.3, 1])]
+            parts += [dict(type=cylinder, size=[0.02, half, 0], pos=[0, sy * pole_y, 0], quat=along_x,
+                           contype=0, conaffinity=0, rgba=metal) for sy in (-1, 1)]
+            parts += [dict(type=cylinder, size=[0.02, 0.5 * STRETCHER_HANDLE_BAR_M, 0], quat=along_y,
+                           pos=[sx * (bed_half + STRETCHER_HANDLE_GAP_M), 0, 0],
+                           contype=0, conaffinity=0, rgba=metal) for sx in (-1, 1)]
+            _add_parts(body, mass, parts)
         else:   # bar with a vertical handle at each end
-            body.add_geom(name='object_top', type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.025, half, 0],
+            body.add_geom(name='object_top', type=cylinder, size=[0.025, half, 0],
                           quat=[math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0], mass=mass,
-                          contype=2, conaffinity=2, rgba=[0.3, 0.3, 0.35, 1])
+                          contype=2, conaffinity=2, rgba=metal)
             for sx in (-1, 1):
-                body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.02, 0.12, 0],
+                body.add_geom(type=cylinder, size=[0.02, 0.12, 0],
                               pos=[sx * half, 0, 0], mass=1e-3, contype=0, conaffinity=0, rgba=[0.2, 0.2, 0.2, 1])
         for r in robots:
             for side, hand in zip(('left', 'right'), r.robot.hand_frames, strict=True):
@@ -130,9 +171,9 @@ class CoopWorld(World):
             self.model.body_inertia[self.object_body] = self._nominal_object_mass[1]
         m, d = self.model, self.data
         hands = np.array([d.xpos[h] for _, _, _, h in self._welds])
-        centre = hands.mean(axis=0)
-        if self.scenario.leader.kind == 'human':     # only the follower holds it: the centre is half a length ahead
-            centre = centre + np.array([self.object_half_length_m, 0.0, 0.0])
+        # the robots' hands where they stand, less where they hold the object (its frame): the object's centre
+        planned = np.array([self.scenario.placement(a).hands_xy for a in self.agents]).reshape(-1, 2)
+        centre = hands.mean(axis=0) - np.array([*planned.mean(axis=0), 0.0])
         d.qpos[self._object_qpos:self._object_qpos + 3] = centre
         d.qpos[self._object_qpos + 3:self._object_qpos + 7] = [1, 0, 0, 0]
         mujoco.mj_forward(m, d)
@@ -147,7 +188,8 @@ class CoopWorld(World):
             m.eq_data[eq, 10] = 1.0
         self.grasp_lost = False
         if self.human is not None:
-            self.human.reset(centre, [m.eq_data[eq, 3:6].copy() for _, _, eq, _ in self._welds])
+            height = float(np.mean([m.eq_data[eq, 5] for _, _, eq, _ in self._welds]))
+            self.human.reset(centre, [np.array([*xy, height]) for xy in self.scenario.placement('leader').hands_xy])
 
     def push_torso(self, agent: str, force_world_n: np.ndarray) -> None:
         """A force (world frame) on ``agent``'s torso from now on (zero: none); a ``push`` fault."""
@@ -209,17 +251,20 @@ class CoopWorld(World):
         m, d = self.model, self.data
         obj_pos = d.xpos[self.object_body]
         obj_rot = d.xmat[self.object_body].reshape(3, 3)
-        worst = 0.0
+        by_agent = dict.fromkeys(self.agents, 0.0)
         for a, _, eq, hand in self._welds:
             if a in self.hands_opened_s:
                 continue
             target = obj_pos + obj_rot @ m.eq_data[eq, 3:6]
-            worst = max(worst, float(np.linalg.norm(d.xpos[hand] - target)))
+            by_agent[a] = max(by_agent[a], float(np.linalg.norm(d.xpos[hand] - target)))
+        worst = max(by_agent.values(), default=0.0)
         lost = self.grasp_lost
         if self.human is not None and self.human.released:
             lost = True
             worst = max(worst, self.human.max_stretch_m)
-        return GraspStatus(kept=not (lost or worst > self.grasp_loss_error_m), max_error_m=worst)
+            by_agent['human'] = self.human.max_stretch_m
+        return GraspStatus(kept=not (lost or worst > self.grasp_loss_error_m), max_error_m=worst,
+                           error_by_agent_m=by_agent)
 
     def drop_object(self) -> None:
         """A lost grasp: every hand lets go of the object (all welds deactivated)."""
@@ -241,12 +286,12 @@ class CoopWorld(World):
 
 
 class HumanHands:
-    """A human leader's two compliant hands on the leader-side handles (``leader.kind: human``).
+    """A human leader's two compliant hands at the leader's grasp (``leader.kind: human``).
 
     Where the human wants each handle follows the scenario's velocity profile (the exact reference
     pose), or an input twist once :meth:`CoopWorld.set_human_twist` was called. Each hand is a
-    spring-damper between that target and the handle, plus a quarter of the object's weight; the
-    wrists add a rotational spring keeping the object level. Forces are applied at the handle points
+    spring-damper between that target and the handle, plus half of one carrier's share of the object's
+    weight; the wrists add a rotational spring keeping the object level. Forces are applied at the handle points
     (``qfrc_applied``), the targets are drawn as mocap spheres. A hand dragged further than
     ``release_m`` lets go (the grasp is lost).
     """
@@ -261,10 +306,11 @@ class HumanHands:
         self._torque = np.zeros(3)
         self._vel6 = np.zeros(6)
 
-    def reset(self, centre: np.ndarray, follower_grasps: list[np.ndarray]) -> None:
-        """Grasp points mirrored from the follower's (object frame), the object's initial centre."""
+    def reset(self, centre: np.ndarray, grasps: list[np.ndarray]) -> None:
+        """The human's grasp points (object frame: the leader's, :attr:`Scenario.carrier_placements`), the object's
+        initial centre."""
         self.centre0 = np.asarray(centre, dtype=float).copy()
-        self.points = [np.array([-g[0], g[1], g[2]]) for g in follower_grasps]
+        self.points = [np.asarray(g, dtype=float).copy() for g in grasps]
         self.pose = np.zeros(3)             # (x, y, yaw) of the human's intended object pose
         self._pose_t = 0.0
         self.twist = None
@@ -300,7 +346,8 @@ class HumanHands:
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, self._vel6, 0)
         ang, lin = self._vel6[:3], self._vel6[3:]
         sp = self.spec
-        weight_share = 0.25 * float(m.body_mass[w.object_body]) * GRAVITY_MPS2    # its half of the object weight
+        # its share of the object's weight (one carrier's), on each of its two hands
+        weight_share = 0.5 * float(m.body_mass[w.object_body]) * GRAVITY_MPS2 / len(w.scenario.carrier_names)
         for k, g in enumerate(self.points):
             target = centre + R @ g
             target_v = v_centre + np.cross(omega, R @ g)

@@ -84,10 +84,11 @@ class Episode:
         self.true_w: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
         self._last_dynamics: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}   # t, CoM velocity, L
         robot = world.robot_model
-        # the nominal pendulum of eq. (2): half the object's weight on each robot's hands
-        self.eta_nominal = pendulum_frequency(robot.mass_kg, robot.com_height_m,
-                                              -0.5 * GRAVITY_MPS2 * world.scenario.object.mass_kg)
+        # the nominal pendulum of eq. (2): one carrier's share of the object's weight on each robot's hands
+        share_kg = world.scenario.object.mass_kg / len(world.scenario.carrier_names)
+        self.eta_nominal = pendulum_frequency(robot.mass_kg, robot.com_height_m, -GRAVITY_MPS2 * share_kg)
         self.fallen: dict[str, bool] = dict.fromkeys(world.agents, False)
+        self.max_grasp_error_m: dict[str, float] = dict.fromkeys(world.agents, 0.0)   # hand to its grasp point
         self.end_reason = 'completed'
         self._contact = {a: np.ones(2, dtype=bool) for a in world.agents}
         self._root_body = {a: mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'{a}/pelvis')
@@ -258,9 +259,12 @@ class Episode:
         return None
 
     def grasp_ended(self, grasp: GraspStatus) -> str | None:
-        """A lost grasp that ends the run now, else None."""
+        """A lost grasp that ends the run now (the reason names the robot whose hand strayed furthest), else None."""
+        for a, e in grasp.error_by_agent_m.items():
+            self.max_grasp_error_m[a] = max(self.max_grasp_error_m.get(a, 0.0), e)
         if not grasp.kept:
-            self.end_reason = f'grasp lost (hand error {grasp.max_error_m:.3f} m)'
+            who = f'{grasp.worst_agent} ' if grasp.worst_agent else ''
+            self.end_reason = f'grasp lost ({who}hand error {grasp.max_error_m:.3f} m)'
             return self.end_reason
         return None
 
@@ -283,18 +287,8 @@ class Episode:
             'reference_source': self.reference_source,
         }
         m.update(extra)
-        if 'follower' in world.agents and len(t) > 1:
-            base = np.array(self.base['follower'])
-            # averaged over whole gait cycles (two steps), so the lateral sway of walking cancels out; the
-            # ARCHITECTURE's 1 s windows cut the 1.2 s sway cycle and measure the sway as much as the tracking
-            cycle_s = 2.0 * GaitParams().step_duration_s
-            m['follower_velocity_rmse_mps'] = follower_velocity_rmse_mps(t, base[:, :2], reference, base[0, :2],
-                                                                         window_s=cycle_s)
-            m['follower_velocity_rmse_1s_window_mps'] = follower_velocity_rmse_mps(t, base[:, :2], reference,
-                                                                                   base[0, :2], window_s=1.0)
-            m['follower_velocity_window_s'] = cycle_s
-            m['follower_base_displacement_m'] = (base[-1, :2] - base[0, :2]).tolist()
-            m['max_follower_hand_force_n'] = self.hand_force['follower']
+        followers = [a for a in world.followers if len(self.base[a]) > 1]
+        clearances = {}
         if scenario.obstacles:
             foot = world.robot_model.foot_box_size_m
             clearances = {a: min_obstacle_clearance_m([p[:3] for p in self.landed[a]], scenario.obstacles_for(a)
@@ -303,6 +297,34 @@ class Episode:
             values = [v for v in clearances.values() if v is not None]
             m['min_obstacle_clearance_m'] = min(values) if values else None
             m['obstacle_clearance_by_agent_m'] = clearances
+        if followers and len(t) > 1:
+            # averaged over whole gait cycles (two steps), so the lateral sway of walking cancels out; the
+            # ARCHITECTURE's 1 s windows cut the 1.2 s sway cycle and measure the sway as much as the tracking
+            cycle_s = 2.0 * GaitParams().step_duration_s
+            per = {}
+            for a in followers:
+                base = np.array(self.base[a])
+                per[a] = {
+                    'velocity_rmse_mps': follower_velocity_rmse_mps(t, base[:, :2], reference, base[0, :2],
+                                                                    window_s=cycle_s),
+                    'velocity_rmse_1s_window_mps': follower_velocity_rmse_mps(t, base[:, :2], reference, base[0, :2],
+                                                                              window_s=1.0),
+                    'max_hand_force_n': self.hand_force[a],
+                    'min_obstacle_clearance_m': clearances.get(a),
+                    'max_grasp_error_m': self.max_grasp_error_m.get(a, 0.0),
+                    'base_displacement_m': (base[-1, :2] - base[0, :2]).tolist(),
+                }
+            m['followers'] = per
+
+            def worst(key: str) -> float:
+                values = [v[key] for v in per.values()]
+                return max(values, key=lambda v: -math.inf if not math.isfinite(v) else v)
+
+            m['follower_velocity_rmse_mps'] = worst('velocity_rmse_mps')        # the worst follower's
+            m['follower_velocity_rmse_1s_window_mps'] = worst('velocity_rmse_1s_window_mps')
+            m['follower_velocity_window_s'] = cycle_s
+            m['follower_base_displacement_m'] = per[followers[0]]['base_displacement_m']
+            m['max_follower_hand_force_n'] = worst('max_hand_force_n')
         if self.object_obstacle_distance:
             dist = np.array(self.object_obstacle_distance)
             k = int(np.argmin(dist))

@@ -31,18 +31,20 @@ NS_PER_S = 1_000_000_000
 
 
 def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -> dict[str, CarrierRole]:
-    """The roles the nodes build: the leader from the scenario's task, the follower from its own parameter
-    file (``follower_params``, or the one the launcher writes for this scenario)."""
+    """The roles the nodes build: the leader from the scenario's task, every follower from its own parameter
+    file (``follower_params`` for all of them, or the one the launcher writes for each)."""
     robot: RobotModel = world.robot_model
     scenario = world.scenario
     roles: dict[str, CarrierRole] = {}
     if 'leader' in world.agents:
         params = leader_params(scenario, robot)
-        roles['leader'] = LeaderRole(robot, params.task.velocity_at, np.array([params.stance_distance_m, 0.0]),
+        roles['leader'] = LeaderRole(robot, params.task.velocity_at, params.stance_in_object_xy,
                                      lift=params.task.lift_at if params.task.lift_profile else None,
                                      obstacles=params.obstacles)
-    config = load_follower_config(follower_params) if follower_params is not None else follower_config(scenario)
-    roles['follower'] = config.role(robot)
+    for name in world.followers:
+        config = load_follower_config(follower_params) if follower_params is not None else follower_config(scenario,
+                                                                                                           name)
+        roles[name] = config.role(robot)
     return roles
 
 

@@ -1,8 +1,9 @@
-"""Launch a scenario as separate processes: sim, leader (a robot leader only), follower, and the recorder.
+"""Launch a scenario as separate processes: sim, leader (a robot leader only), one per follower, the recorder.
 
 ROS-free: it starts the installed executables, each in a session of its own on a ROS domain of its own
 with discovery limited to this machine, and stops every one of them on exit or interrupt (no orphans).
-The follower gets its own parameter file (:mod:`coop_sim.agent_files`); the sim writes ``metrics.json``
+Each follower runs in its own namespace (``/follower``, or ``/follower_1``, ... with more) from its own
+parameter file (:mod:`coop_sim.agent_files`); the sim writes ``metrics.json``
 and ``timeseries.npz`` into the output directory, the recorder ``run.mcap`` with the 3D scene (and, asked for,
 the live view), ``processes.json`` holds each command line. A
 ``leader_crash`` fault stops the leader's own process (the sim tells it on ``/leader/fault``); the
@@ -21,7 +22,7 @@ import sys
 import time
 
 from coop_control.robot_model import load_robot
-from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, LEADER_PARAMS_FILE, write_follower_params, write_leader_params
+from coop_sim.agent_files import LEADER_PARAMS_FILE, params_file, write_follower_params, write_leader_params
 from coop_sim.faults import CRASH_KINDS
 from coop_sim.live_view import DEFAULT_HOST
 from coop_sim.scenario import SCENARIO_ATTACHMENT, Scenario
@@ -52,7 +53,7 @@ class LaunchOptions:
     free_run: bool = False
     record: bool = True
     domain_id: int | None = None
-    follower_params: pathlib.Path | None = None
+    follower_params: pathlib.Path | None = None   # every follower's parameter file (None: each its own, written)
     timeout_s: float = 1800.0
     task_topic: bool = False
     live_port: int | None = None          # serve the live view (record_node --live) on this port; None: off
@@ -143,9 +144,8 @@ class ScenarioProcesses:
     def run(self) -> int:
         """Start every process, forward the sim's output until it exits; returns its exit status (130: interrupted)."""
         scenario, out, options = self.scenario, self.out, self.options
-        follower_params = options.follower_params
-        if follower_params is None:
-            follower_params = write_follower_params(scenario, out / FOLLOWER_PARAMS_FILE)
+        follower_params = {n: options.follower_params or write_follower_params(scenario, out / params_file(n), n)
+                           for n in scenario.follower_names}
         sim_cmd = sim_command(scenario, out, options)
         wall0 = time.monotonic()
         try:
@@ -157,8 +157,10 @@ class ScenarioProcesses:
                 leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)
                 self.start('leader', [executable('coop_leader', 'leader_node'), '--params', str(leader_file)]
                            + (['--task-topic'] if options.task_topic else []))
-            # the same follower whatever leads: no argument tells it whether a robot or a human is on the other side
-            self.start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
+            # the same follower whatever leads and however many carry: no argument tells it who else holds the object
+            for name, path in follower_params.items():
+                self.start(name, [executable('coop_follower', 'follower_node'), '--params', str(path)]
+                           + ([] if name == 'follower' else ['--namespace', name]))
             self.commands['sim'] = sim_cmd
             (out / 'processes.json').write_text(json.dumps(self.commands, indent=1))
             sim = subprocess.Popen(sim_cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

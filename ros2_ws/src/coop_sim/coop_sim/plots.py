@@ -11,6 +11,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 AGENT_COLOURS = {'leader': 'tab:red', 'follower': 'tab:blue'}
+FOLLOWER_COLOURS = ('tab:blue', 'tab:green', 'tab:purple', 'tab:orange', 'tab:brown', 'tab:cyan')   # follower_k
+
+
+def agent_colour(agent: str) -> str:
+    """The colour of an agent in every figure: the leader red, the followers blue, green, purple, ... in order."""
+    if agent in AGENT_COLOURS:
+        return AGENT_COLOURS[agent]
+    k = agent.rpartition('_')[2]
+    return FOLLOWER_COLOURS[(int(k) - 1) % len(FOLLOWER_COLOURS)] if k.isdigit() else 'k'
 
 
 def _series(source) -> dict:
@@ -76,11 +85,11 @@ def velocity_plot(npz_path: pathlib.Path | dict, title: str = ''):
             if points is not None and len(points):
                 if commanded is not None and obj is not None:
                     r = point_in_object_frame(points[0], obj[0, :2], yaw[0])
-                    ax.plot(t, carried_point_velocity(commanded, r)[:, k], ':', color=AGENT_COLOURS.get(agent, 'C0'),
+                    ax.plot(t, carried_point_velocity(commanded, r)[:, k], ':', color=agent_colour(agent),
                             lw=1.2, label=f'commanded at the {agent}')
                 if obj is not None:
                     tv, v = object_frame_velocity(t, points[:, :2], yaw)
-                    ax.plot(tv, v[:, k], color=AGENT_COLOURS.get(agent, 'C0'), label=f'{agent} CoM')
+                    ax.plot(tv, v[:, k], color=agent_colour(agent), label=f'{agent} CoM')
             ax.set_xlabel('time [s]')
             ax.set_ylabel(('forward' if k == 0 else 'lateral') + ' velocity, object frame [m/s]')
             ax.grid(alpha=0.3)
@@ -98,8 +107,8 @@ def velocity_plot(npz_path: pathlib.Path | dict, title: str = ''):
         ax_w.legend(fontsize=7)
         dp = np.asarray(d[f'delta_p_{agent}']) if f'delta_p_{agent}' in d else np.zeros((0, 3))
         if len(dp):
-            ax_d.plot(dp[:, 0], dp[:, 1], color=AGENT_COLOURS.get(agent, 'C0'), label='x')
-            ax_d.plot(dp[:, 0], dp[:, 2], '--', color=AGENT_COLOURS.get(agent, 'C0'), label='y')
+            ax_d.plot(dp[:, 0], dp[:, 1], color=agent_colour(agent), label='x')
+            ax_d.plot(dp[:, 0], dp[:, 2], '--', color=agent_colour(agent), label='y')
             ax_d.legend(fontsize=7)
         ax_d.set_xlabel('time [s]')
         ax_d.set_ylabel('delta_p [m] (frame F)')
@@ -119,14 +128,23 @@ def default_planner_margins_m() -> dict[str, float]:
             'follower': FollowerPlannerParams().limits.obstacle_margin_m}
 
 
-def scenario_planner_circles(obstacles, margins_m: dict[str, float] | None = None) -> dict[str, np.ndarray]:
+def scenario_planner_circles(obstacles, margins_m: dict[str, float] | None = None,
+                             followers: tuple[str, ...] = ('follower',)) -> dict[str, np.ndarray]:
     """{agent: (n, 3) circles its footstep planner keeps out of}: the obstacles known to it (``known_to``) with
-    its margin (:func:`coop_control.obstacles.planner_circles`; default margins :func:`default_planner_margins_m`)."""
+    its margin (:func:`coop_control.obstacles.planner_circles`; default margins :func:`default_planner_margins_m`,
+    the ``follower`` one for each of ``followers``)."""
     from coop_control.obstacles import planner_circles
 
-    margins_m = margins_m or default_planner_margins_m()
-    return {a: planner_circles([o for o in obstacles if a in getattr(o, 'known_to', ())], m)
-            for a, m in margins_m.items()}
+    margins_m = dict(margins_m or default_planner_margins_m())
+    if 'follower' in margins_m:
+        margins_m.update({f: margins_m['follower'] for f in followers if f not in margins_m})
+        if 'follower' not in followers:
+            del margins_m['follower']
+
+    def known(o, a: str) -> bool:
+        return o.known_to_agent(a) if hasattr(o, 'known_to_agent') else a in getattr(o, 'known_to', ())
+
+    return {a: planner_circles([o for o in obstacles if known(o, a)], m) for a, m in margins_m.items()}
 
 
 def run_planner_circles(out: pathlib.Path, scenario) -> dict[str, np.ndarray]:
@@ -135,14 +153,15 @@ def run_planner_circles(out: pathlib.Path, scenario) -> dict[str, np.ndarray]:
     from coop_control.follower_config import load_follower_config
     from coop_control.obstacles import planner_circles
     from coop_control.task import LeaderParams
-    from coop_sim.agent_files import FOLLOWER_PARAMS_FILE, LEADER_PARAMS_FILE
+    from coop_sim.agent_files import LEADER_PARAMS_FILE, params_file
 
     out = pathlib.Path(out)
-    circles = scenario_planner_circles(scenario.obstacles)
+    circles = scenario_planner_circles(scenario.obstacles, followers=scenario.follower_names)
     margins = default_planner_margins_m()
-    if (out / FOLLOWER_PARAMS_FILE).exists():
-        config = load_follower_config(out / FOLLOWER_PARAMS_FILE)
-        circles['follower'] = planner_circles(config.obstacles, config.planner.limits.obstacle_margin_m)
+    for name in scenario.follower_names:
+        if (out / params_file(name)).exists():
+            config = load_follower_config(out / params_file(name))
+            circles[name] = planner_circles(config.obstacles, config.planner.limits.obstacle_margin_m)
     if (out / LEADER_PARAMS_FILE).exists():
         circles['leader'] = planner_circles(LeaderParams.from_yaml(out / LEADER_PARAMS_FILE).obstacles,
                                             margins['leader'])
@@ -157,12 +176,13 @@ def draw_footsteps(ax, series, steps: dict | None = None, obstacles=(), foot_siz
 
     d = _series(series)
     if steps is None:
-        steps = {a: d[f'landed_{a}'] for a in AGENT_COLOURS if f'landed_{a}' in d}
+        steps = {a: d[f'landed_{a}'] for a in run_agents(d) if f'landed_{a}' in d}
     if circles is None:
-        circles = scenario_planner_circles(obstacles)
+        circles = scenario_planner_circles(obstacles, followers=tuple(a for a in steps if a != 'leader'))
     length, width = foot_size_m
     xs, ys = [], []
-    for agent, colour in AGENT_COLOURS.items():
+    for agent in steps:
+        colour = agent_colour(agent)
         rows = np.asarray(steps.get(agent, np.zeros((0, 4))), dtype=float)
         rows = rows.reshape(len(rows), -1) if rows.size else np.zeros((0, 4))
         for k, row in enumerate(rows):
@@ -190,7 +210,7 @@ def draw_footsteps(ax, series, steps: dict | None = None, obstacles=(), foot_siz
     for i, (agent, rows) in enumerate(circles.items()):
         dashes = (4.0 * i, (4.0, 4.0 * (len(circles) - 1) or 4.0))    # one agent's dashes between the other's
         for k, (cx, cy, r) in enumerate(np.asarray(rows).reshape(-1, 3)):
-            ax.add_patch(Circle((cx, cy), r, fill=False, ls=dashes, lw=0.9, color=AGENT_COLOURS.get(agent, 'k'),
+            ax.add_patch(Circle((cx, cy), r, fill=False, ls=dashes, lw=0.9, color=agent_colour(agent),
                                 gid=f'planner_circle/{agent}',
                                 label=f'{agent} planner: footprint + margin' if k == 0 else None))
             xs += [cx - r, cx + r]
@@ -226,9 +246,24 @@ def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, 
     ``circles``: {agent: (n, 3) planner circles} (:func:`run_planner_circles`); None: the obstacles known to
     each planner with its default margin (:func:`scenario_planner_circles`).
     """
-    fig, ax = plt.subplots(figsize=(9, 6))
-    draw_footsteps(ax, series, steps, obstacles, foot_size_m, circles)
-    ax.set_title(title or 'footsteps')
+    d = _series(series)
+    if steps is None:
+        steps = {a: d[f'landed_{a}'] for a in run_agents(d) if f'landed_{a}' in d}
+    followers = [a for a in steps if a != 'leader']
+    if len(followers) <= 1:
+        fig, ax = plt.subplots(figsize=(9, 6))
+        draw_footsteps(ax, series, steps, obstacles, foot_size_m, circles)
+        ax.set_title(title or 'footsteps')
+    else:      # one panel per follower: its footsteps beside the leader's, its own planner's circles
+        fig, axes = plt.subplots(len(followers), 1, figsize=(9, 4.5 * len(followers)), squeeze=False)
+        for ax, f in zip(axes[:, 0], followers, strict=True):
+            own = {a: rows for a, rows in steps.items() if a in ('leader', f)}
+            own_circles = None if circles is None else {a: c for a, c in circles.items() if a in ('leader', f)}
+            if own_circles is None:
+                own_circles = scenario_planner_circles(obstacles, followers=(f,))
+            draw_footsteps(ax, series, own, obstacles, foot_size_m, own_circles)
+            ax.set_title(f'{f}: footsteps')
+        fig.suptitle(title or 'footsteps')
     fig.tight_layout()
     fig.savefig(png_path, dpi=110)
     plt.close(fig)

@@ -8,6 +8,7 @@ ARCHITECTURE.md; :func:`load_scenario` accepts a bundled name (``s1``) or a path
 from __future__ import annotations
 
 import dataclasses
+import functools
 import pathlib
 from collections.abc import Mapping
 from typing import Any, Self
@@ -15,6 +16,7 @@ from typing import Any, Self
 import numpy as np
 
 from coop_control.admittance import FOLLOWER_ADMITTANCE, AdmittanceParams
+from coop_control.follower_planner import FollowerPlannerParams
 from coop_control.obstacles import Obstacle
 from coop_control.params import (
     ParameterError,
@@ -25,14 +27,24 @@ from coop_control.params import (
     require_positive,
 )
 from coop_control.task import LeaderParams, Task
+from coop_sim.objects import (
+    DEFAULT_HAND_TARGET_M,
+    MIN_STANCE_SPACING_M,
+    OBJECT_KINDS,
+    OBJECTS,
+    CarrierPlacement,
+    carrier_names,
+    carrier_placement,
+    off_object_m,
+)
 
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / 'scenarios'
 SCENARIO_ATTACHMENT = 'scenario.yaml'     # a run's recording carries its scenario file under this name
 
-OBJECT_KINDS = ('table', 'bar')
 GRASPS = ('side_by_side', 'one_handle')
 LEADER_KINDS = ('robot', 'human')
-AGENTS = ('leader', 'follower')
+AGENTS = ('leader', 'follower')         # the two carriers' names; with more followers 'follower' names them all
+ROLES = ('leader', 'follower')
 FAULT_KINDS = ('push', 'wrench_nan', 'sensor_dropout', 'leader_crash', 'object_mass')
 FAULT_KEYS = {'push': ('agent', 'force', 'duration'), 'wrench_nan': ('agent', 'duration'),
               'sensor_dropout': ('agent', 'duration'), 'leader_crash': (), 'object_mass': ('mass',)}
@@ -56,7 +68,7 @@ class ObjectSpec(Params):
         require_choice(self, 'kind', OBJECT_KINDS)
         require_positive(self, 'mass_kg')
         require_choice(self, 'grasp', GRASPS)
-        if self.grasp == 'one_handle' and self.kind != 'bar':
+        if self.grasp == 'one_handle' and not OBJECTS[self.kind].vertical_handles:
             raise ParameterError('grasp', 'one_handle needs object.kind: bar (its handles are vertical)')
 
 
@@ -84,7 +96,10 @@ class ScenarioObstacle(Obstacle):
     def validate(self) -> None:
         super().validate()
         require_positive(self, 'height_m')
-        require_choice(self, 'known_to', AGENTS)
+
+    def known_to_agent(self, agent: str) -> bool:
+        """``agent`` maps it: named in ``known_to``, or a follower (``follower_<k>``) and ``follower`` is named."""
+        return agent in self.known_to or (agent.startswith('follower_') and 'follower' in self.known_to)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,8 +135,8 @@ class FaultSpec(Params):
         require_choice(self, 'kind', FAULT_KINDS)
         require_non_negative(self, 't_s')
         needs = FAULT_KEYS[self.kind]
-        if 'agent' in needs:
-            require_choice(self, 'agent', AGENTS)
+        if 'agent' in needs and not self.agent:
+            raise ParameterError('agent', 'expected the name of a robot carrier (leader, follower, follower_1, ...)')
         if 'duration' in needs:
             require_positive(self, 'duration_s')
         if 'mass' in needs:
@@ -198,13 +213,74 @@ FOLLOWER_KEYS = {'stiffness': 'stiffness_npm', 'damping': 'damping_nspm', 'mass'
 
 
 @dataclasses.dataclass(frozen=True)
+class GraspSpec(Params):
+    """Where a carrier holds the object: an ``edge`` (a table) or a ``handle`` (a bar, a stretcher) of
+    :data:`coop_sim.objects.OBJECTS`, and ``at``, the position along it (m from its middle, positive to the
+    left of the carrier facing the object)."""
+
+    KEYS = {'edge': 'edge', 'handle': 'handle', 'at': 'at_m'}
+
+    edge: str = ''
+    handle: str = ''
+    at_m: float = 0.0
+
+    def validate(self) -> None:
+        if bool(self.edge) == bool(self.handle):
+            raise ParameterError('edge', 'a grasp names exactly one edge or one handle')
+
+    @property
+    def side(self) -> str:
+        return self.edge or self.handle
+
+
+@dataclasses.dataclass(frozen=True)
+class CarrierSpec(Params):
+    """One carrier of a ``carriers:`` list: its role, its grasp, and (a follower) its own parameter overrides:
+    ``admittance`` (the keys of the scenario's ``follower``; default: those) and ``planner``
+    (:class:`coop_control.follower_planner.FollowerPlannerParams`; default: the paper's). Its obstacle map is
+    the scenario's obstacles whose ``known_to`` names it."""
+
+    KEYS = {'role': 'role', 'grasp': 'grasp', 'admittance': 'admittance', 'planner': 'planner'}
+    REQUIRED = ('role', 'grasp')
+    OVERRIDES = {'admittance': (AdmittanceParams, FOLLOWER_KEYS), 'planner': (FollowerPlannerParams, None)}
+
+    role: str = 'follower'
+    grasp: GraspSpec = GraspSpec(edge='back')
+    admittance: AdmittanceParams | None = None
+    planner: FollowerPlannerParams | None = None
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any] | None, prefix: str = '',
+                  keys: Mapping[str, str] | None = None) -> Self:
+        """The overrides are parsed with their own classes' keys (errors name ``carriers[i].admittance.<key>``)."""
+        if not isinstance(data, Mapping):
+            return super().from_dict(data, prefix, keys)
+        data, overrides = dict(data), {}
+        for key, (params_class, params_keys) in cls.OVERRIDES.items():
+            if key in data:
+                overrides[key] = params_class.from_dict(data.pop(key), prefix=f'{prefix}.{key}' if prefix else key,
+                                                        keys=params_keys)
+        carrier = super().from_dict(data, prefix, keys)
+        try:
+            return dataclasses.replace(carrier, **overrides)
+        except ParameterError as exc:
+            raise ParameterError(f'{prefix}.{exc.key}' if prefix else exc.key, exc.message) from None
+
+    def validate(self) -> None:
+        require_choice(self, 'role', ROLES)
+        if self.role == 'leader' and (self.admittance is not None or self.planner is not None):
+            raise ParameterError('admittance' if self.admittance is not None else 'planner',
+                                 'only a follower takes overrides (the leader has its own parameter file)')
+
+
+@dataclasses.dataclass(frozen=True)
 class Scenario(Params):
     """One scenario file. ``follower_admittance``: the follower's gains with the scenario's ``follower``
     overrides (its own parameter file carries them); ``source``: the file it was read from."""
 
     KEYS = {'name': 'name', 'duration': 'duration_s', 'object': 'object', 'leader': 'leader',
             'obstacles': 'obstacles', 'follower': 'follower_admittance', 'sensors': 'sensors', 'seed': 'seed',
-            'faults': 'faults'}
+            'faults': 'faults', 'carriers': 'carriers'}
     REQUIRED = ('leader',)
 
     name: str
@@ -218,18 +294,103 @@ class Scenario(Params):
     seed: int = 0
     source: str = ''
     faults: tuple[FaultSpec, ...] = ()
+    carriers: tuple[CarrierSpec, ...] = ()
 
     def validate(self) -> None:
         if not self.name:
             raise ParameterError('name', 'expected a non-empty string')
         require_positive(self, 'duration_s')
-        if self.leader.kind == 'robot':
-            return
+        self._validate_carriers()
+        names = tuple(dict.fromkeys((*self.carrier_names, *AGENTS)))
+        for i, o in enumerate(self.obstacles):
+            for j, agent in enumerate(o.known_to):
+                if agent not in names:
+                    raise ParameterError(f'obstacles[{i}].known_to[{j}]', f'expected one of {", ".join(names)}, '
+                                                                          f'got {agent!r}')
+        robots = self.robot_names
         for i, f in enumerate(self.faults):
-            if f.kind == 'leader_crash':
+            if f.kind == 'leader_crash' and self.leader.kind != 'robot':
                 raise ParameterError(f'faults[{i}].kind', 'leader_crash needs a leader robot')
-            if f.agent == 'leader':
-                raise ParameterError(f'faults[{i}].agent', 'this scenario has no leader robot')
+            if 'agent' in FAULT_KEYS[f.kind] and f.agent not in robots:
+                if f.agent == 'leader':
+                    raise ParameterError(f'faults[{i}].agent', 'this scenario has no leader robot')
+                raise ParameterError(f'faults[{i}].agent', f'expected one of {", ".join(robots)}, got {f.agent!r}')
+
+    def _validate_carriers(self) -> None:
+        """One leader (on the front), grasps on the object's sides and clear of each other."""
+        if not self.carriers:
+            return
+        geometry = OBJECTS[self.object.kind]
+        leaders = [i for i, c in enumerate(self.carriers) if c.role == 'leader']
+        if not leaders:
+            raise ParameterError('carriers', 'no leader: exactly one carrier has role: leader')
+        if len(leaders) > 1:
+            raise ParameterError(f'carriers[{leaders[1]}].role', f'a second leader (carriers[{leaders[0]}] leads)')
+        if len(self.carriers) < 2:
+            raise ParameterError('carriers', 'a leader and at least one follower')
+        one_handle = self.object.grasp == 'one_handle'
+        for i, c in enumerate(self.carriers):
+            key = f'carriers[{i}].grasp.{geometry.grasp_key}'
+            if not getattr(c.grasp, geometry.grasp_key):
+                raise ParameterError(f'carriers[{i}].grasp', f'a {geometry.kind} is held by a {geometry.grasp_key} '
+                                     f'({", ".join(geometry.sides)})')
+            if c.grasp.side not in geometry.sides:
+                raise ParameterError(key, f'expected one of {", ".join(geometry.sides)}, got {c.grasp.side!r}')
+            if c.role == 'leader' and c.grasp.side != 'front':
+                raise ParameterError(key, "the leader holds the front: the object frame's x points from the "
+                                          'followers to the leader')
+            beyond = off_object_m(geometry, c.grasp.side, c.grasp.at_m, one_handle)
+            if beyond > 1e-9:
+                raise ParameterError(f'carriers[{i}].grasp.at',
+                                     f'{c.grasp.at_m} m puts a hand {beyond:.3f} m off the {c.grasp.side} '
+                                     f'{geometry.grasp_key} ({2 * geometry.sides[c.grasp.side].half_length_m:.2f} m '
+                                     'long)')
+        places = self.carrier_placements
+        for j in range(len(places)):
+            for i in range(j):
+                d = float(np.linalg.norm(places[j].stance_xy - places[i].stance_xy))
+                if d < MIN_STANCE_SPACING_M:
+                    raise ParameterError(f'carriers[{j}].grasp', f'overlaps carriers[{i}]: their stances are '
+                                         f'{d:.2f} m apart (at least {MIN_STANCE_SPACING_M} m)')
+
+    @functools.cached_property
+    def carrier_placements(self) -> tuple[CarrierPlacement, ...]:
+        """Every carrier's hands and stance in the object frame (the robot's hand reach of the g1); without a
+        ``carriers:`` list, the two of the paper: the leader at the front, the follower at the back."""
+        specs = self.carriers or (CarrierSpec('leader', GraspSpec(**{OBJECTS[self.object.kind].grasp_key: 'front'})),
+                                  CarrierSpec('follower', GraspSpec(**{OBJECTS[self.object.kind].grasp_key: 'back'})))
+        geometry = OBJECTS[self.object.kind]
+        names = carrier_names([c.role for c in specs])
+        return tuple(carrier_placement(n, c.role, geometry, c.grasp.side, c.grasp.at_m,
+                                       self.object.grasp == 'one_handle', DEFAULT_HAND_TARGET_M)
+                     for n, c in zip(names, specs, strict=True))
+
+    @property
+    def carrier_names(self) -> tuple[str, ...]:
+        """Every carrier's namespace, in the scenario's order (``leader``, ``follower`` or ``follower_1``, ...)."""
+        return tuple(p.name for p in self.carrier_placements)
+
+    @property
+    def robot_names(self) -> tuple[str, ...]:
+        """The carriers that are robots (a human leader is not): the world's agents, the leader first."""
+        places = self.carrier_placements
+        leader = [p.name for p in places if p.role == 'leader' and self.leader.kind == 'robot']
+        return (*leader, *(p.name for p in places if p.role == 'follower'))
+
+    @property
+    def follower_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.carrier_placements if p.role == 'follower')
+
+    def placement(self, name: str) -> CarrierPlacement:
+        return next(p for p in self.carrier_placements if p.name == name)
+
+    def follower_overrides(self, name: str) -> tuple[AdmittanceParams, FollowerPlannerParams | None]:
+        """Follower ``name``'s admittance (its own overrides, else the scenario's ``follower``) and planner
+        overrides (None: the paper's)."""
+        if not self.carriers:
+            return self.follower_admittance, None
+        spec = self.carriers[self.carrier_names.index(name)]
+        return spec.admittance or self.follower_admittance, spec.planner
 
     def active_faults(self, t_s: float, kind: str, agent: str | None = None) -> list[FaultSpec]:
         return [f for f in self.faults if f.kind == kind and (agent is None or f.agent == agent) and f.active(t_s)]
@@ -252,17 +413,18 @@ class Scenario(Params):
 
     def obstacles_for(self, agent: str) -> tuple[ScenarioObstacle, ...]:
         """The obstacles in ``agent``'s own map (its footstep planner's parameter)."""
-        return tuple(o for o in self.obstacles if agent in o.known_to)
+        return tuple(o for o in self.obstacles if o.known_to_agent(agent))
 
     def planner_map(self, agent: str) -> list[dict[str, float]]:
         """``agent``'s own map as its parameter file holds it: ``{x, y, radius_m}``, the circle about each
         footprint (:class:`coop_control.obstacles.Obstacle` fields)."""
         return [{'x': o.x, 'y': o.y, 'radius_m': o.footprint_radius_m} for o in self.obstacles_for(agent)]
 
-    def leader_params(self, stance_distance_m: float) -> LeaderParams:
-        """The leader's own parameter file: the scenario's task, the world's stance distance, its own map."""
+    def leader_params(self, stance_distance_m: float, stance_lateral_m: float = 0.0) -> LeaderParams:
+        """The leader's own parameter file: the scenario's task, its stance centre in the object frame at t = 0
+        (ahead of the object's centre, and to its side), its own map."""
         obstacles = tuple(Obstacle(**o) for o in self.planner_map('leader'))
-        return LeaderParams(stance_distance_m, self.leader.task, obstacles)
+        return LeaderParams(stance_distance_m, self.leader.task, obstacles, stance_lateral_m)
 
 
 def parse_scenario(data: Any, source: str = '<mapping>') -> Scenario:
