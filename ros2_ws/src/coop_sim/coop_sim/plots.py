@@ -339,7 +339,7 @@ def observer_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title
     disturbance estimate) against the true w of eq. (1) computed by the sim (arrays ``commanded_<agent>`` and
     ``true_w_<agent>``)."""
     d = np.load(npz_path) if isinstance(npz_path, str | pathlib.Path) else npz_path
-    agents = [a for a in AGENT_COLOURS if f'true_w_{a}' in d and len(d[f'true_w_{a}'])]
+    agents = [a for a in run_agents(d) if f'true_w_{a}' in d and len(d[f'true_w_{a}'])]
     if not agents:
         raise ValueError('no true_w_<agent> series in the run')
     fig, axes = plt.subplots(len(agents), 2, figsize=(11, 3.2 * len(agents)), squeeze=False)
@@ -350,7 +350,7 @@ def observer_figure(npz_path: pathlib.Path | dict, png_path: pathlib.Path, title
         for k, (ax, axis) in enumerate(zip(row, 'xy', strict=True)):
             ax.plot(t[:len(true_w)], true_w[:, k], color='0.6', lw=0.7, label='true w (eq. 1)')
             if len(cmd):
-                ax.plot(cmd[:, 0], cmd[:, 5 + k], color=AGENT_COLOURS[agent], label='w_hat')
+                ax.plot(cmd[:, 0], cmd[:, 5 + k], color=agent_colour(agent), label='w_hat')
             ax.set_title(f'{agent}: w_{axis}', fontsize=9)
             ax.set_xlabel('time [s]')
             ax.set_ylabel('[m/s^2]')

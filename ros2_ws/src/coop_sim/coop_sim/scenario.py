@@ -332,8 +332,8 @@ class Scenario(Params):
         for i, c in enumerate(self.carriers):
             key = f'carriers[{i}].grasp.{geometry.grasp_key}'
             if not getattr(c.grasp, geometry.grasp_key):
-                raise ParameterError(f'carriers[{i}].grasp', f'a {geometry.kind} is held by a {geometry.grasp_key} '
-                                     f'({", ".join(geometry.sides)})')
+                raise ParameterError(f'carriers[{i}].grasp', f'a {geometry.kind} is held at one of its '
+                                     f'{geometry.grasp_key}s: grasp.{geometry.grasp_key} ({", ".join(geometry.sides)})')
             if c.grasp.side not in geometry.sides:
                 raise ParameterError(key, f'expected one of {", ".join(geometry.sides)}, got {c.grasp.side!r}')
             if c.role == 'leader' and c.grasp.side != 'front':

@@ -1,0 +1,25 @@
+# Three carriers: a long table (2.4 x 0.8 m, 18 kg) with the leader at its front edge and two followers
+# side by side at its back edge (0.25 m either side of the middle). Each follower runs the paper's follower
+# unchanged in its own process (/follower_1, /follower_2): it feels only its own wrists.
+# Object frame: x from the followers to the leader.
+#    0-24 s  straight with the paper's speed changes, 0.05 -> 0.10 -> 0.05 m/s, 8 s each
+#   24-32 s  lateral, 0.04 m/s to the left
+#   32-71 s  a 90-degree turn to the left: 0.06 m/s at 0.04 rad/s (the back carriers, 1.4 m behind the
+#            centre, sidestep at 0.056 m/s)
+name: n3_long_table
+object: {kind: long_table, mass: 18.0}
+duration: 74.0
+carriers:
+  - {role: leader, grasp: {edge: front}}
+  - {role: follower, grasp: {edge: back, at: 0.25}}
+  - {role: follower, grasp: {edge: back, at: -0.25}}
+leader:
+  kind: robot
+  velocity_profile:
+    - [0.0, 0.05, 0.0, 0.0]
+    - [8.0, 0.10, 0.0, 0.0]
+    - [16.0, 0.05, 0.0, 0.0]
+    - [24.0, 0.0, 0.04, 0.0]
+    - [32.0, 0.06, 0.0, 0.04]
+    - [71.27, 0.06, 0.0, 0.0]
+seed: 0
