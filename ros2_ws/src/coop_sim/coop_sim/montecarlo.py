@@ -2,7 +2,11 @@
 
 :func:`random_scenario` draws a scenario mapping (validated by :func:`coop_sim.scenario.parse_scenario`):
 object speed up to 0.12 m/s, yaw rate up to 0.15 rad/s, lateral segments, object mass 5-15 kg, wrist
-force noise 0-1 N, table or bar. :func:`summarize` turns the runs' metrics into the summary;
+force noise 0-1 N, table or bar. With more carriers (:func:`carrier_layout`: a long table or a stretcher,
+the leader at the front, the followers side by side at the ends) the mass range is scaled so that the
+most loaded carrier bears what a carrier of the two-robot envelope does, and the yaw rate is bounded so
+that the carrier furthest from the object's centre sidesteps no faster than the envelope's lateral speed
+(within the leader's reach). :func:`summarize` turns the runs' metrics into the summary;
 :func:`run_monte_carlo` draws, runs and summarizes a batch into a directory.
 """
 
@@ -40,9 +44,44 @@ class Envelope(Params):
         require_positive(self, 'max_speed_mps', 'max_yaw_rate_rps', 'lateral_speed_mps', 'mass_kg', 'segment_s')
 
 
-def random_scenario(rng: np.random.Generator, index: int, envelope: Envelope | None = None) -> dict:
-    """One random scenario (a mapping in the scenario-file schema); segment kinds: straight, lateral, curve."""
+CARRIER_OFFSET_M = 0.25      # two carriers at one end stand this far either side of its middle
+
+
+def carrier_layout(carriers: int, kind: str) -> list[dict]:
+    """The ``carriers:`` list of ``carriers`` (3 or 4) on a long table or stretcher (``kind``): the leader at the
+    front (beside follower_1 with four), two followers side by side at the back."""
+    if carriers not in (3, 4):
+        raise ValueError(f'carrier layouts for 3 or 4 carriers, got {carriers}')
+    key = 'edge' if kind == 'long_table' else 'handle'
+    back = [{'role': 'follower', 'grasp': {key: 'back', 'at': a}} for a in (CARRIER_OFFSET_M, -CARRIER_OFFSET_M)]
+    if carriers == 3:
+        return [{'role': 'leader', 'grasp': {key: 'front'}}, *back]
+    return [{'role': 'leader', 'grasp': {key: 'front', 'at': -CARRIER_OFFSET_M}},
+            {'role': 'follower', 'grasp': {key: 'front', 'at': CARRIER_OFFSET_M}}, *back]
+
+
+def heaviest_share(carriers: list[dict]) -> float:
+    """The fraction of the object's weight the most loaded carrier bears: each end (front, back) holds half of a
+    symmetric object, shared by the carriers there."""
+    ends = [next(iter(c['grasp'].values())) for c in carriers]
+    return max(0.5 / ends.count(e) for e in set(ends))
+
+
+def random_scenario(rng: np.random.Generator, index: int, envelope: Envelope | None = None,
+                    carriers: int = 2) -> dict:
+    """One random scenario (a mapping in the scenario-file schema); segment kinds: straight, lateral, curve.
+    ``carriers``: 2 (the paper's pair, table or bar) or 3, 4 (:func:`carrier_layout`)."""
+    from coop_sim.objects import OBJECTS
+
     env = envelope or Envelope()
+    layout, mass_scale, yaw_rate_rps = None, 1.0, env.max_yaw_rate_rps
+    if carriers != 2:
+        object_kind = 'long_table' if carriers == 3 else str(rng.choice(['long_table', 'stretcher']))
+        layout = carrier_layout(carriers, object_kind)
+        mass_scale = 0.5 / heaviest_share(layout)
+        geometry = OBJECTS[object_kind]
+        reach_m = 0.5 * geometry.length_m + 0.2 + CARRIER_OFFSET_M      # the stance furthest from the centre
+        yaw_rate_rps = min(yaw_rate_rps, env.lateral_speed_mps / reach_m)
     n = int(rng.integers(env.segments[0], env.segments[1] + 1))
     t, rows = 0.0, []
     for k in range(n):
@@ -53,17 +92,24 @@ def random_scenario(rng: np.random.Generator, index: int, envelope: Envelope | N
         elif kind == 'lateral':
             row = [t, 0.0, float(rng.choice([-1.0, 1.0])) * env.lateral_speed_mps, 0.0]
         else:
-            row = [t, vx, 0.0, float(rng.uniform(-env.max_yaw_rate_rps, env.max_yaw_rate_rps))]
+            row = [t, vx, 0.0, float(rng.uniform(-yaw_rate_rps, yaw_rate_rps))]
         rows.append([round(v, 4) for v in row])
         t += float(rng.uniform(*env.segment_s))
-    return {
+    if layout is None:
+        obj = {'kind': str(rng.choice(['table', 'bar'])), 'mass': round(float(rng.uniform(*env.mass_kg)), 2)}
+    else:
+        obj = {'kind': object_kind, 'mass': round(mass_scale * float(rng.uniform(*env.mass_kg)), 2)}
+    data = {
         'name': f'mc_{index:03d}',
         'duration': round(t, 2),
-        'object': {'kind': str(rng.choice(['table', 'bar'])), 'mass': round(float(rng.uniform(*env.mass_kg)), 2)},
+        'object': obj,
         'leader': {'kind': 'robot', 'velocity_profile': rows},
         'sensors': {'force_noise_std': round(float(rng.uniform(0.0, env.max_force_noise_n)), 3)},
         'seed': int(rng.integers(0, 2**31 - 1)),
     }
+    if layout is not None:
+        data['carriers'] = layout
+    return data
 
 
 def success(metrics: dict) -> bool:
@@ -96,8 +142,9 @@ def summarize(runs: Sequence[dict]) -> dict:
 def summary_markdown(summary: dict, runs: Sequence[dict]) -> str:
     """``summary.md``: one table row per run, then the error distributions."""
     lines = [f"# Monte Carlo: {summary['successes']} / {summary['runs']} runs succeeded", '',
-             '| run | object | mass kg | segments (t, vx, vy, wz) | result | sim s | path RMSE m | vel RMSE m/s |',
-             '|---|---|---|---|---|---|---|---|']
+             '| run | object | carriers | mass kg | segments (t, vx, vy, wz) | result | sim s | path RMSE m '
+             '| vel RMSE m/s |',
+             '|---|---|---|---|---|---|---|---|---|']
     for r in runs:
         m, s = r['metrics'], r['scenario']
         segs = '; '.join(f'{row[0]:.0f}: {row[1]:.2f} {row[2]:+.2f} {row[3]:+.2f}'
@@ -105,7 +152,8 @@ def summary_markdown(summary: dict, runs: Sequence[dict]) -> str:
         result = 'ok' if success(m) else m.get('end_reason', '?')
         path = m.get('object_path_rmse_m')
         vel = m.get('follower_velocity_rmse_mps')
-        lines.append(f"| {r['name']} | {s['object']['kind']} | {s['object']['mass']:.1f} | {segs} | {result} | "
+        lines.append(f"| {r['name']} | {s['object']['kind']} | {len(s.get('carriers') or [0, 0])} | "
+                     f"{s['object']['mass']:.1f} | {segs} | {result} | "
                      f"{m.get('sim_time_s', 0):.1f} | {path if path is None else f'{path:.3f}'} | "
                      f"{vel if vel is None else f'{vel:.3f}'} |")
     for key in ('object_path_rmse_m', 'follower_velocity_rmse_mps'):
@@ -129,9 +177,11 @@ def _run_ros(runner: pathlib.Path, scenario_path: pathlib.Path, run_dir: pathlib
 
 
 def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
-                    duration_s: float | None = None, ros_runner: pathlib.Path | None = None) -> dict:
+                    duration_s: float | None = None, ros_runner: pathlib.Path | None = None,
+                    carriers: Sequence[int] = (2,)) -> dict:
     """``runs`` random scenarios drawn with ``seed``, each run to ``out/run_NNN/`` (``scenario.yaml``, metrics),
-    then ``out/summary.json`` and ``out/summary.md``; returns the summary.
+    then ``out/summary.json`` and ``out/summary.md``; returns the summary. Run i has ``carriers[i % len]``
+    carriers.
 
     Runs use the one-process lockstep runner; with ``ros_runner`` (the ``run_scenario.py`` script) each
     runs as three ROS processes instead. ``duration_s`` cuts every run.
@@ -148,7 +198,7 @@ def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envel
     results = []
     wall0 = time.monotonic()
     for i in range(runs):
-        data = random_scenario(rng, i, envelope)
+        data = random_scenario(rng, i, envelope, carriers[i % len(carriers)])
         run_dir = out / f'run_{i:03d}'
         run_dir.mkdir(exist_ok=True)
         path = run_dir / 'scenario.yaml'
@@ -167,6 +217,7 @@ def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envel
     summary['mode'] = 'ros' if ros_runner is not None else 'inprocess'
     summary['envelope'] = {'mass_kg': list(envelope.mass_kg), 'max_speed_mps': envelope.max_speed_mps,
                            'max_yaw_rate_rps': envelope.max_yaw_rate_rps}
+    summary['carriers'] = list(carriers)
     (out / 'summary.json').write_text(json.dumps(summary, indent=2))
     (out / 'summary.md').write_text(summary_markdown(summary, results))
     return summary

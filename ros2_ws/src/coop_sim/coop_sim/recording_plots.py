@@ -27,37 +27,41 @@ def _stamp_s(msg) -> float:
 
 
 def series_from_recording(path: pathlib.Path, salvage: bool = False) -> tuple[dict, dict]:
-    """(arrays in the ``timeseries.npz`` layout, support footsteps per agent) from an MCAP file.
+    """(arrays in the ``timeseries.npz`` layout, support footsteps per agent) from an MCAP file: every agent
+namespace's gait states and plans (``/leader``, ``/follower``, ``/follower_<k>``).
 
     Raises :class:`coop_ros.mcap_io.McapReadError` for an unreadable file, ``ValueError`` for one without
     gait states.
     """
-    com: dict[str, list] = {'leader': [], 'follower': []}
-    delta_p: list = []
+    com: dict[str, list] = {}
+    delta_p: dict[str, list] = {}
     obj: list = []
-    supports: dict[str, dict] = {'leader': {}, 'follower': {}}
+    supports: dict[str, dict] = {}
     commands: dict[str, list] = {c: [] for c in COMMAND_TOPICS}
     for topic, log_time_ns, msg in mcap_io.read_messages(path, salvage=salvage):
         agent = topic.split('/')[1] if topic.count('/') >= 2 else ''
-        if topic.endswith('/gait_state') and agent in com:
+        is_agent = agent == 'leader' or agent == 'follower' or agent.startswith('follower_')
+        if topic.endswith('/gait_state') and is_agent:
             t = _stamp_s(msg)
-            com[agent].append((t, msg.com.x, msg.com.y, msg.com.z))
-            if agent == 'follower':
-                delta_p.append((t, msg.delta_p.x, msg.delta_p.y))
-        elif topic.endswith('/footstep_plan') and agent in supports:
+            com.setdefault(agent, []).append((t, msg.com.x, msg.com.y, msg.com.z))
+            if agent != 'leader':
+                delta_p.setdefault(agent, []).append((t, msg.delta_p.x, msg.delta_p.y))
+        elif topic.endswith('/footstep_plan') and is_agent:
             for s in msg.steps:
-                supports[agent][round(s.t_start, 3)] = (s.x, s.y, s.theta, s.foot)
+                supports.setdefault(agent, {})[round(s.t_start, 3)] = (s.x, s.y, s.theta, s.foot)
         elif topic in commands:
             commands[topic].append((1e-9 * log_time_ns, msg.linear.x, msg.linear.y, msg.angular.z))
         elif topic == '/object/pose':
             q = msg.pose.orientation
             yaw = yaw_of_quat_wxyz(q.w, q.x, q.y, q.z)
             obj.append((_stamp_s(msg), msg.pose.position.x, msg.pose.position.y, msg.pose.position.z, yaw))
-    base = com['follower'] or com['leader']
+    base = next((com[a] for a in sorted(com) if a != 'leader'), com.get('leader'))
     if not base:
         raise ValueError(f'{path}: no /leader/gait_state or /follower/gait_state messages to plot')
     t = np.array([r[0] for r in base])
-    out = {'t': t, 'delta_p_follower': np.array(delta_p).reshape(-1, 3)}
+    out = {'t': t, **{f'delta_p_{a}': np.array(rows).reshape(-1, 3) for a, rows in delta_p.items()}}
+    if not delta_p:
+        out['delta_p_follower'] = np.zeros((0, 3))
     for agent, rows in com.items():
         if rows:
             a = np.array(sorted(rows))

@@ -1,4 +1,4 @@
-# Three carriers: a long table (2.4 x 0.8 m, 18 kg) with the leader at its front edge and two followers
+# Three carriers: a long table (2.4 x 0.8 m, 15 kg) with the leader at its front edge and two followers
 # side by side at its back edge (0.25 m either side of the middle). Each follower runs the paper's follower
 # unchanged in its own process (/follower_1, /follower_2): it feels only its own wrists.
 # Object frame: x from the followers to the leader.
@@ -7,7 +7,7 @@
 #   32-71 s  a 90-degree turn to the left: 0.06 m/s at 0.04 rad/s (the back carriers, 1.4 m behind the
 #            centre, sidestep at 0.056 m/s)
 name: n3_long_table
-object: {kind: long_table, mass: 18.0}
+object: {kind: long_table, mass: 15.0}
 duration: 74.0
 carriers:
   - {role: leader, grasp: {edge: front}}
