@@ -7,6 +7,7 @@
   down after the test.
 * ``executor``: a SingleThreadedExecutor on that context (the nodes a test adds are destroyed after).
 * ``spin_until(executor, predicate, timeout_s)``: spin until the predicate holds or fail the test.
+* ``stop_processes(procs)``: SIGINT every process a test started, SIGKILL what has not exited 15 s later.
 """
 
 from __future__ import annotations
@@ -70,6 +71,23 @@ def spin_until(executor, predicate: Callable[[], bool], timeout_s: float = 10.0,
         if time.monotonic() > deadline:
             pytest.fail(f'timed out after {timeout_s} s waiting for {what}')
         executor.spin_once(timeout_sec=0.05)
+
+
+def stop_processes(procs: dict, grace_s: float = 15.0) -> None:
+    """SIGINT each still running ``subprocess.Popen`` of ``procs`` (name -> process), then SIGKILL the ones that have
+    not exited ``grace_s`` later."""
+    import subprocess
+
+    for p in procs.values():
+        if p.poll() is None:
+            p.send_signal(2)
+    deadline = time.monotonic() + grace_s
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 
 def short_inprocess_run(out: pathlib.Path, name: str, duration_s: float):

@@ -8,11 +8,10 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
-from conftest import REPO_ROOT, spin_until
+from conftest import REPO_ROOT, spin_until, stop_processes
 
 INSTALL = REPO_ROOT / 'ros2_ws' / 'install'
 ENV = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
@@ -41,16 +40,7 @@ def four_processes(ros_domain_id, tmp_path):
     procs = {n: subprocess.Popen(c, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                  start_new_session=True) for n, c in cmds.items()}
     yield procs
-    for p in procs.values():
-        if p.poll() is None:
-            p.send_signal(2)
-    deadline = time.monotonic() + 15
-    for p in procs.values():
-        try:
-            p.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
+    stop_processes(procs)
 
 
 def test_every_follower_subscribes_only_to_its_own_namespace_and_clock(rclpy_context, executor, four_processes):

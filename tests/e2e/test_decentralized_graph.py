@@ -6,10 +6,9 @@ from __future__ import annotations
 import os
 import pathlib
 import subprocess
-import time
 
 import pytest
-from conftest import REPO_ROOT, spin_until
+from conftest import REPO_ROOT, spin_until, stop_processes
 
 INSTALL = REPO_ROOT / 'ros2_ws' / 'install'
 
@@ -48,16 +47,7 @@ def three_processes(ros_domain_id, tmp_path):
             procs[name] = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                            start_new_session=True)
     yield procs
-    for p in procs.values():
-        if p.poll() is None:
-            p.send_signal(2)
-    deadline = time.monotonic() + 15
-    for p in procs.values():
-        try:
-            p.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
+    stop_processes(procs)
 
 
 def _stderr(procs, name: str, tmp_path) -> str:

@@ -2,7 +2,9 @@
 
 A scenario is a YAML file (``coop_sim/scenarios/*.yaml`` or any path) with the schema of
 ARCHITECTURE.md; :func:`load_scenario` accepts a bundled name (``s1``) or a path. The leader's task
-(velocity and lift profiles, the reference path) is a :class:`coop_control.task.Task`.
+(velocity and lift profiles, the reference path) is a :class:`coop_control.task.Task`. An optional
+``carriers:`` list (:class:`CarrierSpec`) holds one leader and any number of followers, each with its grasp
+and (a follower) its own overrides; without it, the paper's leader and follower (docs/ARCHITECTURE.md).
 """
 
 from __future__ import annotations
