@@ -22,7 +22,10 @@ points where the follower must go. We therefore use the hand **displacement**
   the curve by ``|P| Delta theta`` each step, and the follower trails inside like a pinned trailer.
   The turn is made about a pivot C on the reference axis, ``pivot_beyond_grasp_m`` beyond P
   (nominally the carried object's middle): the nominal displacement gains ``(I - R(Delta theta)) C``
-  (in F), the rigid-body ``omega x r`` of the carried point (:func:`pivot_shift`).
+  (in F), the rigid-body ``omega x r`` of the carried point (:func:`pivot_shift`). With
+  ``pivot_regular_grasp`` (an extension for long objects carried by more than two) the regular case turns
+  about that pivot too: a carrier at one end of a long table, its object's middle ``pivot_beyond_grasp_m``
+  ahead, then swings out of the curve as the rigid body's end does, instead of trailing inside it.
 * QP: ``min sum_j || p_j - p_{j-1} - R_j (Delta p + (0, +-ell)) ||^2`` over ``p_1..p_F`` (Delta p plus the
   pivot shift above in the degenerate case) with
   ``R_1 = R_F``, ``R_j = R_F R(Delta theta)`` (j >= 2), kinematic rectangles
@@ -73,6 +76,7 @@ class FollowerPlannerParams(Params):
     limits: StepLimits = dataclasses.field(default_factory=StepLimits)
     degenerate_epsilon_m: float = 0.02               # reference hands closer than this: degenerate axis
     pivot_beyond_grasp_m: float = 0.5                # degenerate case: pivot this far beyond P
+    pivot_regular_grasp: bool = False                # the regular case turns about the same pivot
     relative_axis: bool = True                       # Delta theta relative to the reference hands' axis
     obstacle_slots: int = 8                          # obstacles handled by the NLP (nearest first)
     ipopt_max_iter: int = 60
@@ -226,7 +230,7 @@ class FollowerFootstepPlanner:
             lim = self.params.limits.max_step_rotation_rad
             self.delta_theta = float(np.clip(angle, -lim, lim))
             self.pivot_shift_m = (pivot_shift(0.5 * (b_l + b_r), self.delta_theta, self.params.pivot_beyond_grasp_m)
-                                  if degenerate else np.zeros(2))
+                                  if degenerate or self.params.pivot_regular_grasp else np.zeros(2))
         except Exception as exc:  # a control tick must not raise
             return self._fallback(current, t_s, f'bad input: {exc}')
         t0 = time.perf_counter()

@@ -1,6 +1,11 @@
 # Three carriers: a long table (2.4 x 0.8 m, 15 kg) with the leader at its front edge and two followers
 # side by side at its back edge (0.25 m either side of the middle). Each follower runs the paper's follower
 # unchanged in its own process (/follower_1, /follower_2): it feels only its own wrists.
+# The front carries half the weight whatever the layout: the leader alone bears 7.5 kg, the edge of what
+# one G1 carries here (at 18 kg the leader is pushed aside and the table yaws off its path).
+# Each follower turns about the table's middle, 1.2 m beyond its grasp (FollowerPlannerParams
+# pivot_regular_grasp): turning about its own feet, as in the paper, it trails inside the curve like a
+# trailer, and the table's yaw lags the reference by 0.45 rad at the end of the turn (path RMSE 0.37 m).
 # Object frame: x from the followers to the leader.
 #    0-24 s  straight with the paper's speed changes, 0.05 -> 0.10 -> 0.05 m/s, 8 s each
 #   24-32 s  lateral, 0.04 m/s to the left
@@ -11,8 +16,8 @@ object: {kind: long_table, mass: 15.0}
 duration: 74.0
 carriers:
   - {role: leader, grasp: {edge: front}}
-  - {role: follower, grasp: {edge: back, at: 0.25}}
-  - {role: follower, grasp: {edge: back, at: -0.25}}
+  - {role: follower, grasp: {edge: back, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
+  - {role: follower, grasp: {edge: back, at: -0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
 leader:
   kind: robot
   velocity_profile:

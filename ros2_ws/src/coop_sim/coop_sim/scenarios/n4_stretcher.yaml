@@ -4,6 +4,8 @@
 # A low cylinder (4 cm high: the stretcher passes over it) stands beside the right-hand carriers' feet;
 # only the followers on that side (follower_1, follower_3) have it on their own maps, and their footstep
 # planners keep their feet out of it as follower_3 walks past (about t = 22 s).
+# Every follower turns about the stretcher's middle, 1.1 m beyond its grasp (pivot_regular_grasp, as in
+# n3_long_table).
 # Object frame: x from the back to the front.
 #    0-30 s  straight, 0.06 m/s
 #   30-60 s  curve to the left, 0.06 m/s at 0.03 rad/s (52 degrees)
@@ -12,9 +14,9 @@ object: {kind: stretcher, mass: 16.0}
 duration: 62.0
 carriers:
   - {role: leader, grasp: {handle: front, at: -0.25}}
-  - {role: follower, grasp: {handle: front, at: 0.25}}
-  - {role: follower, grasp: {handle: back, at: 0.25}}
-  - {role: follower, grasp: {handle: back, at: -0.25}}
+  - {role: follower, grasp: {handle: front, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1}}
+  - {role: follower, grasp: {handle: back, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1}}
+  - {role: follower, grasp: {handle: back, at: -0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1}}
 leader:
   kind: robot
   velocity_profile:
