@@ -32,6 +32,27 @@ def test_random_scenarios_validate_and_stay_in_the_envelope():
     assert random_scenario(np.random.default_rng(7), 0) == random_scenario(np.random.default_rng(7), 0)
 
 
+def test_random_n_carrier_scenarios_scale_the_mass_per_carrier_and_bound_the_far_carriers_sidestep():
+    from coop_sim.montecarlo import heaviest_share
+    from coop_sim.objects import OBJECTS
+
+    env = Envelope()
+    rng = np.random.default_rng(5)
+    for i in range(40):
+        carriers = 3 + i % 2
+        data = random_scenario(rng, i, env, carriers)
+        s = parse_scenario(data)
+        assert len(s.robot_names) == carriers
+        share = heaviest_share(data['carriers'])
+        assert share == (0.5 if carriers == 3 else 0.25)
+        # the most loaded carrier bears what one of the two-robot envelope does (half of 5-15 kg)
+        assert 0.5 * env.mass_kg[0] - 1e-6 <= share * s.object.mass_kg <= 0.5 * env.mass_kg[1] + 1e-6
+        far_m = max(float(np.hypot(*p.stance_xy)) for p in s.carrier_placements)
+        yaw = np.abs(np.array(s.leader.velocity_profile)[:, 3])
+        assert np.all(yaw * far_m <= env.lateral_speed_mps + 1e-3), (far_m, yaw)
+        assert s.object.kind in OBJECTS
+
+
 def test_summary_counts_successes_and_lists_failures():
     ok = {'completed': True, 'fallen': {'leader': False, 'follower': False}, 'grasp_kept': True,
           'object_path_rmse_m': 0.05, 'follower_velocity_rmse_mps': 0.02, 'realtime_factor': 2.0}

@@ -49,21 +49,30 @@ CARRIER_OFFSET_M = 0.25      # two carriers at one end stand this far either sid
 
 def carrier_layout(carriers: int, kind: str) -> list[dict]:
     """The ``carriers:`` list of ``carriers`` (3 or 4) on a long table or stretcher (``kind``): the leader at the
-    front (beside follower_1 with four), two followers side by side at the back."""
+    front (beside follower_1 with four), two followers side by side at the back, each turning about the object's
+    middle (``pivot_regular_grasp``, as the bundled n3_long_table and n4_stretcher)."""
+    from coop_sim.objects import OBJECTS
+
     if carriers not in (3, 4):
         raise ValueError(f'carrier layouts for 3 or 4 carriers, got {carriers}')
-    key = 'edge' if kind == 'long_table' else 'handle'
-    back = [{'role': 'follower', 'grasp': {key: 'back', 'at': a}} for a in (CARRIER_OFFSET_M, -CARRIER_OFFSET_M)]
+    geometry = OBJECTS[kind]
+    key = geometry.grasp_key
+    planner = {'pivot_regular_grasp': True, 'pivot_beyond_grasp_m': 0.5 * geometry.length_m}
+
+    def follower(side: str, at_m: float) -> dict:
+        return {'role': 'follower', 'grasp': {key: side, 'at': at_m}, 'planner': dict(planner)}
+
+    back = [follower('back', CARRIER_OFFSET_M), follower('back', -CARRIER_OFFSET_M)]
     if carriers == 3:
         return [{'role': 'leader', 'grasp': {key: 'front'}}, *back]
-    return [{'role': 'leader', 'grasp': {key: 'front', 'at': -CARRIER_OFFSET_M}},
-            {'role': 'follower', 'grasp': {key: 'front', 'at': CARRIER_OFFSET_M}}, *back]
+    return [{'role': 'leader', 'grasp': {key: 'front', 'at': -CARRIER_OFFSET_M}}, follower('front', CARRIER_OFFSET_M),
+            *back]
 
 
 def heaviest_share(carriers: list[dict]) -> float:
     """The fraction of the object's weight the most loaded carrier bears: each end (front, back) holds half of a
     symmetric object, shared by the carriers there."""
-    ends = [next(iter(c['grasp'].values())) for c in carriers]
+    ends = [c['grasp'].get('edge') or c['grasp'].get('handle') for c in carriers]
     return max(0.5 / ends.count(e) for e in set(ends))
 
 
