@@ -84,6 +84,15 @@ def test_short_three_carrier_run_over_processes(tmp_path):
         assert m['followers'][f]['base_displacement_m'][0] > 0.05, m['followers'][f]
         assert len(series[f'landed_{f}']) >= 4
     assert m['follower_velocity_rmse_mps'] == max(v['velocity_rmse_mps'] for v in m['followers'].values())
+    # the figures: a velocity row and a footsteps panel for every follower
+    from coop_sim.plots import footsteps_plot, velocity_plot
+
+    assert (tmp_path / 'velocity.png').exists() and (tmp_path / 'footsteps.png').exists()
+    titles = [ax.get_title() for ax in velocity_plot(tmp_path / 'timeseries.npz').axes]
+    assert [t for t in titles if t.endswith('forward (gait-cycle window)')] == [f'{f}: forward (gait-cycle window)'
+                                                                               for f in FOLLOWERS]
+    panels = [ax.get_title() for ax in footsteps_plot(tmp_path / 'timeseries.npz').axes]
+    assert panels == [f'{f}: footsteps' for f in FOLLOWERS]
 
 
 @pytest.mark.slow

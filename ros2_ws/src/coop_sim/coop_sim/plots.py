@@ -235,9 +235,18 @@ def draw_footsteps(ax, series, steps: dict | None = None, obstacles=(), foot_siz
 def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, obstacles=(), title: str = '',
                      foot_size_m: tuple[float, float] = (0.18, 0.07),
                      circles: dict[str, np.ndarray] | None = None) -> None:
-    """Top view (the paper's Fig. 9): footsteps of both robots as foot rectangles, the obstacles, the circles
+    """:func:`footsteps_plot` written to ``png_path``."""
+    fig = footsteps_plot(series, steps, obstacles, title, foot_size_m, circles)
+    fig.savefig(png_path, dpi=110)
+    plt.close(fig)
+
+
+def footsteps_plot(series, steps: dict | None = None, obstacles=(), title: str = '',
+                   foot_size_m: tuple[float, float] = (0.18, 0.07), circles: dict[str, np.ndarray] | None = None):
+    """Top view (the paper's Fig. 9): footsteps of the robots as foot rectangles, the obstacles, the circles
     each footstep planner keeps its steps out of (footprint circle + its ``StepLimits.obstacle_margin_m``), the
-    object's path and its reference when there is one.
+    object's path and its reference when there is one. With more than one follower, one panel per follower
+    (its footsteps beside the leader's, its own planner's circles). Returns the matplotlib figure.
 
     ``series``: ``timeseries.npz`` (path or mapping) or the arrays
     :func:`coop_sim.recording_plots.series_from_recording` rebuilds from an MCAP.
@@ -254,19 +263,18 @@ def footsteps_figure(series, png_path: pathlib.Path, steps: dict | None = None, 
         fig, ax = plt.subplots(figsize=(9, 6))
         draw_footsteps(ax, series, steps, obstacles, foot_size_m, circles)
         ax.set_title(title or 'footsteps')
-    else:      # one panel per follower: its footsteps beside the leader's, its own planner's circles
-        fig, axes = plt.subplots(len(followers), 1, figsize=(9, 4.5 * len(followers)), squeeze=False)
-        for ax, f in zip(axes[:, 0], followers, strict=True):
-            own = {a: rows for a, rows in steps.items() if a in ('leader', f)}
-            own_circles = None if circles is None else {a: c for a, c in circles.items() if a in ('leader', f)}
-            if own_circles is None:
-                own_circles = scenario_planner_circles(obstacles, followers=(f,))
-            draw_footsteps(ax, series, own, obstacles, foot_size_m, own_circles)
-            ax.set_title(f'{f}: footsteps')
-        fig.suptitle(title or 'footsteps')
-    fig.tight_layout()
-    fig.savefig(png_path, dpi=110)
-    plt.close(fig)
+        fig.tight_layout()
+        return fig
+    fig, axes = plt.subplots(len(followers), 1, figsize=(9, 4.5 * len(followers)), squeeze=False)
+    for ax, f in zip(axes[:, 0], followers, strict=True):
+        own = {a: rows for a, rows in steps.items() if a in ('leader', f)}
+        own_circles = (scenario_planner_circles(obstacles, followers=(f,)) if circles is None
+                       else {a: c for a, c in circles.items() if a in ('leader', f)})
+        draw_footsteps(ax, series, own, obstacles, foot_size_m, own_circles)
+        ax.set_title(f'{f}: footsteps')
+    fig.suptitle(title or 'footsteps')
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.98))
+    return fig
 
 
 def render_snapshots(npz_path, scenario, frames: int = 8, size: tuple[int, int] = (640, 480),

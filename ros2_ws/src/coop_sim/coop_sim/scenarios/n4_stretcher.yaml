@@ -24,5 +24,5 @@ leader:
     - [30.0, 0.06, 0.0, 0.03]
     - [60.0, 0.06, 0.0, 0.0]
 obstacles:
-  - {kind: cylinder, x: 0.1, y: -0.5, radius: 0.06, height: 0.04, known_to: [follower_1, follower_3]}
+  - {kind: cylinder, x: 0.1, y: -0.45, radius: 0.06, height: 0.04, known_to: [follower_1, follower_3]}
 seed: 0
