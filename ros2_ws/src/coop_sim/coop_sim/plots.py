@@ -178,7 +178,8 @@ def draw_footsteps(ax, series, steps: dict | None = None, obstacles=(), foot_siz
     if steps is None:
         steps = {a: d[f'landed_{a}'] for a in run_agents(d) if f'landed_{a}' in d}
     if circles is None:
-        circles = scenario_planner_circles(obstacles, followers=tuple(a for a in steps if a != 'leader'))
+        followers = tuple(a for a in steps if a != 'leader') or ('follower',)
+        circles = scenario_planner_circles(obstacles, followers=followers)
     length, width = foot_size_m
     xs, ys = [], []
     for agent in steps:
