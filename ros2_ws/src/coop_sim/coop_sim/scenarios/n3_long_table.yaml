@@ -9,11 +9,11 @@
 # Object frame: x from the followers to the leader.
 #    0-24 s  straight with the paper's speed changes, 0.05 -> 0.10 -> 0.05 m/s, 8 s each
 #   24-32 s  lateral, 0.04 m/s to the left
-#   32-71 s  a 90-degree turn to the left: 0.06 m/s at 0.04 rad/s (the back carriers, 1.4 m behind the
-#            centre, sidestep at 0.056 m/s)
+#   32-84 s  a 90-degree turn to the left: 0.06 m/s at 0.03 rad/s (the back carriers, 1.4 m behind the
+#            centre, sidestep at 0.042 m/s)
 name: n3_long_table
 object: {kind: long_table, mass: 15.0}
-duration: 74.0
+duration: 88.0
 carriers:
   - {role: leader, grasp: {edge: front}}
   - {role: follower, grasp: {edge: back, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
@@ -25,6 +25,6 @@ leader:
     - [8.0, 0.10, 0.0, 0.0]
     - [16.0, 0.05, 0.0, 0.0]
     - [24.0, 0.0, 0.04, 0.0]
-    - [32.0, 0.06, 0.0, 0.04]
-    - [71.27, 0.06, 0.0, 0.0]
+    - [32.0, 0.06, 0.0, 0.03]
+    - [84.36, 0.06, 0.0, 0.0]
 seed: 0

@@ -8,7 +8,7 @@
 # n3_long_table).
 # Object frame: x from the back to the front.
 #    0-30 s  straight, 0.06 m/s
-#   30-60 s  curve to the left, 0.06 m/s at 0.03 rad/s (52 degrees)
+#   30-60 s  curve to the left, 0.06 m/s at 0.025 rad/s (43 degrees)
 name: n4_stretcher
 object: {kind: stretcher, mass: 16.0}
 duration: 62.0
@@ -21,7 +21,7 @@ leader:
   kind: robot
   velocity_profile:
     - [0.0, 0.06, 0.0, 0.0]
-    - [30.0, 0.06, 0.0, 0.03]
+    - [30.0, 0.06, 0.0, 0.025]
     - [60.0, 0.06, 0.0, 0.0]
 obstacles:
   - {kind: cylinder, x: 0.1, y: -0.45, radius: 0.06, height: 0.04, known_to: [follower_1, follower_3]}
