@@ -13,6 +13,7 @@ from __future__ import annotations
 import pathlib
 import tempfile
 
+import numpy as np
 import yaml
 
 from coop_control.admittance import FOLLOWER_ADMITTANCE
@@ -68,11 +69,11 @@ def follower_config(scenario: Scenario, name: str = 'follower') -> FollowerConfi
 
 
 def leader_params(scenario: Scenario, robot: RobotModel) -> LeaderParams:
-    """The leader's parameters: the scenario's task, where the world placed its stance (object frame), its own map.
-    The placements use the default robot's reach, which must be ``robot``'s."""
-    stance = scenario.placement('leader').stance_xy
-    if abs(stance[0] - scenario.placement('leader').grasp_xy[0] - robot.spec.hand_target_m[0]) > 1e-9:
-        raise ValueError(f'{robot.name}: the scenario places carriers for another reach')
+    """The leader's parameters: the scenario's task, where the world placed its stance (object frame: the grasp
+    plus ``robot``'s reach), its own map."""
+    place = scenario.placement('leader')
+    stance = place.grasp_xy + float(robot.spec.hand_target_m[0]) * (place.stance_xy - place.grasp_xy) / np.linalg.norm(
+        place.stance_xy - place.grasp_xy)
     return scenario.leader_params(float(stance[0]), float(stance[1]))
 
 
