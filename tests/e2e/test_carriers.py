@@ -14,7 +14,12 @@ import pytest
 from conftest import REPO_ROOT, spin_until, stop_processes
 
 INSTALL = REPO_ROOT / 'ros2_ws' / 'install'
-ENV = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+
+
+def _env() -> dict:
+    """The environment now (the session's ROS_DOMAIN_ID is exported by the ros_domain_id fixture)."""
+    return dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+
 FOLLOWERS = ('follower_1', 'follower_2')
 
 
@@ -37,7 +42,7 @@ def four_processes(ros_domain_id, tmp_path):
     for name in FOLLOWERS:
         path = write_follower_params(scenario, tmp_path / params_file(name), name)
         cmds[name] = [_exe('coop_follower', 'follower_node'), '--params', str(path), '--namespace', name]
-    procs = {n: subprocess.Popen(c, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    procs = {n: subprocess.Popen(c, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                  start_new_session=True) for n, c in cmds.items()}
     yield procs
     stop_processes(procs)
@@ -49,8 +54,13 @@ def test_every_follower_subscribes_only_to_its_own_namespace_and_clock(rclpy_con
     probe = rclpy.create_node('graph_probe', context=rclpy_context)
     executor.add_node(probe)
     wanted = {('leader', '/leader'), ('sim', '/')} | {('follower', f'/{f}') for f in FOLLOWERS}
-    spin_until(executor, lambda: wanted <= set(probe.get_node_names_and_namespaces()), 90.0,
-               'sim, leader and both follower nodes in the graph')
+    seen: set = set()
+
+    def discovered() -> bool:
+        seen.update(probe.get_node_names_and_namespaces())
+        return wanted <= seen
+
+    spin_until(executor, discovered, 90.0, 'sim, leader and both follower nodes in the graph')
     for f in FOLLOWERS:
         spin_until(executor, lambda f=f: len(probe.get_subscriber_names_and_types_by_node('follower', f'/{f}')) >= 5,
                    30.0, f'the {f} subscriptions')
@@ -66,7 +76,7 @@ def test_every_follower_subscribes_only_to_its_own_namespace_and_clock(rclpy_con
 
 def _run_scenario(name: str, out, *args: str) -> dict:
     result = subprocess.run([sys.executable, str(REPO_ROOT / 'scripts' / 'run_scenario.py'), name, '--out', str(out),
-                             '--no-record', *args], env=ENV, capture_output=True, text=True, timeout=1800)
+                             '--no-record', *args], env=_env(), capture_output=True, text=True, timeout=1800)
     assert (out / 'metrics.json').exists(), result.stderr[-3000:]
     return json.loads((out / 'metrics.json').read_text())
 
