@@ -6,6 +6,9 @@
 # Each follower turns about the table's middle, 1.2 m beyond its grasp (FollowerPlannerParams
 # pivot_regular_grasp): turning about its own feet, as in the paper, it trails inside the curve like a
 # trailer, and the table's yaw lags the reference by 0.45 rad at the end of the turn (path RMSE 0.37 m).
+# Their lateral admittance is stiffer than the paper's (K_y 60 N/m, not 20): the back end of a 2.4 m table
+# is swung round by the followers' hands alone (the leader's two stiff hands, 0.2 m apart, hold the yaw with
+# 10 N m/rad); with K_y 20 the turn lags 0.15 rad at its end (path RMSE 0.19 m in process, 0.14 with 60).
 # Object frame: x from the followers to the leader.
 #    0-24 s  straight with the paper's speed changes, 0.05 -> 0.10 -> 0.05 m/s, 8 s each
 #   24-32 s  lateral, 0.04 m/s to the left
@@ -16,8 +19,10 @@ object: {kind: long_table, mass: 15.0}
 duration: 88.0
 carriers:
   - {role: leader, grasp: {edge: front}}
-  - {role: follower, grasp: {edge: back, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
-  - {role: follower, grasp: {edge: back, at: -0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
+  - {role: follower, grasp: {edge: back, at: 0.25}, admittance: {stiffness: [20.0, 60.0, 100.0]},
+     planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
+  - {role: follower, grasp: {edge: back, at: -0.25}, admittance: {stiffness: [20.0, 60.0, 100.0]},
+     planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
 leader:
   kind: robot
   velocity_profile:
