@@ -248,3 +248,31 @@ def test_soft_stability_constraint_plans_towards_a_state_the_boxes_cannot_bring_
     assert res.ok and not res.fallback
     front = res.box_centres[:, 0] + HALF_BOX * np.cos(res.box_yaws)
     np.testing.assert_allclose(res.zmp_trajectory[10:, 0], front[10:], atol=2e-3)
+
+
+def test_footstep_adaptation_captures_a_state_the_fixed_footsteps_cannot():
+    """Halfway between the feet, swaying towards the next footstep's side faster than the planned gait: with the
+    planner's footsteps the stability constraint cannot hold; with adaptation the next footsteps move outward,
+    towards the DCM, within the limit, and the QP is solved."""
+    steps, prev0 = walking_steps()
+    t = 1.95                            # single support, the next landing 0.25 s ahead
+    plan = plan_at(steps, prev0, t)
+    side = plan.steps[1].foot.lateral_sign
+    state = MpcState(np.array([plan.steps[0].x, 0.5 * plan.steps[0].y]), np.array([0.0, side * 0.3]),
+                     plan.steps[0].position.copy())
+    assert not IsMpc(MpcParams(), GAIT, ETA).step(t, state, plan, np.zeros(2)).ok
+    res = IsMpc(MpcParams(footstep_adaptation_m=(0.2, 0.2)), GAIT, ETA).step(t, state, plan, np.zeros(2))
+    assert res.ok, res.status
+    assert 0.05 < side * res.footstep_shift_xy[1] <= 0.2 + 1e-9       # outward, towards the DCM
+    assert abs(res.footstep_shift_xy[0]) < 1e-3
+
+
+def test_footstep_adaptation_leaves_a_feasible_walk_nearly_as_planned():
+    steps, prev0 = walking_steps()
+    plan, state = plan_at(steps, prev0, 2.15), walked_state(steps, prev0, 2.15)
+    fixed = IsMpc(MpcParams(), GAIT, ETA).step(2.15, state, plan, W_TRUE)
+    adapted = IsMpc(MpcParams(footstep_adaptation_m=(0.2, 0.2)), GAIT, ETA).step(2.15, state, plan, W_TRUE)
+    assert fixed.ok and adapted.ok
+    assert np.linalg.norm(adapted.footstep_shift_xy) < 0.01
+    with pytest.raises(ParameterError, match='footstep_adaptation_m'):
+        MpcParams(footstep_adaptation_m=(-0.1, 0.1))

@@ -24,7 +24,16 @@ import pinocchio as pin
 
 from coop_control.constants import CONTROL_PERIOD_S, GRAVITY_MPS2
 from coop_control.dcm import DcmGenerator
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, gait_phase, initial_plan, shift_plan
+from coop_control.footstep import (
+    Foot,
+    Footstep,
+    FootstepPlan,
+    GaitParams,
+    gait_phase,
+    initial_plan,
+    shift_footsteps,
+    shift_plan,
+)
 from coop_control.ismpc import IsMpc, MpcParams, MpcState
 from coop_control.lip import pendulum_frequency
 from coop_control.observer import DisturbanceObserver, ObserverParams
@@ -122,6 +131,7 @@ class TickOutput:
     com_acceleration_ref_mps2: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # to the WBC
     w_hat_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))   # w planned against (eq. 1)
     mpc_state: str = ''                     # AgentParams.mpc_state
+    footstep_shift_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # IS-MPC moved steps[1:]
 
 
 @dataclasses.dataclass
@@ -217,6 +227,7 @@ class Agent:
         self._last_tick_s: float | None = None
         self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
+        self.footstep_shift_xy = np.zeros(2)   # the last tick's IS-MPC footstep adaptation (m, world)
 
     # ----------------------------------------------------------------- configuration and mode
     def footsteps_now(self, t_s: float) -> tuple[Footstep, Footstep]:
@@ -337,6 +348,7 @@ class Agent:
             plan = self._update_plan(t, planner_args)
             start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, hand_forces_world)
             gen = self._generate_com(t, start, plan, w_hat)
+            plan = self.plan                    # the MPC may have moved the next footsteps
             mpc_ms, mpc_ok = gen.mpc_ms, gen.mpc_ok
             ref = self._walking_reference(start, gen, w_hat, z_com)
             ref.yaw_rad, feet = self._swing(t, plan, m)
@@ -347,7 +359,8 @@ class Agent:
                           tick_ms=(time.perf_counter() - t0) * 1e3, mpc_ok=mpc_ok,
                           com_acceleration_ref_mps2=np.asarray(ref.acceleration_mps2, dtype=float).copy(),
                           w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy(),
-                          mpc_state=self.p.mpc_state)
+                          mpc_state=self.p.mpc_state,
+                          footstep_shift_xy=self.footstep_shift_xy.copy() if self.plan is not None else np.zeros(2))
 
     def _measure(self, q: np.ndarray, v: np.ndarray, sensors: Any) -> Measurement:
         """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``, and the ZMP of the
@@ -472,6 +485,9 @@ class Agent:
         if res is not None and (res.ok or self.p.com_generator == 'ismpc'):
             c, cv, ca, zmp = res.com, res.com_velocity, res.com_acceleration, res.zmp.copy()
             self.generator_used = 'ismpc'
+            self.footstep_shift_xy = res.footstep_shift_xy.copy()
+            if np.any(res.footstep_shift_xy):
+                self.plan = shift_footsteps(plan, res.footstep_shift_xy)
         else:
             c, cv, ca, zmp = self.dcm.step(t_s, start[0], start[1], plan)
             self.generator_used = 'dcm'

@@ -180,3 +180,11 @@ def scripted_walk(gait: GaitParams, duration_s: float, speed_mps: float = 0.1, y
             yaw += yaw_rate_radps * gait.step_duration_s
         foot = foot.other
     return steps
+
+
+def shift_footsteps(plan: FootstepPlan, shift_xy: np.ndarray) -> FootstepPlan:
+    """The plan with every step after the current support moved by ``shift_xy`` (m, world; IS-MPC's footstep
+    adaptation)."""
+    dx, dy = (float(v) for v in shift_xy)
+    moved = tuple(dataclasses.replace(s, x=s.x + dx, y=s.y + dy) for s in plan.steps[1:])
+    return FootstepPlan((plan.steps[0], *moved), plan.previous)

@@ -35,7 +35,7 @@ import scipy.sparse as sp
 from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import FootstepPlan, GaitParams
 from coop_control.lip import ExtendedLip
-from coop_control.params import ParameterError, Params, require_positive
+from coop_control.params import ParameterError, Params, require_non_negative, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -55,6 +55,13 @@ class MpcParams(Params):
     adds one slack per axis, ``sum_i q_i z_i + s = b``, with ``weight * s^2`` in the cost, so that a state the boxes
     cannot bring back (a measured state after a push, with the footsteps fixed) still gives the ZMP plan that comes
     nearest to it instead of an infeasible QP (where the constraint can hold, s is below a micrometre at 1e8).
+
+    ``footstep_adaptation_m`` (forward, outward; 0: off, the footsteps are the planner's): the footsteps after the
+    current support move as one by a shift d found in the same QP (Scianca et al. make the footsteps decision
+    variables of IS-MPC): the moving box and the tail follow d, which costs ``footstep_adaptation_weight`` times the
+    ZMP-centre term per sample, stays within these limits (``footstep_adaptation_inward_m`` towards the support
+    foot) and is frozen in the last ``footstep_adaptation_until_s`` before the next landing. Only in the split
+    formulation (constant box yaw over the horizon) and with the hard stability constraint.
     """
 
     horizon_samples: int = 166          # C
@@ -67,6 +74,10 @@ class MpcParams(Params):
     eps_abs: float = 1e-8               # ProxSuite absolute tolerance
     max_iter: int = 100                 # ProxSuite iterations per solve (warm solves take a few)
     stability_slack_weight: float = 0.0  # > 0: the stability constraint is soft (this weight on its violation, m^-2)
+    footstep_adaptation_m: tuple[float, float] = (0.0, 0.0)   # next footsteps may move this far (forward, outward)
+    footstep_adaptation_inward_m: float = 0.02   # ... and this far towards the support foot
+    footstep_adaptation_weight: float = 10.0     # cost of moving them (relative to the ZMP-centre term)
+    footstep_adaptation_until_s: float = 0.15    # no adaptation in the last this many seconds before the landing
 
     def validate(self) -> None:
         require_positive(self, 'horizon_samples', 'zmp_box_x_m', 'zmp_box_y_m',
@@ -77,6 +88,11 @@ class MpcParams(Params):
             raise ParameterError('yaw_tolerance_rad', f'must not be negative, got {self.yaw_tolerance_rad!r}')
         if self.stability_slack_weight < 0:
             raise ParameterError('stability_slack_weight', f'must not be negative, got {self.stability_slack_weight!r}')
+        if len(self.footstep_adaptation_m) != 2 or min(self.footstep_adaptation_m) < 0:
+            raise ParameterError('footstep_adaptation_m', f'must be two non-negative lengths, got '
+                                 f'{self.footstep_adaptation_m!r}')
+        require_non_negative(self, 'footstep_adaptation_inward_m', 'footstep_adaptation_until_s')
+        require_positive(self, 'footstep_adaptation_weight')
 
 
 @dataclasses.dataclass
@@ -110,6 +126,7 @@ class MpcResult:
     box_centres: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 2)))
     box_yaws: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     coupled: bool = False           # the coupled (varying yaw) formulation was used
+    footstep_shift_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # steps[1:] moved (m)
 
 
 class _PlanArrays:
@@ -147,6 +164,15 @@ def moving_box(plan: FootstepPlan, t_s: float, samples: int, timestep_s: float,
     """
     times = t_s + timestep_s * np.arange(samples)
     return _moving_box(_PlanArrays(plan), times, double_support_s)
+
+
+def _adaptation_share(arrays: _PlanArrays, times_s: np.ndarray, double_support_s: float) -> np.ndarray:
+    """How much of a shift of ``steps[1:]`` the moving-box centre takes at each time: 0 on the current support,
+    the sliding fraction in the double support towards ``steps[1]``, 1 from then on."""
+    j = np.searchsorted(arrays.starts, times_s, side='right') - 1
+    np.clip(j, 0, len(arrays.starts) - 1, out=j)
+    phase = np.clip((times_s - arrays.starts[np.maximum(j, 0)]) / double_support_s, 0.0, 1.0)
+    return np.where(j <= 0, 0.0, np.where(j == 1, phase, 1.0))
 
 
 def _stability_weights(eta: float, timestep_s: float, samples: int) -> np.ndarray:
@@ -304,6 +330,10 @@ class IsMpc:
             t1 = time.perf_counter()
             status = 'solved'
             slack = np.zeros(self._ns)
+            adapt = self._adaptation(t_s, plan)
+            if adapt is not None:
+                return self._step_adapted(t0, state, com, vel, z0, w, rot, mb, mb_b, z0_b, rhs_b, shifted, yaw_h,
+                                          adapt, plan)
             for a in range(2):
                 g = np.concatenate([-2.0 * self._w_c * mb_b[:, a], slack])
                 g[0] -= 2.0 * z0_b[a]
@@ -352,6 +382,74 @@ class IsMpc:
         result.box_centres = mb
         result.box_yaws = yaw_h
         result.coupled = not split
+        return result
+
+    def _adaptation(self, t_s: float, plan: FootstepPlan) -> tuple[np.ndarray, float] | None:
+        """(share of a shift of steps[1:] in each horizon sample's box centre, in the tail's c) when the next
+        footsteps may move now, else None."""
+        p = self.params
+        if max(p.footstep_adaptation_m) <= 0.0 or len(plan.steps) < 2 or self._ns:
+            return None
+        if plan.steps[1].t_start_s - t_s < p.footstep_adaptation_until_s:
+            return None
+        share = _adaptation_share(self._plan_arrays, t_s + self._grid, self.gait.double_support_s)
+        return share[1:self._n + 1], float(self._tail_w @ share[self._n:])
+
+    def _step_adapted(self, t0: float, state: MpcState, com: np.ndarray, vel: np.ndarray, z0: np.ndarray,
+                      w: np.ndarray, rot: np.ndarray, mb: np.ndarray, mb_b: np.ndarray, z0_b: np.ndarray,
+                      rhs_b: np.ndarray, shifted: np.ndarray | None, yaw_h: np.ndarray,
+                      adapt: tuple[np.ndarray, float], plan: FootstepPlan) -> MpcResult:
+        """The split QP per axis with one more variable: the shift d of the next footsteps (box frame), cost
+        ``w_c sum (z_i - mb_i - a_i d)^2 + w_d d^2``, box ``lo <= z - a d <= hi``, stability
+        ``sum q_i z_i + a_c d = b`` (the tail moves with them), ``d`` within the adaptation limits."""
+        n, p = self._n, self.params
+        a, a_tail = adapt
+        half = self._half_box
+        w_d = p.footstep_adaptation_weight * self._w_c * n
+        outward = plan.steps[1].foot.lateral_sign
+        d_lo = np.array([-p.footstep_adaptation_m[0], -p.footstep_adaptation_inward_m])
+        d_hi = np.array([p.footstep_adaptation_m[0], p.footstep_adaptation_m[1]])
+        if outward < 0:
+            d_lo[1], d_hi[1] = -p.footstep_adaptation_m[1], p.footstep_adaptation_inward_m
+        h_zz = self._h1.toarray()
+        H = np.zeros((n + 1, n + 1))
+        H[:n, :n] = h_zz
+        H[:n, n] = H[n, :n] = -2.0 * self._w_c * a
+        H[n, n] = 2.0 * self._w_c * float(a @ a) + 2.0 * w_d
+        A = np.concatenate([self._q, [a_tail]]).reshape(1, -1)
+        C = np.zeros((n + 1, n + 1))
+        C[:n, :n] = np.eye(n)
+        C[:n, n] = -a
+        C[n, n] = 1.0
+        sol = np.empty((n, 2))
+        shift_b = np.zeros(2)
+        build_ms = (time.perf_counter() - t0) * 1e3
+        t1 = time.perf_counter()
+        for k in range(2):
+            g = np.zeros(n + 1)
+            g[:n] = -2.0 * self._w_c * mb_b[:, k]
+            g[0] -= 2.0 * z0_b[k]
+            g[n] = 2.0 * self._w_c * float(a @ mb_b[:, k])
+            lo = np.concatenate([mb_b[:, k] - half[k], [d_lo[k]]])
+            hi = np.concatenate([mb_b[:, k] + half[k], [d_hi[k]]])
+            qp = proxsuite.proxqp.dense.QP(n + 1, 1, n + 1)
+            qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.verbose = 1e-6, 0.0, False
+            qp.settings.max_iter = 10 * p.max_iter
+            qp.init(H, g, A, rhs_b[k:k + 1], C, lo, hi)
+            qp.solve()
+            if qp.results.info.status != _SOLVED:
+                return self._fallback(t0, (time.perf_counter() - t1) * 1e3, state, w,
+                                      f'adapted axis {k}: {qp.results.info.status.name}', build_ms)
+            sol[:, k] = qp.results.x[:n]
+            shift_b[k] = qp.results.x[n]
+        solve_ms = (time.perf_counter() - t1) * 1e3
+        z_world = sol @ rot.T
+        shift = rot @ shift_b
+        self._prev_z = z_world
+        result = self._result(np.stack([com, vel, z0]), z_world, w, True, False, 'solved', solve_ms, build_ms, t0)
+        result.box_centres = mb + a[:, None] * shift[None, :]
+        result.box_yaws = yaw_h
+        result.footstep_shift_xy = shift
         return result
 
     def _result(self, state3: np.ndarray, z_world: np.ndarray, w: np.ndarray, ok: bool, fallback: bool, status: str,
