@@ -11,7 +11,7 @@ import json
 import sys
 
 from coop_control.ismpc import MpcParams
-from coop_sim.timing_bench import bench_footsteps, bench_mpc, bench_s1, bench_stack, fmt_row
+from coop_sim.timing_bench import bench_footsteps, bench_mpc, bench_ros, bench_s1, bench_stack, fmt_row
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,11 +24,24 @@ def main(argv: list[str] | None = None) -> int:
                         help='control ticks of the whole-stack bench on s1 (default 1000; 0: skip)')
     parser.add_argument('--s1', type=float, default=0.0, metavar='S',
                         help='also run S seconds of s1 with three processes and report its real-time factor')
+    parser.add_argument('--ros', action='store_true',
+                        help='only the ROS bench: s1 over three processes, per process p50/p99 of publish, latency, '
+                             'conversion, control and idle, and the real-time factor (JSON key "ros")')
+    parser.add_argument('--ros-duration', type=float, default=20.0, metavar='S',
+                        help='sim seconds of the --ros run (default 20)')
+    parser.add_argument('--record', action='store_true', help='--ros: with the recorder (run.mcap)')
+    parser.add_argument('--realtime', action='store_true', help='--ros: paced to the wall clock (reports the slip)')
     args = parser.parse_args(argv)
     if args.stack_ticks < 0 or args.s1 < 0:
         parser.error('--stack-ticks and --s1 must not be negative')
     if args.ticks < 2:
         parser.error('--ticks must be at least 2')
+    if not args.ros_duration > 0:
+        parser.error('--ros-duration must be positive')
+    if (args.record or args.realtime) and not args.ros:
+        parser.error('--record and --realtime go with --ros')
+    if args.ros:
+        return ros_report(args)
 
     print(f'IS-MPC bench: {args.ticks} ticks, C = {MpcParams().horizon_samples}, straight walk 0.1 m/s', flush=True)
     report: dict = {'ticks': args.ticks}
@@ -89,6 +102,25 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         with open(args.json, 'w') as fh:
             json.dump(report, fh, indent=2)
+        print(f'wrote {args.json}')
+    return 0
+
+
+def ros_report(args: argparse.Namespace) -> int:
+    ros = bench_ros(args.ros_duration, record=args.record, realtime=args.realtime)
+    mode = ('realtime' if args.realtime else 'lockstep') + (', recorded' if args.record else '')
+    print(f's1, three processes ({mode}), {args.ros_duration:.0f} s: real-time factor {ros["realtime_factor"]:.2f}'
+          + (f', slip {ros["realtime_slip_s"]:.3f} s' if ros['realtime_slip_s'] is not None else '')
+          + f' ({ros["metrics"]["end_reason"]})')
+    print(f'{"(ms)":<22} {"p50":>8} {"p99":>8}')
+    for name, parts in ros['processes'].items():
+        for part, st in parts.items():
+            print(f'{name + " " + part[:-3]:<22} {st["p50"]:8.3f} {st["p99"]:8.3f}')
+    if ros['recorded_counts']:
+        print('recorded:', ', '.join(f'{t} {n}' for t, n in sorted(ros['recorded_counts'].items())))
+    if args.json:
+        with open(args.json, 'w') as fh:
+            json.dump({'ros': ros}, fh, indent=2)
         print(f'wrote {args.json}')
     return 0
 

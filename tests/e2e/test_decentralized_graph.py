@@ -88,19 +88,18 @@ def test_follower_subscribes_only_to_its_own_namespace_and_clock(rclpy_context, 
 
     spin_until(executor, discovered, 90.0, 'sim, leader and follower nodes in the graph')
     # subscriptions appear shortly after the node itself
-    spin_until(executor, lambda: len(probe.get_subscriber_names_and_types_by_node('follower', '/follower')) >= 5,
+    spin_until(executor, lambda: len(probe.get_subscriber_names_and_types_by_node('follower', '/follower')) >= 3,
                30.0, 'the follower subscriptions')
     follower_subs = {t for t, _ in probe.get_subscriber_names_and_types_by_node('follower', '/follower')}
     leader_subs = {t for t, _ in probe.get_subscriber_names_and_types_by_node('leader', '/leader')}
     leader_topics = {t for t, _ in probe.get_publisher_names_and_types_by_node('leader', '/leader')} | leader_subs
     outside = sorted(t for t in follower_subs if not (t.startswith('/follower/') or t == '/clock'))
     assert not outside, f'the follower subscribes outside /follower/* and /clock: {outside}'
-    assert {'/follower/joint_states', '/follower/odom', '/follower/wrench/left', '/follower/wrench/right',
-            '/clock'} <= follower_subs
+    assert {'/follower/sensors', '/clock', '/follower/fault'} == follower_subs   # its one sensor bundle a tick
     shared = sorted((leader_topics & follower_subs) - {'/clock'})
     assert not shared, f'the follower hears leader topics: {shared}'
     assert '/object/pose' not in follower_subs
-    assert '/leader/joint_states' in leader_subs     # the probe does see the leader: the check is not vacuous
+    assert '/leader/sensors' in leader_subs     # the probe does see the leader: the check is not vacuous
     for name, proc in three_processes.items():
         assert proc.poll() is None, f'{name} exited early: {_stderr(three_processes, name, tmp_path)}'
 

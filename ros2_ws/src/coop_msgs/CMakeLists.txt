@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Footstep.msg"
   "msg/FootstepPlan.msg"
   "msg/GaitState.msg"
+  "msg/SensorBundle.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

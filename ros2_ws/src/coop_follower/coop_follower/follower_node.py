@@ -19,6 +19,8 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from coop_ros.agent_node import add_timing_argument
+
     p = argparse.ArgumentParser(
         prog='follower_node',
         description='Follower agent: wrist forces -> admittance -> reactive footsteps -> IS-MPC -> WBC.',
@@ -26,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--params', type=pathlib.Path, default=None, help="the follower's own YAML parameters")
     p.add_argument('--robot', default='g1', help='robot model (default g1)')
     p.add_argument('--namespace', default='follower', help='ROS namespace (default follower)')
+    add_timing_argument(p)
     return p
 
 
@@ -43,11 +46,12 @@ def main(argv=None) -> int:
 
     from coop_control.robot_model import load_robot
     from coop_ros.agent_node import AgentNode, spin_agent
+    from coop_ros.node_timing import NodeTiming
 
     rclpy.init()
     robot = load_robot(args.robot)
     role = config.role(robot)
-    node = AgentNode('follower', args.namespace, role, robot.joint_names)
+    node = AgentNode('follower', args.namespace, role, robot.joint_names, NodeTiming(args.timing))
     node.get_logger().info(f'follower ready ({robot.name}, {len(config.obstacles)} obstacles in its own map)')
     return spin_agent(node)
 

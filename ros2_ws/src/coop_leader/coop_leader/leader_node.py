@@ -20,6 +20,8 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from coop_ros.agent_node import add_timing_argument
+
     p = argparse.ArgumentParser(
         prog='leader_node',
         description='Leader agent: task -> footsteps -> IS-MPC -> whole-body QP.',
@@ -27,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--params', type=pathlib.Path, required=True, help="the leader's own YAML parameters")
     p.add_argument('--task-topic', action='store_true', help='take the task from /leader/cmd_vel instead')
     p.add_argument('--robot', default='g1', help='robot model (default g1)')
+    add_timing_argument(p)
     return p
 
 
@@ -47,6 +50,7 @@ def main(argv=None) -> int:
     from coop_control.leader_role import LeaderRole
     from coop_control.robot_model import load_robot
     from coop_ros.agent_node import AgentNode, spin_agent
+    from coop_ros.node_timing import NodeTiming
     from coop_ros.qos import CONTROL_QOS
 
     rclpy.init()
@@ -57,7 +61,7 @@ def main(argv=None) -> int:
     lift = task.lift_at if task.lift_profile and not args.task_topic else None
     role = LeaderRole(robot, velocity, np.array([params.stance_distance_m, 0.0]), lift=lift,
                       obstacles=params.obstacles)
-    node = AgentNode('leader', 'leader', role, robot.joint_names)
+    node = AgentNode('leader', 'leader', role, robot.joint_names, NodeTiming(args.timing))
     if args.task_topic:
         def on_twist(msg: Twist) -> None:
             latest['twist'] = (msg.linear.x, msg.linear.y, msg.angular.z)

@@ -1,13 +1,14 @@
 """The agent node skeleton shared by the leader and the follower.
 
-Subscribes (relative names, so the node's namespace ``/leader`` or ``/follower`` scopes them) to
-``joint_states``, ``odom``, ``wrench/left`` and ``wrench/right``, and, through ``use_sim_time``, to
-``/clock``. Nothing else: a follower built on this skeleton cannot read what the leader knows.
+Subscribes (relative names, so the node's namespace ``/leader`` or ``/follower`` scopes them) to ``sensors``
+(``coop_msgs/SensorBundle``: its own robot's joints, base odometry and wrist wrenches of one tick) and, through
+``use_sim_time``, to ``/clock``. Nothing else: a follower built on this skeleton cannot read what the leader knows.
 
-Lockstep: when all four sensor messages stamped t_k have arrived, the role object ticks once and
-``joint_command`` stamped t_k is published, with ``footstep_plan`` and ``gait_state``. A repeated
-stamp (the sim resends on discovery races) republishes the same command. Real-time mode (the sim's
-``--realtime``) is the same code: the sim stamps sensors on the wall clock and holds commands.
+Lockstep: each bundle stamped t_k ticks the role object once and ``joint_command`` stamped t_k is published,
+then ``footstep_plan`` (when it changed) and ``gait_state``. A repeated stamp (the sim resends on discovery
+races) republishes the same command. Real-time mode (the sim's ``--realtime``) is the same code: the sim
+stamps sensors on the wall clock and holds commands. The node is served by a :class:`coop_ros.wait_loop.WaitLoop`
+(no executor); with ``--timing FILE`` it saves the parts of its ticks (:mod:`coop_ros.node_timing`).
 
 ``fault`` (``std_msgs/String``, ``"<kind> <agent>"``) carries the sim's fault events that stop this agent
 (``leader_crash``): on one naming this agent the process stops at once, as a crashed computer would.
@@ -20,30 +21,26 @@ import signal
 import time
 from typing import Protocol
 
-import numpy as np
-from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from coop_control.carrier_role import RoleOutput
 from coop_control.sensors import SensorData
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
-from coop_msgs.msg import GaitState, JointCommand
-from coop_ros.conversions import (
-    JointOrder,
-    footstep_plan_msg,
-    joint_command_msg,
-    ns_to_s,
-    odometry_arrays,
-    time_to_ns,
-    wrench_array,
-)
+from coop_msgs.msg import GaitState, JointCommand, SensorBundle
+from coop_ros.conversions import footstep_plan_msg, joint_command_msg, ns_to_s, sensor_data_from_bundle, time_to_ns
+from coop_ros.node_timing import NodeTiming
 from coop_ros.qos import CONTROL_QOS, TELEMETRY_QOS
 
-SENSOR_TOPICS = ('joint_states', 'odom', 'wrench/left', 'wrench/right')
+
+def add_timing_argument(parser) -> None:
+    """``--timing FILE``: an agent node saves the parts of its ticks there on exit (``scripts/bench.sh --ros``)."""
+    import pathlib
+
+    parser.add_argument('--timing', type=pathlib.Path, default=None, metavar='FILE',
+                        help='save the wall-time parts of every tick (publish, latency, conversion, control, idle; '
+                             '.npz) to FILE on exit')
 
 
 class Role(Protocol):
@@ -55,26 +52,24 @@ class Role(Protocol):
 
 
 class AgentNode(Node):
-    """Thin node: messages -> :class:`SensorData` -> ``role.tick`` -> messages."""
+    """Thin node: sensor bundle -> :class:`SensorData` -> ``role.tick`` -> messages."""
 
-    def __init__(self, node_name: str, namespace: str, role: Role, joint_names: tuple[str, ...], **kwargs):
-        kwargs.setdefault('start_parameter_services', False)     # six services less in every executor wait
+    def __init__(self, node_name: str, namespace: str, role: Role, joint_names: tuple[str, ...],
+                 timing: NodeTiming | None = None, **kwargs):
+        kwargs.setdefault('start_parameter_services', False)     # no services: the wait loop serves subscriptions
         super().__init__(node_name, namespace=namespace,
                          parameter_overrides=[Parameter('use_sim_time', Parameter.Type.BOOL, True)], **kwargs)
         self.role = role
-        self.order = JointOrder(joint_names)
         self.joint_names = tuple(joint_names)
-        self._pending: dict[int, dict[str, object]] = {}
+        self.timing = timing or NodeTiming()
+        self._idle_from: float | None = None
         self._answered: dict[int, JointCommand] = {}
         self.ticks = 0
         self.malformed = 0
         self.command_pub = self.create_publisher(JointCommand, 'joint_command', CONTROL_QOS)
         self.plan_pub = self.create_publisher(FootstepPlanMsg, 'footstep_plan', TELEMETRY_QOS)
         self.gait_pub = self.create_publisher(GaitState, 'gait_state', TELEMETRY_QOS)
-        self.create_subscription(JointState, 'joint_states', lambda m: self._on('joint_states', m), CONTROL_QOS)
-        self.create_subscription(Odometry, 'odom', lambda m: self._on('odom', m), CONTROL_QOS)
-        self.create_subscription(WrenchStamped, 'wrench/left', lambda m: self._on('wrench/left', m), CONTROL_QOS)
-        self.create_subscription(WrenchStamped, 'wrench/right', lambda m: self._on('wrench/right', m), CONTROL_QOS)
+        self.create_subscription(SensorBundle, 'sensors', self._on_sensors, CONTROL_QOS)
         self.create_subscription(String, 'fault', self._on_fault, CONTROL_QOS)
         self._last_plan_key: tuple | None = None
         # a dropped sensor stream: /clock keeps coming, so the agent still ticks (and holds) on it. The node's
@@ -90,21 +85,23 @@ class AgentNode(Node):
             JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
             post_callback=lambda _jump: self._on_clock_ns(self.get_clock().now().nanoseconds))
 
-    def _on(self, topic: str, msg) -> None:
+    def _on_sensors(self, msg: SensorBundle, msg_info: dict) -> None:
+        t0 = time.perf_counter()
+        timing = self.timing
+        timing.add_latency(msg_info)
+        if self._idle_from is not None:
+            timing.add('idle', (t0 - self._idle_from) * 1e3)
         stamp = time_to_ns(msg.header.stamp)
         if stamp in self._answered:
             if stamp == self._held_stamp:   # sensors are back: the next /clock must not hold again
                 self._last_sensor_stamp_ns = stamp
-            elif topic == 'joint_states':   # the sim resent this tick's sensors: repeat the answer
+            else:                           # the sim resent this tick's sensors: repeat the answer
                 self.command_pub.publish(self._answered[stamp])
             return
-        bucket = self._pending.setdefault(stamp, {})
-        bucket[topic] = msg
-        if len(bucket) == len(SENSOR_TOPICS):
-            del self._pending[stamp]
-            for old in [s for s in self._pending if s < stamp]:   # a tick that never completed is dropped
-                del self._pending[old]
-            self._tick(stamp, bucket)
+        sensors = sensor_data_from_bundle(msg, len(self.joint_names))
+        timing.add_since('conversion', t0)
+        self._tick(stamp, sensors, t0)
+        self._idle_from = time.perf_counter()
 
     def _on_fault(self, msg: String) -> None:
         """A fault event naming this agent: it stops abruptly (SIGKILL, no clean shutdown, no last command)."""
@@ -125,40 +122,27 @@ class AgentNode(Node):
             if out is not None:
                 self.held_ticks += 1
                 self._publish(stamp, out, time.perf_counter())
-                self._held_stamp = stamp  # answered without sensors (see _on)
+                self._held_stamp = stamp  # answered without sensors (see _on_sensors)
 
-    def _sensor_data(self, stamp_ns: int, msgs: dict[str, object]) -> SensorData:
-        nan3 = np.full(3, np.nan)
-        n = len(self.joint_names)
-        joints = self.order.joint_state_arrays(msgs['joint_states'])
-        q, qd = joints if joints is not None else (np.full(n, np.nan), np.full(n, np.nan))
-        odom = odometry_arrays(msgs['odom'])
-        if odom is None:
-            pos, quat_wxyz, lin_base, ang = nan3, np.array([np.nan, 0, 0, 0]), nan3, nan3
-        else:
-            pos, quat_wxyz, lin_base, ang = odom
-        quat_xyzw = np.array([quat_wxyz[1], quat_wxyz[2], quat_wxyz[3], quat_wxyz[0]])
-        from coop_control.rotations import matrix_from_quat_xyzw
-
-        lin_world = matrix_from_quat_xyzw(quat_xyzw) @ lin_base if odom is not None else nan3
-        left, right = wrench_array(msgs['wrench/left']), wrench_array(msgs['wrench/right'])
-        return SensorData(ns_to_s(stamp_ns), q, qd, pos, quat_xyzw, lin_world, ang,
-                          np.array([left[:3], right[:3]]), np.array([left[3:], right[3:]]))
-
-    def _tick(self, stamp_ns: int, msgs: dict[str, object]) -> None:
-        t0 = time.perf_counter()
+    def _tick(self, stamp_ns: int, sensors: SensorData, t0: float) -> None:
         self._last_sensor_stamp_ns = stamp_ns
         self._held_stamp = None
-        out = self.role.tick(self._sensor_data(stamp_ns, msgs))
+        t1 = time.perf_counter()
+        out = self.role.tick(sensors)
+        self.timing.add_since('control', t1)
         if out is None:     # no valid state yet: nothing safe to command
             self.malformed += 1
             return
         self._publish(stamp_ns, out, t0)
 
     def _publish(self, stamp_ns: int, out: RoleOutput, t0: float) -> None:
+        timing = self.timing
+        t1 = time.perf_counter()
         c = out.tick.command
         cmd = joint_command_msg(stamp_ns, c.names, c.position, c.velocity, c.effort, c.kp, c.kd, out.open_hands)
+        t2 = timing.add_since('conversion', t1)
         self.command_pub.publish(cmd)
+        publish_ms = (time.perf_counter() - t2) * 1e3
         self._answered = {stamp_ns: cmd}
         self.ticks += 1
         plan = out.tick.plan
@@ -167,7 +151,10 @@ class AgentNode(Node):
             if key != self._last_plan_key:
                 self.plan_pub.publish(footstep_plan_msg(stamp_ns, plan))
                 self._last_plan_key = key
-        self.gait_pub.publish(self._gait_msg(stamp_ns, out, (time.perf_counter() - t0) * 1e3))
+        gait = self._gait_msg(stamp_ns, out, (time.perf_counter() - t0) * 1e3)
+        t3 = time.perf_counter()
+        self.gait_pub.publish(gait)
+        timing.add('publish', publish_ms + (time.perf_counter() - t3) * 1e3)
 
     @staticmethod
     def _gait_msg(stamp_ns: int, out: RoleOutput, node_tick_ms: float) -> GaitState:
@@ -198,17 +185,21 @@ class AgentNode(Node):
 
 
 def spin_agent(node: AgentNode) -> int:
-    """Spin on a SingleThreadedExecutor until shutdown (Ctrl-C, SIGTERM)."""
+    """Serve the node with a :class:`WaitLoop` until shutdown (Ctrl-C, SIGTERM); then save its timing, if asked."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    from coop_ros.wait_loop import WaitLoop
+
+    loop = WaitLoop(node)
     try:
-        executor.spin()
+        while node.context.ok():
+            loop.spin_once(1.0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.timing.save()
+        loop.destroy()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

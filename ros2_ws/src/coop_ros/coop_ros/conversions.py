@@ -7,6 +7,7 @@ messages return ``None`` when a value is non-finite, so callers can reject and c
 
 from __future__ import annotations
 
+import array
 import math
 from collections.abc import Sequence
 
@@ -17,9 +18,12 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
 from coop_control.footstep import Foot, Footstep, FootstepPlan
+from coop_control.rotations import matrix_from_quat_xyzw
+from coop_control.sensors import SensorData
 from coop_msgs.msg import Footstep as FootstepMsg
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import JointCommand as JointCommandMsg
+from coop_msgs.msg import SensorBundle
 
 NS_PER_S = 1_000_000_000
 
@@ -38,6 +42,12 @@ def s_to_ns(t_s: float) -> int:
 
 def ns_to_s(stamp_ns: int) -> float:
     return stamp_ns / NS_PER_S
+
+
+def float_sequence(values) -> array.array:
+    """A ``float64[]`` field's value in the form rclpy takes as is (an ``array.array('d')``: no per-element check,
+    one copy into the message)."""
+    return array.array('d', np.ascontiguousarray(values, dtype=np.float64).tobytes())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -94,11 +104,11 @@ def joint_command_msg(stamp_ns: int, names: Sequence[str], position: np.ndarray,
     msg.open_hands = bool(open_hands)
     msg.header.stamp = ns_to_time(stamp_ns)
     msg.name = list(names)
-    msg.position = np.asarray(position, dtype=float).tolist()
-    msg.velocity = np.asarray(velocity, dtype=float).tolist()
-    msg.effort = np.asarray(effort, dtype=float).tolist()
-    msg.kp = np.asarray(kp, dtype=float).tolist()
-    msg.kd = np.asarray(kd, dtype=float).tolist()
+    msg.position = float_sequence(position)
+    msg.velocity = float_sequence(velocity)
+    msg.effort = float_sequence(effort)
+    msg.kp = float_sequence(kp)
+    msg.kd = float_sequence(kd)
     return msg
 
 
@@ -167,6 +177,70 @@ def wrench_array(msg: WrenchStamped) -> np.ndarray:
     """(fx, fy, fz, tx, ty, tz); may hold NaN: the caller's input gate decides."""
     f, t = msg.wrench.force, msg.wrench.torque
     return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+
+
+# ---------------------------------------------------------------------------------------------
+# Sensor bundles (one message per agent and tick on the control path)
+
+
+def fill_sensor_bundle(msg: SensorBundle, stamp_ns: int, tick: int, sensors) -> SensorBundle:
+    """Write the :class:`coop_control.sensors.SensorData` fields of ``sensors`` into ``msg`` (reused every tick)."""
+    msg.header.stamp = ns_to_time(stamp_ns)
+    msg.tick = int(tick)
+    msg.joint_positions = float_sequence(sensors.joint_positions)
+    msg.joint_velocities = float_sequence(sensors.joint_velocities)
+    msg.base_position = np.asarray(sensors.base_position_m, dtype=np.float64)
+    msg.base_orientation = np.asarray(sensors.base_quat_xyzw, dtype=np.float64)
+    msg.base_linear_velocity = np.asarray(sensors.base_linear_velocity_mps, dtype=np.float64)
+    msg.base_angular_velocity = np.asarray(sensors.base_angular_velocity_rps, dtype=np.float64)
+    msg.wrench_left = np.concatenate([sensors.wrist_force_n[0], sensors.wrist_torque_nm[0]])
+    msg.wrench_right = np.concatenate([sensors.wrist_force_n[1], sensors.wrist_torque_nm[1]])
+    return msg
+
+
+def sensor_data_from_bundle(msg: SensorBundle, n_joints: int) -> SensorData:
+    """The bundle as :class:`SensorData`; joints of the wrong count, a non-finite state or a quaternion far from unit
+    norm come through as NaN (the input gate rejects and counts them), as NaN wrenches do."""
+    nan3 = np.full(3, np.nan)
+    q, qd = np.frombuffer(msg.joint_positions), np.frombuffer(msg.joint_velocities)
+    if len(q) != n_joints or len(qd) != n_joints or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        q, qd = np.full(n_joints, np.nan), np.full(n_joints, np.nan)
+    else:
+        q, qd = q.copy(), qd.copy()
+    base = np.concatenate([msg.base_position, msg.base_orientation, msg.base_linear_velocity,
+                           msg.base_angular_velocity])
+    norm = float(np.linalg.norm(base[3:7]))
+    if np.all(np.isfinite(base)) and 0.9 < norm < 1.1:
+        pos, quat_xyzw, lin, ang = base[0:3], base[3:7] / norm, base[7:10], base[10:13]
+    else:
+        pos, quat_xyzw, lin, ang = nan3, np.array([0.0, 0.0, 0.0, np.nan]), nan3, nan3
+    left, right = np.asarray(msg.wrench_left, dtype=float), np.asarray(msg.wrench_right, dtype=float)
+    return SensorData(ns_to_s(time_to_ns(msg.header.stamp)), q, qd, pos, quat_xyzw, lin, ang,
+                      np.array([left[:3], right[:3]]), np.array([left[3:], right[3:]]))
+
+
+SENSOR_BUNDLE_TYPE = 'coop_msgs/msg/SensorBundle'
+STANDARD_SENSOR_TOPICS = {'joint_states': 'sensor_msgs/msg/JointState', 'odom': 'nav_msgs/msg/Odometry',
+                          'wrench/left': 'geometry_msgs/msg/WrenchStamped',
+                          'wrench/right': 'geometry_msgs/msg/WrenchStamped'}
+"""The standard topics (relative to an agent's namespace, with their types) a sensor bundle is rebuilt into."""
+
+
+def standard_sensor_msgs(agent: str, msg: SensorBundle, joint_names: Sequence[str]) -> list[tuple[str, object]]:
+    """``(relative topic, message)`` of :data:`STANDARD_SENSOR_TOPICS` holding the bundle's readings: JointState,
+    Odometry (twist in the base frame, REP 105), the two WrenchStamped in the wrist frames."""
+    stamp_ns = time_to_ns(msg.header.stamp)
+    x, y, z, w = (float(v) for v in msg.base_orientation)
+    rot = matrix_from_quat_xyzw(np.asarray(msg.base_orientation))
+    return [
+        ('joint_states', joint_state_msg(stamp_ns, joint_names, np.frombuffer(msg.joint_positions),
+                                         np.frombuffer(msg.joint_velocities))),
+        ('odom', odometry_msg(stamp_ns, msg.base_position, np.array([w, x, y, z]),
+                              rot.T @ np.asarray(msg.base_linear_velocity), msg.base_angular_velocity,
+                              child_frame_id=f'{agent}/pelvis')),
+        ('wrench/left', wrench_msg(stamp_ns, msg.wrench_left, f'{agent}/left_wrist')),
+        ('wrench/right', wrench_msg(stamp_ns, msg.wrench_right, f'{agent}/right_wrist')),
+    ]
 
 
 # ---------------------------------------------------------------------------------------------

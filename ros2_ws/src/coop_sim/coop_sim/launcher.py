@@ -57,6 +57,7 @@ class LaunchOptions:
     task_topic: bool = False
     live_port: int | None = None          # serve the live view (record_node --live) on this port; None: off
     live_host: str = DEFAULT_HOST
+    timing: bool = False                  # every node saves the parts of its ticks to out/<name>_timing.npz
 
 
 def process_env(domain_id: int | None) -> dict[str, str]:
@@ -78,7 +79,16 @@ def sim_command(scenario: Scenario, out: pathlib.Path, options: LaunchOptions) -
         cmd.append('--free-run')
     if options.task_topic:
         cmd.append('--task-topic')
-    return cmd
+    return cmd + timing_args(out, 'sim', options)
+
+
+def timing_args(out: pathlib.Path, name: str, options: LaunchOptions) -> list[str]:
+    """``--timing out/<name>_timing.npz`` when the run's nodes save their tick timing (``scripts/bench.sh --ros``)."""
+    return ['--timing', str(timing_file(out, name))] if options.timing else []
+
+
+def timing_file(out: pathlib.Path, name: str) -> pathlib.Path:
+    return out / f'{name}_timing.npz'
 
 
 def record_command(scenario: Scenario, out: pathlib.Path, options: LaunchOptions) -> list[str]:
@@ -156,9 +166,10 @@ class ScenarioProcesses:
             if scenario.leader.kind == 'robot':
                 leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)
                 self.start('leader', [executable('coop_leader', 'leader_node'), '--params', str(leader_file)]
-                           + (['--task-topic'] if options.task_topic else []))
+                           + (['--task-topic'] if options.task_topic else []) + timing_args(out, 'leader', options))
             # the same follower whatever leads: no argument tells it whether a robot or a human is on the other side
-            self.start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)])
+            self.start('follower', [executable('coop_follower', 'follower_node'), '--params', str(follower_params)]
+                       + timing_args(out, 'follower', options))
             self.commands['sim'] = sim_cmd
             (out / 'processes.json').write_text(json.dumps(self.commands, indent=1))
             sim = subprocess.Popen(sim_cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

@@ -7,6 +7,11 @@ else from the wall clock; publish times are always the wall-clock receive times.
 or ``--duration`` end the recording and finalise the file (summary and indexes written). ``--attach``
 puts files into the recording (MCAP attachments, e.g. the run's scenario: ``scenario.yaml=PATH``).
 
+A sensor bundle (``coop_msgs/SensorBundle`` on ``/<agent>/sensors``, the agents' one control message a tick) is
+recorded as is and also rebuilt here, off the sim's loop, into the standard topics of that agent
+(``joint_states``, ``odom``, ``wrench/left``, ``wrench/right``: :func:`coop_ros.conversions.standard_sensor_msgs`,
+joint names from ``--robot``), one message each per bundle, so that a recording holds every tick of them.
+
 ``--scene SCENARIO`` adds the ``/scene`` topic (:mod:`coop_sim.scene`: robots, object, obstacles, footstep
 plans, CoM and ZMP as markers, 25 Hz of sim time) made here from the recorded topics, off the sim's loop.
 ``--live`` also serves every recorded topic and the scene over the Foxglove WebSocket protocol while the
@@ -31,12 +36,13 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
 from coop_ros import mcap_io
+from coop_ros.conversions import SENSOR_BUNDLE_TYPE, STANDARD_SENSOR_TOPICS, standard_sensor_msgs
 from coop_sim import live_view
 
 CLOCK_TOPIC = '/clock'
@@ -63,6 +69,7 @@ class RecordOptions:
     live: bool = False
     live_host: str = live_view.DEFAULT_HOST
     live_port: int = live_view.DEFAULT_PORT
+    robot: str = 'g1'                 # the robot model whose joint names label the rebuilt joint_states
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -89,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--queue-depth', type=int, default=1000, help='subscription history depth')
     p.add_argument('--attach', nargs='+', default=[], metavar='[NAME=]FILE',
                    help='files to put into the recording as attachments (NAME: the file name by default)')
+    p.add_argument('--robot', default='g1', help='robot model naming the joints of the joint_states rebuilt from '
+                   'sensor bundles (default g1)')
     p.add_argument('-f', '--force', action='store_true', help='overwrite OUTPUT if it exists')
     p.add_argument('--scene', metavar='SCENARIO', help='also record /scene (3D markers of the run, 25 Hz of sim '
                    "time) drawn with this scenario's world (bundled name such as s1, or a YAML path)")
@@ -150,7 +159,7 @@ def parse_options(argv: list[str] | None) -> RecordOptions:
         attachments.append((name, path))
     return RecordOptions(out, topics, tuple(a.exclude), a.duration, a.clock, a.chunk_size, a.compression,
                          a.discovery_period, a.flush_interval, a.queue_depth, tuple(attachments), a.scene, a.live,
-                         a.live_host, a.live_port)
+                         a.live_host, a.live_port, a.robot)
 
 
 def wanted(topic: str, options: RecordOptions) -> bool:
@@ -189,6 +198,7 @@ class RecordNode(Node):
         self.dropped_before_clock = 0
         self._topic_subs: dict[str, object] = {}
         self._skipped: set[str] = set()
+        self._joint_names: tuple[str, ...] | None = None
         self._qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=options.queue_depth,
@@ -231,6 +241,8 @@ class RecordNode(Node):
                 continue
             if topic == CLOCK_TOPIC:
                 callback = self._clock_callback(channel)
+            elif type_name == SENSOR_BUNDLE_TYPE and record:
+                callback = self._bundle_callback(channel, topic)
             else:
                 callback = self._message_callback(channel, topic if drawn else None)
             self._topic_subs[topic] = self.create_subscription(msg_class, topic, callback, self._qos, raw=True)
@@ -277,6 +289,45 @@ class RecordNode(Node):
             if scene_topic is not None:
                 for stamp_ns, scene in self.scene.add(scene_topic, data):
                     self._write(self._scene_channel, scene, stamp_ns)
+
+        return callback
+
+    def _bundle_callback(self, channel: int, topic: str):
+        """Records the bundle and the standard topics rebuilt from it (those selected), feeding the scene with them."""
+        from coop_msgs.msg import SensorBundle
+
+        namespace = topic.rsplit('/', 1)[0]
+        derived = {}
+        for rel, type_name in STANDARD_SENSOR_TOPICS.items():
+            name = f'{namespace}/{rel}'
+            if not wanted(name, self.options):
+                continue
+            derived[rel] = (self.writer.add_topic(name, type_name, self._offered_qos(topic)),
+                            name if self.scene is not None and name in self.scene.topics else None)
+            if self.live is not None:
+                self.live.add_topic(name, type_name)
+            self.get_logger().info(f'recording {name} [{type_name}] (from {topic})')
+        plain = self._message_callback(channel, None)
+
+        def callback(data: bytes) -> None:
+            plain(data)
+            t = self.log_time_ns()
+            if t is None or not derived:
+                return
+            if self._joint_names is None:
+                from coop_control.robot_model import load_robot
+
+                self._joint_names = tuple(load_robot(self.options.robot).joint_names)
+            bundle = deserialize_message(data, SensorBundle)
+            for rel, msg in standard_sensor_msgs(namespace.strip('/'), bundle, self._joint_names):
+                if rel not in derived:
+                    continue
+                derived_channel, scene_topic = derived[rel]
+                raw = serialize_message(msg)
+                self._write(derived_channel, raw, t)
+                if scene_topic is not None:
+                    for stamp_ns, scene in self.scene.add(scene_topic, raw):
+                        self._write(self._scene_channel, scene, stamp_ns)
 
         return callback
 

@@ -1,10 +1,13 @@
 """sim_node: the MuJoCo world of a scenario, the only thing coupling the agents.
 
-The episode loop (:mod:`coop_sim.episode_loop`) over ROS 2: :class:`RosTransport` publishes ``/clock``,
-per agent ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` and the ground-truth
-``/object/pose``, takes each agent's ``joint_command`` back (applied as joint servos at every physics
-step), and tells a crashed agent on its ``fault`` topic. With a human leader (``leader.kind: human``) the
-sim moves the human's compliant hands itself, from the scenario's profile or from
+The episode loop (:mod:`coop_sim.episode_loop`) over ROS 2: :class:`RosTransport` publishes ``/clock`` and
+per agent one ``sensors`` bundle a tick (``coop_msgs/SensorBundle``: that robot's joints, base odometry, wrist
+wrenches; the recorder rebuilds the standard ``joint_states``, ``odom``, ``wrench/left``, ``wrench/right`` from
+it), the ground-truth ``/object/pose`` and ``true_disturbance`` when someone subscribes, takes each agent's
+``joint_command`` back (applied as joint servos at every physics step), and tells a crashed agent on its
+``fault`` topic. One :class:`coop_ros.wait_loop.WaitLoop` serves the commands and the telemetry (no executor);
+``--timing FILE`` saves the parts of every tick (:mod:`coop_ros.node_timing`). With a human leader
+(``leader.kind: human``) the sim moves the human's compliant hands itself, from the scenario's profile or from
 ``geometry_msgs/Twist`` on ``/human/cmd_vel`` once one arrives. A teleoperated run is judged by the twists it
 was sent (``Episode.follow_commands``): a human's ``/human/cmd_vel``, or with ``--task-topic`` the leader robot's
 ``/leader/cmd_vel``, which the sim then only records (telemetry; the leader takes it itself).
@@ -20,6 +23,7 @@ fall or on a lost grasp, and writes ``metrics.json`` (and ``timeseries.npz`` for
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import pathlib
 import signal
@@ -28,7 +32,6 @@ import time
 
 import numpy as np
 
-from coop_control.rotations import matrix_from_quat_xyzw
 from coop_sim.episode import Episode
 from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
 from coop_sim.faults import FaultEvent
@@ -86,6 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--task-topic', action='store_true',
                    help='the leader robot takes its task from /leader/cmd_vel (teleop): the sim records those twists '
                         '(telemetry, not control) and judges the run by them instead of the scenario profile')
+    p.add_argument('--timing', type=pathlib.Path, default=None, metavar='FILE',
+                   help='save the wall-time parts of every tick (publish, latency, conversion, control, idle; .npz) '
+                        'to FILE at the end')
     p.add_argument('--wait-for-subscriber', metavar='NODE', default=None,
                    help='before the first tick, wait (up to --startup-timeout) until the node NODE (e.g. record) '
                         'subscribes to every topic of the run, so a recording starts at t = 0')
@@ -103,30 +109,20 @@ class RosTransport:
 
     def __init__(self, args: argparse.Namespace, world):
         import rclpy
-        from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
-        from nav_msgs.msg import Odometry
-        from rclpy.executors import SingleThreadedExecutor
+        from geometry_msgs.msg import PoseStamped, Vector3Stamped
         from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import JointState
         from std_msgs.msg import String
 
-        from coop_msgs.msg import GaitState, JointCommand
+        from coop_msgs.msg import GaitState, JointCommand, SensorBundle
         from coop_ros.conversions import JointOrder
+        from coop_ros.node_timing import NodeTiming
         from coop_ros.qos import CONTROL_QOS, TELEMETRY_QOS
 
         self.args, self.world = args, world
-        self.node = rclpy.create_node('sim', start_parameter_services=False)   # a smaller wait set per tick
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        # the agents' gait states (telemetry for the metrics) are taken by a second node on its own thread, so
-        # the lockstep loop's executor waits on the commands alone (each callback costs about 0.7 ms here)
-        import threading
-
+        self.node = rclpy.create_node('sim', start_parameter_services=False)
+        # the agents' gait states (telemetry for the metrics) on a node of their own (the graph names it)
         self.telemetry_node = rclpy.create_node('sim_telemetry', start_parameter_services=False)
-        self.telemetry_executor = SingleThreadedExecutor()
-        self.telemetry_executor.add_node(self.telemetry_node)
-        self._telemetry_thread = threading.Thread(target=self._spin_telemetry, daemon=True)
-        self._telemetry_stop = False
+        self.timing = NodeTiming(args.timing)
         n = self.node
         self.clock_pub = n.create_publisher(Clock, '/clock', CONTROL_QOS)
         self.object_pub = n.create_publisher(PoseStamped, '/object/pose', TELEMETRY_QOS)
@@ -143,18 +139,16 @@ class RosTransport:
         self.pacer = WallPacer(world.control_period_s) if args.realtime else None
         self._sensors: dict = {}
         self._faults = None
+        self._bundles = {agent: SensorBundle() for agent in world.agents}     # reused every tick
         for agent in world.agents:
             self.pubs[agent] = {
-                'joint_states': n.create_publisher(JointState, f'/{agent}/joint_states', CONTROL_QOS),
-                'odom': n.create_publisher(Odometry, f'/{agent}/odom', CONTROL_QOS),
-                'wrench/left': n.create_publisher(WrenchStamped, f'/{agent}/wrench/left', CONTROL_QOS),
-                'wrench/right': n.create_publisher(WrenchStamped, f'/{agent}/wrench/right', CONTROL_QOS),
+                'sensors': n.create_publisher(SensorBundle, f'/{agent}/sensors', CONTROL_QOS),
                 'fault': n.create_publisher(String, f'/{agent}/fault', CONTROL_QOS),
                 # ground truth no agent reads: the true w of eq. (1) (coop_sim.episode), beside the agent's w_hat
                 'true_disturbance': n.create_publisher(Vector3Stamped, f'/{agent}/true_disturbance', TELEMETRY_QOS),
             }
             n.create_subscription(JointCommand, f'/{agent}/joint_command',
-                                  lambda msg, a=agent: self._on_command(a, msg), CONTROL_QOS)
+                                  functools.partial(self._on_command, agent), CONTROL_QOS)
             self.telemetry_node.create_subscription(GaitState, f'/{agent}/gait_state',
                                                     lambda msg, a=agent: self._on_gait(a, msg), TELEMETRY_QOS)
         self._clock_msg = Clock()
@@ -167,14 +161,13 @@ class RosTransport:
             from geometry_msgs.msg import Twist
 
             self.telemetry_node.create_subscription(Twist, '/leader/cmd_vel', self._on_leader_twist, CONTROL_QOS)
+        from coop_ros.wait_loop import WaitLoop
+
+        self.loop = WaitLoop(self.node, self.telemetry_node)
+        self._exchange_end_s: float | None = None
+        self._publish_ms = self._conversion_ms = 0.0     # this tick's, for the timing
 
     # ----------------------------------------------------------------------------- callbacks
-
-    def _spin_telemetry(self) -> None:
-        import rclpy
-
-        while rclpy.ok() and not self._telemetry_stop:
-            self.telemetry_executor.spin_once(timeout_sec=0.05)
 
     def _on_human_twist(self, msg) -> None:
         values = (msg.linear.x, msg.linear.y, msg.angular.z)
@@ -189,10 +182,12 @@ class RosTransport:
         if all(math.isfinite(v) for v in values):
             self.leader_twist = values
 
-    def _on_command(self, agent: str, msg) -> None:
+    def _on_command(self, agent: str, msg, msg_info: dict) -> None:
         from coop_control.wbc import ServoCommand
         from coop_ros.conversions import joint_command_arrays, time_to_ns
 
+        self.timing.add_latency(msg_info)
+        t0 = time.perf_counter()
         c = joint_command_arrays(msg, self.order)
         if c is None:
             self.rejected_commands += 1
@@ -202,6 +197,7 @@ class RosTransport:
         servo = ServoCommand(self.world.robot_model.joint_names, c['position'], c['velocity'], c['effort'],
                              c['kp'], c['kd'])
         self.commands[agent] = (time_to_ns(msg.header.stamp), AgentCommand(servo, bool(msg.open_hands)))
+        self._conversion_ms += (time.perf_counter() - t0) * 1e3
 
     def _on_gait(self, agent: str, msg) -> None:
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -215,36 +211,38 @@ class RosTransport:
 
     # ----------------------------------------------------------------------------- publishing
 
-    def publish_sensors(self, stamp_ns: int) -> None:
-        """Tick ``stamp_ns``'s clock, sensors and object pose (a resend repeats the same readings)."""
+    def publish_sensors(self, k: int, stamp_ns: int) -> None:
+        """Tick ``k``'s clock and sensor bundles, and the object pose when subscribed (a resend repeats the same
+        readings)."""
         from geometry_msgs.msg import PoseStamped
 
-        from coop_ros.conversions import joint_state_msg, ns_to_time, odometry_msg, wrench_msg
+        from coop_ros.conversions import fill_sensor_bundle, ns_to_time
 
+        t0 = time.perf_counter()
+        publish_s = 0.0
         stamp = ns_to_time(stamp_ns)
         self._clock_msg.clock = stamp
-        self.clock_pub.publish(self._clock_msg)
         for agent, st in self._sensors.items():
-            x, y, z, w = st.base_quat_xyzw
-            rot = matrix_from_quat_xyzw(st.base_quat_xyzw)
-            pubs = self.pubs[agent]
-            pubs['joint_states'].publish(joint_state_msg(stamp_ns, st.joint_names, st.joint_positions,
-                                                         st.joint_velocities))
-            pubs['odom'].publish(odometry_msg(stamp_ns, st.base_position_m, np.array([w, x, y, z]),
-                                              rot.T @ st.base_linear_velocity_mps, st.base_angular_velocity_rps,
-                                              child_frame_id=f'{agent}/pelvis'))
-            for k, side in enumerate(('left', 'right')):
-                wrench = np.concatenate([st.wrist_force_n[k], st.wrist_torque_nm[k]])
-                pubs[f'wrench/{side}'].publish(wrench_msg(stamp_ns, wrench, f'{agent}/{side}_wrist'))
+            fill_sensor_bundle(self._bundles[agent], stamp_ns, k, st)
+        t1 = time.perf_counter()
+        for agent in self._sensors:       # the agents' inputs first: the rest goes out while they compute
+            self.pubs[agent]['sensors'].publish(self._bundles[agent])
+        self.clock_pub.publish(self._clock_msg)
+        publish_s += time.perf_counter() - t1
         self._publish_true_disturbance(stamp)
-        pos, quat = self.world.object_pose()
-        pose = PoseStamped()
-        pose.header.stamp = stamp
-        pose.header.frame_id = 'world'
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in pos)
-        o = pose.pose.orientation
-        o.w, o.x, o.y, o.z = (float(v) for v in quat)
-        self.object_pub.publish(pose)
+        if self.object_pub.get_subscription_count():
+            pos, quat = self.world.object_pose()
+            pose = PoseStamped()
+            pose.header.stamp = stamp
+            pose.header.frame_id = 'world'
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in pos)
+            o = pose.pose.orientation
+            o.w, o.x, o.y, o.z = (float(v) for v in quat)
+            t2 = time.perf_counter()
+            self.object_pub.publish(pose)
+            publish_s += time.perf_counter() - t2
+        self._publish_ms += publish_s * 1e3
+        self._conversion_ms += (time.perf_counter() - t0 - publish_s) * 1e3
 
     def _publish_true_disturbance(self, stamp) -> None:
         """Each agent's true w (eq. 1) at this tick's record, on ``/<agent>/true_disturbance`` (x, y in m/s^2)."""
@@ -253,19 +251,19 @@ class RosTransport:
         if self.episode is None:
             return
         for agent, rows in self.episode.true_w.items():
-            if not rows or not np.all(np.isfinite(rows[-1])):
+            pub = self.pubs[agent]['true_disturbance']
+            if not rows or not pub.get_subscription_count() or not np.all(np.isfinite(rows[-1])):
                 continue
             msg = Vector3Stamped()
             msg.header.stamp = stamp
             msg.header.frame_id = 'world'
             msg.vector.x, msg.vector.y = (float(v) for v in rows[-1])
-            self.pubs[agent]['true_disturbance'].publish(msg)
+            pub.publish(msg)
 
     def run_topics(self) -> list[str]:
         topics = ['/clock', '/object/pose']
         for agent in self.world.agents:
-            topics += [f'/{agent}/{name}' for name in ('joint_states', 'odom', 'wrench/left', 'wrench/right',
-                                                       'joint_command', 'gait_state', 'footstep_plan')]
+            topics += [f'/{agent}/{name}' for name in ('sensors', 'joint_command', 'gait_state', 'footstep_plan')]
         return topics
 
     def wait_for_subscriber(self, node_name: str, timeout_s: float) -> bool:
@@ -279,9 +277,9 @@ class RosTransport:
                 # agents' publishers match too (DDS discovery is asynchronous), then start
                 settle = time.monotonic() + 1.0
                 while time.monotonic() < settle:
-                    self.executor.spin_once(timeout_sec=0.05)
+                    self.loop.spin_once(0.05)
                 return True
-            self.executor.spin_once(timeout_sec=0.05)
+            self.loop.spin_once(0.05)
         self.node.get_logger().warn(f'{node_name} did not subscribe to {", ".join(missing)} within {timeout_s:.0f} s')
         return False
 
@@ -293,7 +291,6 @@ class RosTransport:
             self.episode.follow_commands('/human/cmd_vel', lambda: self.world.human.twist)
         elif self.args.task_topic:
             self.episode.follow_commands('/leader/cmd_vel', lambda: self.leader_twist)
-        self._telemetry_thread.start()
         if self.args.wait_for_subscriber:
             self.wait_for_subscriber(self.args.wait_for_subscriber, self.args.startup_timeout)
 
@@ -306,20 +303,30 @@ class RosTransport:
 
     def _spin_until(self, wall_s: float) -> None:
         while (now := time.monotonic()) < wall_s and not self.stop:
-            self.executor.spin_once(timeout_sec=wall_s - now)
+            self.loop.spin_once(wall_s - now)
 
     def exchange(self, k: int, stamp_ns: int, sensors: dict) -> dict[str, AgentCommand] | None:
         args = self.args
+        timing = self.timing
+        if self._exchange_end_s is not None:     # the loop's own work since the last exchange: physics, episode
+            timing.add_since('control', self._exchange_end_s)
+        self._publish_ms = self._conversion_ms = 0.0
+        idle0_s = self.loop.idle_s
         if self.pacer is not None and k > 0:   # --realtime: tick k no earlier than its wall time (k = 0 waits below)
             self._spin_until(self.pacer.release_time(k))
         self._sensors = sensors
-        self.publish_sensors(stamp_ns)
+        self.publish_sensors(k, stamp_ns)
         if args.free_run and k > 0:      # the first tick waits for every agent's first command, as in lockstep
             self._spin_until(self.started_wall_s + k * self.world.control_period_s)
         else:
             self._wait_for_commands(k, stamp_ns)
             if self.started_wall_s is None:
                 self.started_wall_s = time.monotonic()
+        if k > 0:
+            timing.add('publish', self._publish_ms)
+            timing.add('conversion', self._conversion_ms)
+            timing.add('idle', (self.loop.idle_s - idle0_s) * 1e3)
+        self._exchange_end_s = time.perf_counter()
         if self.stop:
             return None
         return {a: command for a, (_, command) in self.commands.items()}
@@ -337,10 +344,10 @@ class RosTransport:
                        and self.commands.get(a, (-1,))[0] != stamp_ns]
             if not waiting:
                 break
-            self.executor.spin_once(timeout_sec=0.01)
+            self.loop.spin_once(0.01)
             now = time.monotonic()
             if now - last_publish > 0.5:        # discovery races: sensors are idempotent, resend
-                self.publish_sensors(stamp_ns)
+                self.publish_sensors(k, stamp_ns)
                 last_publish = now
             if now - wait_start > limit:
                 if k == 0:
@@ -352,17 +359,16 @@ class RosTransport:
                     self.unresponsive.update(waiting)
 
     def finish(self) -> dict:
-        """Let the gait states still in flight arrive, then stop taking them; the sim's own metrics."""
-        if self._telemetry_thread.is_alive():
-            time.sleep(0.2)
-            self._telemetry_stop = True
-            self._telemetry_thread.join(timeout=2.0)
+        """Let the gait states still in flight arrive; the sim's own metrics; the tick timing saved, if asked."""
+        self._spin_until(time.monotonic() + 0.2)
+        self.timing.save()
         extra = {'unresponsive_agents': sorted(self.unresponsive), 'rejected_commands': self.rejected_commands}
         if self.pacer is not None:
             extra['realtime_slip_s'] = self.pacer.slip_s
         return extra
 
     def destroy(self) -> None:
+        self.loop.destroy()
         self.node.destroy_node()
         self.telemetry_node.destroy_node()
 

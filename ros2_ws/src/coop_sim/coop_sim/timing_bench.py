@@ -11,7 +11,8 @@ Stack (``--stack-ticks``): scenario s1 in one process (the episode loop, in proc
 period's physics (MuJoCo, 5 steps), each agent's MPC, footsteps, WBC and whole role tick, and the
 message path a tick costs over ROS (sim side: state to JointState, Odometry, 2 WrenchStamped, serialized;
 agent side: deserialized and converted back; the JointCommand both ways). ``--s1``: s1 in full with
-three processes (coop_sim.launcher, lockstep, no recording), its real-time factor and node timings.
+three processes (coop_sim.launcher, lockstep, no recording), its real-time factor and node timings; ``--ros``:
+the same with each process's tick parts (publish, latency, conversion, control, idle).
 """
 
 from __future__ import annotations
@@ -209,12 +210,10 @@ def bench_footsteps(ticks: int, obstacles: bool, label: str) -> dict[str, float]
 def bench_stack(ticks: int) -> dict:
     """Per-component timings of s1 in one process (the episode loop over the in-process transport), plus the
     ROS message conversions of each agent's tick."""
-    from geometry_msgs.msg import WrenchStamped
-    from nav_msgs.msg import Odometry
     from rclpy.serialization import deserialize_message, serialize_message
-    from sensor_msgs.msg import JointState
 
     from coop_msgs.msg import JointCommand as JointCommandMsg
+    from coop_msgs.msg import SensorBundle
     from coop_ros import conversions as cv
     from coop_sim.inprocess import inprocess_loop
     from coop_sim.scenario import load_scenario
@@ -225,9 +224,10 @@ def bench_stack(ticks: int) -> dict:
     order = cv.JointOrder(names)
     messages: list[float] = []
     done = [0]
+    bundle = SensorBundle()
 
     def messages_of_tick() -> None:
-        """The tick's messages over ROS: sim -> agent (4 sensor messages), agent -> sim (the command)."""
+        """The tick's messages over ROS: sim -> agent (the sensor bundle), agent -> sim (the command)."""
         progress('stack', done[0], ticks)
         done[0] += 1
         stamp = cv.s_to_ns(world.time_s)
@@ -235,17 +235,8 @@ def bench_stack(ticks: int) -> dict:
             st = world.state(agent)
             c = out.tick.command
             t1 = time.perf_counter()
-            x, y, z, w = st.base_quat_xyzw
-            left, right = (np.concatenate([st.wrist_force_n[k], st.wrist_torque_nm[k]]) for k in range(2))
-            msgs = [(cv.joint_state_msg(stamp, names, st.joint_positions, st.joint_velocities), JointState),
-                    (cv.odometry_msg(stamp, st.base_position_m, np.array([w, x, y, z]), st.base_linear_velocity_mps,
-                                     st.base_angular_velocity_rps), Odometry),
-                    (cv.wrench_msg(stamp, left, 'l'), WrenchStamped), (cv.wrench_msg(stamp, right, 'r'), WrenchStamped)]
-            got = [deserialize_message(serialize_message(m), cls) for m, cls in msgs]
-            order.joint_state_arrays(got[0])
-            cv.odometry_arrays(got[1])
-            cv.wrench_array(got[2])
-            cv.wrench_array(got[3])
+            cv.fill_sensor_bundle(bundle, stamp, done[0], st)
+            cv.sensor_data_from_bundle(deserialize_message(serialize_message(bundle), SensorBundle), len(names))
             cmd = cv.joint_command_msg(stamp, c.names, c.position, c.velocity, c.effort, c.kp, c.kd)
             cv.joint_command_arrays(deserialize_message(serialize_message(cmd), JointCommandMsg), order)
             messages.append((time.perf_counter() - t1) * 1e3)
@@ -259,21 +250,45 @@ def bench_stack(ticks: int) -> dict:
     return {k: percentiles_ms(v) for k, v in times.items() if v}
 
 
-def bench_s1(duration_s: float) -> dict:
-    """s1 with three processes in lockstep (the launcher, no recording): real-time factor and node timings."""
+def bench_ros(duration_s: float, record: bool = False, realtime: bool = False) -> dict:
+    """s1 with three processes (the launcher; lockstep, or ``realtime``; with or without the recorder): the run's
+    real-time factor, its metrics' node timings and, per process, p50/p99 of each part of a tick
+    (:mod:`coop_ros.node_timing`: ``<part>_ms``)."""
     import pathlib
     import tempfile
 
-    from coop_sim.launcher import LaunchOptions, launch_scenario
+    from coop_ros.node_timing import PARTS
+    from coop_sim.launcher import LaunchOptions, launch_scenario, timing_file
     from coop_sim.scenario import load_scenario
 
-    with tempfile.TemporaryDirectory() as out:
-        print(f'  s1, three processes, {duration_s:.0f} s of sim time ...', file=sys.stderr, flush=True)
-        launch_scenario(load_scenario('s1'), pathlib.Path(out), LaunchOptions(duration_s=duration_s, record=False,
-                                                                              timeout_s=1800.0))
-        m = json.loads((pathlib.Path(out) / 'metrics.json').read_text())
-    return {k: m.get(k) for k in ('completed', 'end_reason', 'sim_time_s', 'wall_time_s', 'realtime_factor',
-                                  'timing_ms')}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = pathlib.Path(tmp)
+        mode = ('paced to the wall clock' if realtime else 'lockstep') + (', recorded' if record else '')
+        print(f'  s1, three processes, {duration_s:.0f} s of sim time, {mode} ...', file=sys.stderr, flush=True)
+        launch_scenario(load_scenario('s1'), out, LaunchOptions(duration_s=duration_s, record=record, realtime=realtime,
+                                                                timeout_s=1800.0, timing=True))
+        m = json.loads((out / 'metrics.json').read_text())
+        processes = {}
+        for name in ('sim', 'leader', 'follower'):
+            path = timing_file(out, name)
+            if path.exists():
+                with np.load(path) as parts:
+                    processes[name] = {f'{p}_ms': percentiles_ms(parts[p], ('p50', 'p99')) for p in PARTS}
+        recorded = None
+        if record and (out / 'run.mcap').exists():
+            from coop_ros import mcap_io
+
+            recorded = dict(mcap_io.scan(out / 'run.mcap').message_counts)
+    metrics = {k: m.get(k) for k in ('completed', 'end_reason', 'sim_time_s', 'wall_time_s', 'realtime_factor',
+                                     'realtime_slip_s', 'timing_ms')}
+    return {'realtime_factor': m.get('realtime_factor'), 'realtime_slip_s': m.get('realtime_slip_s'),
+            'record': record, 'realtime': realtime, 'processes': processes, 'recorded_counts': recorded,
+            'metrics': metrics}
+
+
+def bench_s1(duration_s: float) -> dict:
+    """s1 with three processes in lockstep (the launcher, no recording): real-time factor and node timings."""
+    return bench_ros(duration_s)['metrics']
 
 
 def fmt_row(name: str, st: dict[str, float]) -> str:

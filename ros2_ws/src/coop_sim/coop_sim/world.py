@@ -287,7 +287,9 @@ class World:
                 sign = 1.0 if c.geom2 == r.foot_geoms[k] else -1.0     # the force acts on geom2
                 force, torque = sign * frame.T @ f6[:3], sign * frame.T @ f6[3:]
                 wrench[k, :3] += force
-                wrench[k, 3:] += np.cross(c.pos, force) + torque
+                p = c.pos        # moment p x f, written out (np.cross costs 60 us on 3-vectors)
+                wrench[k, 3:] += np.array([p[1] * force[2] - p[2] * force[1], p[2] * force[0] - p[0] * force[2],
+                                           p[0] * force[1] - p[1] * force[0]]) + torque
         return wrench
 
     def state(self, name: str) -> RobotState:
