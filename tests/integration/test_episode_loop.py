@@ -40,6 +40,9 @@ class StandTransport:
     def fault(self, event) -> None:
         self.events.append(event)
 
+    def send(self, k, stamp_ns, sensors) -> None:
+        pass
+
     def exchange(self, k, stamp_ns, sensors):
         self.sent.append(sensors)
         return dict.fromkeys(self.world.agents, self.command)

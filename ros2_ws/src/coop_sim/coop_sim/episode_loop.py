@@ -2,15 +2,16 @@
 
 Tick k (sim time t_k = k * period, stamped in integer nanoseconds):
 
-1. the episode records the world;
-2. the sensors of every agent (wrist wrenches with the scenario's noise, drawn for every agent in
+1. the sensors of every agent (wrist wrenches with the scenario's noise, drawn for every agent in
    ``world.agents`` order whatever the faults, so every transport sees the same noise), less the
    agents whose sensors are dropped, NaN wrenches where a fault says so;
-3. the faults starting now (:mod:`coop_sim.faults`); a crashed agent's servos hold where its joints are
+2. the faults starting now (:mod:`coop_sim.faults`); a crashed agent's servos hold where its joints are
    and its commands are no longer applied;
-4. the transport takes the sensors of tick k to the agents and brings back every agent's command of
-   tick k (:class:`coop_sim.inprocess.InProcessTransport` calls the role objects,
-   ``coop_sim.sim_node.RosTransport`` publishes and waits for stamped commands);
+3. the transport sends the sensors of tick k to the agents (``coop_sim.sim_node.RosTransport`` publishes
+   them), then the episode records the world (it only observes: while the agents compute),
+4. and the transport brings back every agent's command of tick k
+   (:class:`coop_sim.inprocess.InProcessTransport` calls the role objects, the ROS transport waits for
+   stamped commands);
 5. the commands are applied (hands let go where a command says so), the episode notes the object twist
    commanded for this period, the physics steps one period;
 6. end checks: a fall (a crashed agent's fall lets its hands go and does not end the run), a lost grasp.
@@ -57,6 +58,9 @@ class Transport(Protocol):
 
     def fault(self, event: FaultEvent) -> None:
         """A fault starts now (before this tick's exchange)."""
+
+    def send(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> None:
+        """Tick k's sensors out to the agents (before the episode records the tick); :meth:`exchange` follows."""
 
     def exchange(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> dict[str, AgentCommand] | None:
         """Tick k's sensors (an agent whose sensors are dropped is absent) out, every agent's latest command back;
@@ -139,7 +143,6 @@ class EpisodeLoop:
         """One control period; False when the run ends now."""
         world, episode = self.world, self.episode
         stamp_ns = int(round(k * world.control_period_s * NS_PER_S))
-        episode.record()
         sensors = self.sensors(stamp_ns / NS_PER_S)
         for event in self.faults.apply():
             if self.log is not None:
@@ -148,6 +151,8 @@ class EpisodeLoop:
                 self.crashed.add(event.crashes)
                 world.hold_servos(event.crashes)          # its drives hold where the joints are
             self.transport.fault(event)
+        self.transport.send(k, stamp_ns, sensors)
+        episode.record()
         commands = self.transport.exchange(k, stamp_ns, sensors)
         if commands is None:
             if episode.end_reason == 'completed':

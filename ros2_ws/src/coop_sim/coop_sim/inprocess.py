@@ -72,6 +72,9 @@ class InProcessTransport:
         self._last_sensor_t[agent] = t_s
         return role.tick(sensors)
 
+    def send(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> None:
+        """Nothing to send: :meth:`exchange` calls the roles."""
+
     def exchange(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> dict[str, AgentCommand]:
         t_s = stamp_ns / NS_PER_S
         commands, self.outputs = {}, {}

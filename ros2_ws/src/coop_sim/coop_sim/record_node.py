@@ -1,8 +1,9 @@
 """record_node: records ROS 2 topics to an MCAP file (ros2 profile, ros2msg schemas, zstd chunks).
 
 Thin node over :mod:`coop_ros.mcap_io`: raw (still serialized) subscriptions, one per topic,
-discovered periodically from the graph; each message is written as is, so recording costs no
-deserialization. Log times come from ``/clock`` when the graph has a sim clock (``--clock auto``),
+discovered periodically from the graph, served by a :class:`coop_ros.wait_loop.WaitLoop` (no executor: the
+recorder shares the machine's cores with the run it records); each message is written as is, so recording
+costs no deserialization. Log times come from ``/clock`` when the graph has a sim clock (``--clock auto``),
 else from the wall clock; publish times are always the wall-clock receive times. SIGINT, SIGTERM
 or ``--duration`` end the recording and finalise the file (summary and indexes written). ``--attach``
 puts files into the recording (MCAP attachments, e.g. the run's scenario: ``scenario.yaml=PATH``).
@@ -33,7 +34,6 @@ import time
 from dataclasses import dataclass
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
@@ -43,6 +43,7 @@ from rosgraph_msgs.msg import Clock
 
 from coop_ros import mcap_io
 from coop_ros.conversions import SENSOR_BUNDLE_TYPE, STANDARD_SENSOR_TOPICS, standard_sensor_msgs
+from coop_ros.wait_loop import WaitLoop
 from coop_sim import live_view
 
 CLOCK_TOPIC = '/clock'
@@ -205,14 +206,12 @@ class RecordNode(Node):
             reliability=ReliabilityPolicy.BEST_AVAILABLE,
             durability=DurabilityPolicy.BEST_AVAILABLE,
         )
-        self.create_timer(options.discovery_period_s, self.discover)
-        if options.flush_interval_s > 0:
-            self.create_timer(options.flush_interval_s, self.writer.flush)
         self.discover()
 
     # -- graph -------------------------------------------------------------------------------
-    def discover(self) -> None:
-        """Subscribe to every newly seen selected topic (and /clock, for the log times)."""
+    def discover(self) -> bool:
+        """Subscribe to every newly seen selected topic (and /clock, for the log times); whether any was new."""
+        before = len(self._topic_subs)
         # /clock first: on a tie in one executor wait, its callback then runs before the data's.
         graph = sorted(self.get_topic_names_and_types(), key=lambda item: item[0] != CLOCK_TOPIC)
         for topic, types in graph:
@@ -248,6 +247,7 @@ class RecordNode(Node):
             self._topic_subs[topic] = self.create_subscription(msg_class, topic, callback, self._qos, raw=True)
             if record:
                 self.get_logger().info(f'recording {topic} [{type_name}]')
+        return len(self._topic_subs) != before
 
     def _offered_qos(self, topic: str) -> dict[str, str]:
         infos = self.get_publishers_info_by_topic(topic)
@@ -385,20 +385,30 @@ def main(argv: list[str] | None = None) -> int:
         from coop_sim.scene import SceneModel, SceneSampler
 
         scene = SceneSampler(SceneModel(load_scenario(options.scene)))
-    executor = SingleThreadedExecutor()
     node = RecordNode(options, writer, scene, live)
-    executor.add_node(node)
+    loop = WaitLoop(node)
     log = node.get_logger()
     log.info(f'recording to {options.output} (clock: {options.clock}); Ctrl-C to stop')
     deadline = None if options.duration_s is None else time.monotonic() + options.duration_s
+    next_discovery_s = time.monotonic() + options.discovery_period_s     # the node discovered once already
+    next_flush_s = time.monotonic() + options.flush_interval_s
     try:
         while not stop['reason']:
-            if deadline is not None and time.monotonic() >= deadline:
+            now = time.monotonic()
+            if deadline is not None and now >= deadline:
                 stop['reason'] = 'duration'
                 break
-            executor.spin_once(timeout_sec=0.05)
+            if now >= next_discovery_s:
+                if node.discover():
+                    loop.refresh()
+                next_discovery_s = now + options.discovery_period_s
+            if options.flush_interval_s > 0 and now >= next_flush_s:
+                writer.flush()
+                next_flush_s = now + options.flush_interval_s
+            loop.spin_once(min(0.05, max(0.0, next_discovery_s - time.monotonic())))
         for _ in range(200):  # drain what is already queued
-            executor.spin_once(timeout_sec=0.0)
+            if not loop.spin_once(0.0):
+                break
     finally:
         writer.close()
         if live is not None:
@@ -406,9 +416,8 @@ def main(argv: list[str] | None = None) -> int:
         counts = dict(writer.message_counts)
         missing = node.missing_topics()
         dropped = node.dropped_before_clock
-        executor.remove_node(node)
+        loop.destroy()
         node.destroy_node()
-        executor.shutdown()
         rclpy.try_shutdown()
     total = sum(counts.values())
     print(f'record_node: stopped ({stop["reason"]}); wrote {total} messages on {len(counts)} topics to '

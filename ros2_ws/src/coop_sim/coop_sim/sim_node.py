@@ -165,7 +165,8 @@ class RosTransport:
 
         self.loop = WaitLoop(self.node, self.telemetry_node)
         self._exchange_end_s: float | None = None
-        self._publish_ms = self._conversion_ms = 0.0     # this tick's, for the timing
+        self._publish_ms = self._conversion_ms = self._control_ms = 0.0     # this tick's, for the timing
+        self._idle0_s = self._recorded_from_s = 0.0
 
     # ----------------------------------------------------------------------------- callbacks
 
@@ -229,7 +230,6 @@ class RosTransport:
             self.pubs[agent]['sensors'].publish(self._bundles[agent])
         self.clock_pub.publish(self._clock_msg)
         publish_s += time.perf_counter() - t1
-        self._publish_true_disturbance(stamp)
         if self.object_pub.get_subscription_count():
             pos, quat = self.world.object_pose()
             pose = PoseStamped()
@@ -305,17 +305,26 @@ class RosTransport:
         while (now := time.monotonic()) < wall_s and not self.stop:
             self.loop.spin_once(wall_s - now)
 
-    def exchange(self, k: int, stamp_ns: int, sensors: dict) -> dict[str, AgentCommand] | None:
-        args = self.args
-        timing = self.timing
-        if self._exchange_end_s is not None:     # the loop's own work since the last exchange: physics, episode
-            timing.add_since('control', self._exchange_end_s)
+    def send(self, k: int, stamp_ns: int, sensors: dict) -> None:
+        # the loop's own work since the last exchange (physics, end checks, sensors), then the episode's record
+        self._control_ms = 0.0 if self._exchange_end_s is None else (time.perf_counter() - self._exchange_end_s) * 1e3
         self._publish_ms = self._conversion_ms = 0.0
-        idle0_s = self.loop.idle_s
+        self._idle0_s = self.loop.idle_s
         if self.pacer is not None and k > 0:   # --realtime: tick k no earlier than its wall time (k = 0 waits below)
             self._spin_until(self.pacer.release_time(k))
         self._sensors = sensors
         self.publish_sensors(k, stamp_ns)
+        self._recorded_from_s = time.perf_counter()
+
+    def exchange(self, k: int, stamp_ns: int, sensors: dict) -> dict[str, AgentCommand] | None:
+        from coop_ros.conversions import ns_to_time
+
+        args = self.args
+        timing = self.timing
+        t0 = time.perf_counter()
+        self._control_ms += (t0 - self._recorded_from_s) * 1e3       # the episode's record, while the agents compute
+        self._publish_true_disturbance(ns_to_time(stamp_ns))
+        self._publish_ms += (time.perf_counter() - t0) * 1e3
         if args.free_run and k > 0:      # the first tick waits for every agent's first command, as in lockstep
             self._spin_until(self.started_wall_s + k * self.world.control_period_s)
         else:
@@ -323,9 +332,10 @@ class RosTransport:
             if self.started_wall_s is None:
                 self.started_wall_s = time.monotonic()
         if k > 0:
+            timing.add('control', self._control_ms)
             timing.add('publish', self._publish_ms)
             timing.add('conversion', self._conversion_ms)
-            timing.add('idle', (self.loop.idle_s - idle0_s) * 1e3)
+            timing.add('idle', (self.loop.idle_s - self._idle0_s) * 1e3)
         self._exchange_end_s = time.perf_counter()
         if self.stop:
             return None
