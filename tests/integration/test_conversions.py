@@ -67,3 +67,59 @@ def test_footstep_plan_round_trip():
     steps = (Footstep(0.0, -0.1, 0.0, Foot.RIGHT, 1.0, 0.6), Footstep(0.1, 0.1, 0.05, Foot.LEFT, 1.6, 0.6))
     plan = FootstepPlan(steps, Footstep(0.0, 0.0, 0.0, Foot.LEFT, 0.4, 0.6))
     assert footsteps_from_msg(footstep_plan_msg(0, plan)) == list(steps)
+
+
+def _sensors(n: int = 3):
+    from coop_control.sensors import SensorData
+
+    return SensorData(0.07, np.arange(n, dtype=float), -np.arange(n, dtype=float), np.array([1.0, 2.0, 0.7]),
+                      np.array([0.0, 0.0, 0.6, 0.8]), np.array([0.1, 0.0, 0.0]), np.array([0.0, 0.0, 0.2]),
+                      np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]), np.array([[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]]))
+
+
+def test_sensor_bundle_round_trip_through_serialization_is_exact():
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from coop_msgs.msg import SensorBundle
+    from coop_ros.conversions import fill_sensor_bundle, sensor_data_from_bundle
+
+    st = _sensors()
+    msg = deserialize_message(serialize_message(fill_sensor_bundle(SensorBundle(), 70_000_000, 7, st)), SensorBundle)
+    assert msg.tick == 7 and time_to_ns(msg.header.stamp) == 70_000_000
+    got = sensor_data_from_bundle(msg, 3)
+    assert got.t_s == 0.07
+    for field in ('joint_positions', 'joint_velocities', 'base_position_m', 'base_quat_xyzw',
+                  'base_linear_velocity_mps', 'base_angular_velocity_rps', 'wrist_force_n', 'wrist_torque_nm'):
+        np.testing.assert_array_equal(getattr(got, field), getattr(st, field), err_msg=field)
+
+
+def test_sensor_bundle_with_wrong_joints_or_a_bad_base_gives_nan_for_the_gate():
+    from coop_msgs.msg import SensorBundle
+    from coop_ros.conversions import fill_sensor_bundle, sensor_data_from_bundle
+
+    msg = fill_sensor_bundle(SensorBundle(), 0, 0, _sensors())
+    assert np.all(np.isnan(sensor_data_from_bundle(msg, 4).joint_positions))      # another robot's joint count
+    msg.base_orientation = np.array([0.0, 0.0, 0.0, 3.0])                          # far from unit norm
+    got = sensor_data_from_bundle(msg, 3)
+    assert np.all(np.isnan(got.base_position_m)) and np.isnan(got.base_quat_xyzw[3])
+    np.testing.assert_array_equal(got.joint_positions, [0.0, 1.0, 2.0])            # the joints still come through
+    msg.wrench_left = np.full(6, np.nan)
+    assert np.all(np.isnan(sensor_data_from_bundle(msg, 3).wrist_force_n[0]))
+
+
+def test_standard_topics_rebuilt_from_a_bundle_hold_its_readings():
+    from coop_msgs.msg import SensorBundle
+    from coop_ros.conversions import STANDARD_SENSOR_TOPICS, fill_sensor_bundle, standard_sensor_msgs
+
+    st = _sensors()
+    msgs = dict(standard_sensor_msgs('leader', fill_sensor_bundle(SensorBundle(), 5, 0, st), ['a', 'b', 'c']))
+    assert set(msgs) == set(STANDARD_SENSOR_TOPICS)
+    assert list(msgs['joint_states'].name) == ['a', 'b', 'c']
+    np.testing.assert_array_equal(msgs['joint_states'].velocity, st.joint_velocities)
+    pos, quat_wxyz, lin_base, ang = odometry_arrays(msgs['odom'])
+    np.testing.assert_array_equal(pos, st.base_position_m)
+    np.testing.assert_allclose(quat_wxyz, [0.8, 0.0, 0.0, 0.6])
+    # the twist in the base frame (yawed by 2 atan(0.6 / 0.8))
+    np.testing.assert_allclose(lin_base, [0.1 * (0.8**2 - 0.6**2), -2 * 0.6 * 0.8 * 0.1, 0.0], atol=1e-12)
+    np.testing.assert_array_equal(wrench_array(msgs['wrench/right']), [4.0, 5.0, 6.0, 0.4, 0.5, 0.6])
+    assert msgs['wrench/left'].header.frame_id == 'leader/left_wrist' and time_to_ns(msgs['odom'].header.stamp) == 5

@@ -30,7 +30,7 @@ from coop_control.lip import pendulum_frequency
 from coop_control.observer import DisturbanceObserver, ObserverParams
 from coop_control.params import ParameterError, Params, require_positive
 from coop_control.robot_model import RobotModel
-from coop_control.rotations import mean_yaw, rotation_z, yaw_of_matrix
+from coop_control.rotations import cross3, mean_yaw, rotation_z, yaw_of_matrix
 from coop_control.sensors import q_from_sensors
 from coop_control.swing import swing_pose
 from coop_control.wbc import JointCommand, WbcParams, WbcTargets, WholeBodyController
@@ -237,7 +237,7 @@ class Agent:
         z_c = self.robot.com_height_m
         R = rotation_z(yaw_rad)
         r = self._hand_offset0 - np.array([0.0, 0.0, z_c])         # from the CoM (at z_c above the ground)
-        n = sum(np.cross(R @ r[k], f[k]) for k in range(2))
+        n = sum(cross3(R @ r[k], f[k]) for k in range(2))
         s_n = np.array([n[1], -n[0]])                   # S: rotation by -pi/2
         return (s_n + z_c * f[:, :2].sum(axis=0)) / (self.robot.mass_kg * z_c)
 

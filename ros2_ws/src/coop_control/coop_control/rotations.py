@@ -22,6 +22,12 @@ def mean_yaw(a_rad: float, b_rad: float) -> float:
     return wrap_angle(a_rad + 0.5 * wrap_angle(b_rad - a_rad))
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors, written out: the same arithmetic as ``np.cross`` at a tenth of its cost (about
+    60 us per call there on this machine, a per-tick cost in the contact and load moments)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def rotation_2d(angle_rad: float) -> np.ndarray:
     """2x2 rotation matrix by ``angle_rad``."""
     c, s = math.cos(angle_rad), math.sin(angle_rad)

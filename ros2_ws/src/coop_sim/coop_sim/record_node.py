@@ -406,8 +406,8 @@ def main(argv: list[str] | None = None) -> int:
                 writer.flush()
                 next_flush_s = now + options.flush_interval_s
             loop.spin_once(min(0.05, max(0.0, next_discovery_s - time.monotonic())))
-        for _ in range(200):  # drain what is already queued
-            if not loop.spin_once(0.0):
+        for _ in range(200):  # drain what is queued or still in flight (until 50 ms bring nothing)
+            if not loop.spin_once(0.05):
                 break
     finally:
         writer.close()

@@ -29,7 +29,7 @@ import numpy as np
 from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.obstacles import Obstacle
 from coop_control.robot_model import RobotModel
-from coop_control.rotations import matrix_from_quat_xyzw
+from coop_control.rotations import cross3, matrix_from_quat_xyzw
 from coop_control.sensors import SensorData, q_from_sensors
 from coop_control.wbc import ServoCommand
 
@@ -287,9 +287,7 @@ class World:
                 sign = 1.0 if c.geom2 == r.foot_geoms[k] else -1.0     # the force acts on geom2
                 force, torque = sign * frame.T @ f6[:3], sign * frame.T @ f6[3:]
                 wrench[k, :3] += force
-                p = c.pos        # moment p x f, written out (np.cross costs 60 us on 3-vectors)
-                wrench[k, 3:] += np.array([p[1] * force[2] - p[2] * force[1], p[2] * force[0] - p[0] * force[2],
-                                           p[0] * force[1] - p[1] * force[0]]) + torque
+                wrench[k, 3:] += cross3(c.pos, force) + torque
         return wrench
 
     def state(self, name: str) -> RobotState:
