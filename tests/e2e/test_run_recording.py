@@ -41,8 +41,8 @@ def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_f
         stamp = msg.clock if topic == '/clock' else msg.header.stamp
         stamps.setdefault(topic, []).append((log_ns, stamp.sec * 1_000_000_000 + stamp.nanosec))
     per_tick = ['/clock', '/object/pose'] + [f'/{a}/{n}' for a in ('leader', 'follower')
-                                             for n in ('joint_states', 'odom', 'wrench/left', 'wrench/right',
-                                                       'joint_command', 'gait_state')]
+                                             for n in ('sensors', 'joint_states', 'odom', 'wrench/left',
+                                                       'wrench/right', 'joint_command', 'gait_state')]
     tick_ns = 10_000_000
     for topic in per_tick:
         got = sorted(s for _, s in stamps.get(topic, []))
@@ -65,6 +65,41 @@ def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_f
     assert result.returncode == 0, result.stderr[-2000:]
     for name in ('velocity.png', 'footsteps.png'):
         assert (plots / name).stat().st_size > 10_000, name
+
+
+@pytest.mark.filterwarnings('ignore::DeprecationWarning')  # mcap_ros2.reader warns on import
+def test_standard_sensor_topics_decode_with_a_third_party_reader_and_match_the_bundles(run):
+    """mcap_ros2's own CDR decoder (not rclpy) reads the standard topics the recorder rebuilt from the sensor
+    bundles: standard schemas, the robot's joint names, every bundle's readings at the same stamp."""
+    from mcap.reader import make_reader
+    from mcap_ros2.reader import read_ros2_messages
+
+    from coop_control.robot_model import load_robot
+
+    run, _ = run
+    with open(run / 'run.mcap', 'rb') as f:
+        summary = make_reader(f).get_summary()
+    types = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+    assert types['/follower/joint_states'] == 'sensor_msgs/msg/JointState'
+    assert types['/follower/odom'] == 'nav_msgs/msg/Odometry'
+    assert types['/follower/wrench/left'] == types['/follower/wrench/right'] == 'geometry_msgs/msg/WrenchStamped'
+    assert types['/follower/sensors'] == 'coop_msgs/msg/SensorBundle'
+    by_stamp: dict[str, dict[int, object]] = {}
+    topics = ['/follower/sensors', '/follower/joint_states', '/follower/odom', '/follower/wrench/right']
+    for m in read_ros2_messages(str(run / 'run.mcap'), topics=topics):
+        stamp = m.ros_msg.header.stamp
+        by_stamp.setdefault(m.channel.topic, {})[stamp.sec * 1_000_000_000 + stamp.nanosec] = m.ros_msg
+    bundles = by_stamp['/follower/sensors']
+    assert len(bundles) == TICKS
+    names = list(load_robot('g1').joint_names)
+    for stamp, bundle in bundles.items():
+        joints = by_stamp['/follower/joint_states'][stamp]
+        assert list(joints.name) == names
+        assert list(joints.position) == list(bundle.joint_positions)
+        p = by_stamp['/follower/odom'][stamp].pose.pose.position
+        assert [p.x, p.y, p.z] == list(bundle.base_position)
+        f = by_stamp['/follower/wrench/right'][stamp].wrench.force
+        assert [f.x, f.y, f.z] == list(bundle.wrench_right[:3])
 
 
 def test_plot_run_rejects_a_missing_file_with_exit_2(tmp_path):
