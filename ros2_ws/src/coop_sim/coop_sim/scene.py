@@ -10,10 +10,10 @@ agent's name (its links), ``object``, ``obstacles``, ``<agent>/pelvis``, ``objec
 
 Each message is the whole scene at one sim instant (a DELETEALL marker, then every marker), so a viewer
 that seeks or joins late draws the right picture from the latest message alone. :class:`SceneSampler`
-takes the sim's per-tick topics (``joint_states`` and ``odom`` of every agent, ``/object/pose``) and makes a
-scene at every ``SCENE_PERIOD_NS`` of sim time once all of that instant's messages are in; footstep plans
-and gait states are the latest received. It runs in the recorder's process (``record_node --scene``), off
-the lockstep loop.
+takes the per-tick topics (``joint_states`` and ``odom`` of every agent, rebuilt by the recorder from the sim's
+sensor bundles, and ``/object/pose``) and makes a scene at every ``SCENE_PERIOD_NS`` of sim time once all of
+that instant's messages are in; footstep plans and gait states are the latest received. It runs in the
+recorder's process (``record_node --scene``), off the lockstep loop.
 
 The robots' joint angles and base poses are put into the world model (``mujoco.mj_kinematics``), not
 simulated: the scene needs no physics.
