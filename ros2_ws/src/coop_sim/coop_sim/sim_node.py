@@ -226,9 +226,9 @@ class RosTransport:
         for agent, st in self._sensors.items():
             fill_sensor_bundle(self._bundles[agent], stamp_ns, k, st)
         t1 = time.perf_counter()
-        for agent in self._sensors:       # the agents' inputs first: the rest goes out while they compute
+        self.clock_pub.publish(self._clock_msg)     # first: a recorder logs the tick's messages at this sim time
+        for agent in self._sensors:
             self.pubs[agent]['sensors'].publish(self._bundles[agent])
-        self.clock_pub.publish(self._clock_msg)
         publish_s += time.perf_counter() - t1
         if self.object_pub.get_subscription_count():
             pos, quat = self.world.object_pose()
