@@ -3,9 +3,9 @@
 rclpy's ``SingleThreadedExecutor`` rebuilds its wait set from every entity of its nodes on each spin, and
 runs each callback as a task through its generator machinery (about 0.7 ms of executor work per callback on
 a loaded 2-core machine). The control path of the sim and of the agents needs none of that: subscriptions
-only (no timers, services or futures), served in the order they were created, every queued message taken
-at once. This loop waits on those subscriptions and on rclpy's SIGINT guard condition, takes each ready
-subscription's messages and calls its callback (with the message info when the callback takes two
+only (no timers, services or futures). This loop waits on those subscriptions and on rclpy's SIGINT guard
+condition, then takes every queued message in one call, one of each ready subscription per round in the
+order they were created, and calls its callback (with the message info when the callback takes two
 arguments, as rclpy does). It uses the wait set rclpy itself uses in ``rclpy.wait_for_message``.
 
 rclpy's experimental ``EventsExecutor`` (rclpy 7.1.5 here) is not used: spinning it in one thread starves
@@ -66,15 +66,23 @@ class WaitLoop:
         if not ready:
             return 0
         ran = 0
-        for sub, with_info in zip(self._subs, self._with_info, strict=True):
-            if sub.handle.pointer not in ready:
-                continue
-            while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+        # one message of each ready subscription per round, rounds until all are drained: a backlog comes out
+        # interleaved about as it arrived (a recorder's /clock does not run ahead of the messages it stamps)
+        pending = [(sub, info) for sub, info in zip(self._subs, self._with_info, strict=True)
+                   if sub.handle.pointer in ready]
+        while pending:
+            still = []
+            for sub, with_info in pending:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    continue
                 if with_info:
                     sub.callback(*taken)
                 else:
                     sub.callback(taken[0])
                 ran += 1
+                still.append((sub, with_info))
+            pending = still
         return ran
 
     def destroy(self) -> None:
