@@ -137,6 +137,10 @@ def parse_options(argv: list[str] | None) -> RecordOptions:
             re.compile(rx)
         except re.error as exc:
             parser.error(f'--exclude {rx!r}: {exc}')
+    from coop_control.robot_model import ROBOT_SPECS
+
+    if a.robot not in ROBOT_SPECS:
+        parser.error(f'--robot {a.robot!r}: unknown robot (known: {", ".join(ROBOT_SPECS)})')
     if not 0 <= a.live_port <= 65535:
         parser.error(f'--live-port must be in 0..65535, got {a.live_port}')
     if a.scene is not None:
