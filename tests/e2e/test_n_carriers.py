@@ -62,13 +62,13 @@ def test_every_follower_subscribes_only_to_its_own_namespace_and_clock(rclpy_con
 
     spin_until(executor, discovered, 90.0, 'sim, leader and both follower nodes in the graph')
     for f in FOLLOWERS:
-        spin_until(executor, lambda f=f: len(probe.get_subscriber_names_and_types_by_node('follower', f'/{f}')) >= 5,
+        spin_until(executor, lambda f=f: len(probe.get_subscriber_names_and_types_by_node('follower', f'/{f}')) >= 3,
                    30.0, f'the {f} subscriptions')
     subs = {f: {t for t, _ in probe.get_subscriber_names_and_types_by_node('follower', f'/{f}')} for f in FOLLOWERS}
     for f, topics in subs.items():
         outside = sorted(t for t in topics if not (t.startswith(f'/{f}/') or t == '/clock'))
         assert not outside, f'{f} subscribes outside /{f}/* and /clock: {outside}'
-        assert {f'/{f}/joint_states', f'/{f}/odom', f'/{f}/wrench/left', f'/{f}/wrench/right', '/clock'} <= topics
+        assert {f'/{f}/sensors', f'/{f}/fault', '/clock'} == topics      # its own sensor bundle a tick
     assert subs['follower_1'] & subs['follower_2'] == {'/clock'}
     for name, proc in four_processes.items():
         assert proc.poll() is None, f'{name} exited early'
