@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from coop_control.rotations import cross3
+
 MIN_CONTACT_FORCE_N = 1.0   # below this total normal force there is no ZMP
 
 
@@ -30,14 +32,14 @@ def wrench_about_origin(force_local_n: np.ndarray, torque_local_nm: np.ndarray, 
     """A wrench measured in a frame (force, torque about the frame's origin, both in the frame) as (force, moment
     about the world origin) in the world frame."""
     f = rotation @ np.asarray(force_local_n, dtype=float)
-    return np.concatenate([f, rotation @ np.asarray(torque_local_nm, dtype=float) + np.cross(origin_m, f)])
+    return np.concatenate([f, rotation @ np.asarray(torque_local_nm, dtype=float) + cross3(origin_m, f)])
 
 
 def wrench_in_frame(wrench_world: np.ndarray, rotation: np.ndarray, origin_m: np.ndarray) -> tuple[np.ndarray,
                                                                                                    np.ndarray]:
     """The inverse of :func:`wrench_about_origin`: (force, torque about ``origin_m``) in the frame's axes."""
     f, n = np.asarray(wrench_world[:3], dtype=float), np.asarray(wrench_world[3:], dtype=float)
-    return rotation.T @ f, rotation.T @ (n - np.cross(origin_m, f))
+    return rotation.T @ f, rotation.T @ (n - cross3(origin_m, f))
 
 
 def sole_zmp_xy(sole_force_n: np.ndarray, sole_torque_nm: np.ndarray, sole_rotations: np.ndarray,

@@ -150,6 +150,7 @@ class World:
         self.robots = {r.name: SimRobot(self, r) for r in robots}
         self.last_commands: dict[str, ServoCommand] = {}
         self._state_cache: dict[str, tuple[tuple[float, int], RobotState]] = {}
+        self._feet_cache: dict[str, tuple[tuple[float, int], np.ndarray]] = {}
         self._version = 0            # bumped whenever the state changes without the time changing
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, 'floor')
         self._wrench = np.zeros(6)
@@ -277,7 +278,17 @@ class World:
 
     def foot_contact_wrenches(self, name: str) -> np.ndarray:
         """Ground truth: (2, 6) the wrench every contact of the sole box (left, right) receives, summed per foot: force
-        (world frame) and moment about the world origin, from the contact forces of the last physics step."""
+        (world frame) and moment about the world origin, from the contact forces of the last physics step (computed
+        once per physics state, like :meth:`state`; treat it as read-only)."""
+        key = (float(self.data.time), self._version)
+        cached = self._feet_cache.get(name)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        wrench = self._contact_wrenches(name)
+        self._feet_cache[name] = (key, wrench)
+        return wrench
+
+    def _contact_wrenches(self, name: str) -> np.ndarray:
         r, d = self.robots[name], self.data
         wrench, f6 = np.zeros((2, 6)), np.zeros(6)
         for i in range(d.ncon):
