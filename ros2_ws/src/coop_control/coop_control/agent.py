@@ -167,6 +167,7 @@ class GeneratorOutput:
     zmp_xy: np.ndarray
     mpc_ok: bool
     mpc_ms: float
+    footstep_shift_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # IS-MPC moved steps[1:]
 
 
 @dataclasses.dataclass
@@ -227,7 +228,6 @@ class Agent:
         self._last_tick_s: float | None = None
         self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
-        self.footstep_shift_xy = np.zeros(2)   # the last tick's IS-MPC footstep adaptation (m, world)
 
     # ----------------------------------------------------------------- configuration and mode
     def footsteps_now(self, t_s: float) -> tuple[Footstep, Footstep]:
@@ -340,16 +340,15 @@ class Agent:
         z_com = self._ground_z + self.robot.com_height_m
         mpc_ms, mpc_ok = 0.0, True
         if self.plan is None:
-            ref = self._standing_reference(t, m, hand_forces_world, z_com)
+            ref, w_hat = self._standing_reference(t, m, hand_forces_world, z_com)
             feet = FootTargets.standing(m)
-            w_hat = (self.load_disturbance(hand_forces_world, ref.yaw_rad)
-                     if self.p.load_feedforward and hand_forces_world is not None else None)
+            footstep_shift = np.zeros(2)
         else:
             plan = self._update_plan(t, planner_args)
             start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, hand_forces_world)
             gen = self._generate_com(t, start, plan, w_hat)
             plan = self.plan                    # the MPC may have moved the next footsteps
-            mpc_ms, mpc_ok = gen.mpc_ms, gen.mpc_ok
+            mpc_ms, mpc_ok, footstep_shift = gen.mpc_ms, gen.mpc_ok, gen.footstep_shift_xy
             ref = self._walking_reference(start, gen, w_hat, z_com)
             ref.yaw_rad, feet = self._swing(t, plan, m)
         hand_targets_world, hand_velocities_world = self._hand_targets(ref, hand_targets_world, hand_velocities_world)
@@ -360,7 +359,7 @@ class Agent:
                           com_acceleration_ref_mps2=np.asarray(ref.acceleration_mps2, dtype=float).copy(),
                           w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy(),
                           mpc_state=self.p.mpc_state,
-                          footstep_shift_xy=self.footstep_shift_xy.copy() if self.plan is not None else np.zeros(2))
+                          footstep_shift_xy=footstep_shift)
 
     def _measure(self, q: np.ndarray, v: np.ndarray, sensors: Any) -> Measurement:
         """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``, and the ZMP of the
@@ -408,18 +407,20 @@ class Agent:
             self._swing_key = None
 
     def _standing_reference(self, t_s: float, m: Measurement, hand_forces_world: np.ndarray | None,
-                            z_com: float) -> ComReference:
+                            z_com: float) -> tuple[ComReference, np.ndarray | None]:
         """Standing reference: the CoM at rest above the standing point, the ZMP there; with ``load_feedforward``
         the CoM leans ``w / eta^2`` back against the known load (static balance ``0 = eta^2 (c - z) + w``),
-        reached over ``load_feedforward_ramp_s`` from the start so that walking begins from the leaning posture."""
+        reached over ``load_feedforward_ramp_s`` from the start so that walking begins from the leaning posture.
+        Also returns that w (None without the feed-forward)."""
         yaw_ref = mean_yaw(float(m.sole_yaw_rad[0]), float(m.sole_yaw_rad[1]))
         zmp = self._stand_com[:2].copy()
-        lean = np.zeros(2)
+        lean, w = np.zeros(2), None
         if self.p.load_feedforward and hand_forces_world is not None:
             ramp = min(1.0, t_s / self.p.load_feedforward_ramp_s)
-            lean = -ramp * self.load_disturbance(hand_forces_world, yaw_ref) / self.eta**2
+            w = self.load_disturbance(hand_forces_world, yaw_ref)
+            lean = -ramp * w / self.eta**2
         com_ref = np.array([zmp[0] + lean[0], zmp[1] + lean[1], z_com])
-        return ComReference(com_ref, np.zeros(3), np.zeros(3), zmp, yaw_ref)
+        return ComReference(com_ref, np.zeros(3), np.zeros(3), zmp, yaw_ref), w
 
     def _update_plan(self, t_s: float, planner_args: tuple) -> FootstepPlan:
         """Plan: the planner's replan (if there is a planner), then the timeline shifted to ``t_s``."""
@@ -479,21 +480,22 @@ class Agent:
         tm = time.perf_counter()
         res = None
         mpc_ok = True
+        shift = np.zeros(2)
         if self.p.com_generator != 'dcm':
             res = self.mpc.step(t_s, MpcState(start[0].copy(), start[1].copy(), start[2].copy()), plan, w_hat)
             mpc_ok = res.ok
         if res is not None and (res.ok or self.p.com_generator == 'ismpc'):
             c, cv, ca, zmp = res.com, res.com_velocity, res.com_acceleration, res.zmp.copy()
             self.generator_used = 'ismpc'
-            self.footstep_shift_xy = res.footstep_shift_xy.copy()
             if np.any(res.footstep_shift_xy):
-                self.plan = shift_footsteps(plan, res.footstep_shift_xy)
+                shift = res.footstep_shift_xy.copy()
+                self.plan = shift_footsteps(plan, shift)
         else:
             c, cv, ca, zmp = self.dcm.step(t_s, start[0], start[1], plan)
             self.generator_used = 'dcm'
         mpc_ms = (time.perf_counter() - tm) * 1e3
         self._mpc_state = np.stack([c, cv, zmp])
-        return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms)
+        return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms, shift)
 
     def _walking_reference(self, start: np.ndarray, gen: GeneratorOutput, w_hat: np.ndarray | None,
                            z_com: float) -> ComReference:

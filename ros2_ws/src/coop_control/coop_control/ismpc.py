@@ -171,8 +171,8 @@ def _adaptation_share(arrays: _PlanArrays, times_s: np.ndarray, double_support_s
     the sliding fraction in the double support towards ``steps[1]``, 1 from then on."""
     j = np.searchsorted(arrays.starts, times_s, side='right') - 1
     np.clip(j, 0, len(arrays.starts) - 1, out=j)
-    phase = np.clip((times_s - arrays.starts[np.maximum(j, 0)]) / double_support_s, 0.0, 1.0)
-    return np.where(j <= 0, 0.0, np.where(j == 1, phase, 1.0))
+    phase = np.clip((times_s - arrays.starts[j]) / double_support_s, 0.0, 1.0)
+    return np.where(j == 0, 0.0, np.where(j == 1, phase, 1.0))
 
 
 def _stability_weights(eta: float, timestep_s: float, samples: int) -> np.ndarray:
@@ -235,6 +235,11 @@ class IsMpc:
         per_axis = np.concatenate([np.full(n, 2), np.zeros(ns, dtype=int)])             # a slack column is empty
         self._c2_indptr = np.concatenate([[0], np.cumsum(np.concatenate([per_axis, per_axis]))])
         self._grid = delta * np.arange(n + self._tail_n + 1)
+        # footstep adaptation (dense, one more variable per axis): the parts of its H and C that do not change
+        self._adapted_h = np.zeros((n + 1, n + 1))
+        self._adapted_c = np.eye(n + 1)
+        if max(params.footstep_adaptation_m) > 0.0 and not ns:     # (off with a soft stability constraint)
+            self._adapted_h[:n, :n] = h1.toarray()
         self._split_qp: list = [None, None]
         self._coupled_qp = None
         self._plan_arrays: _PlanArrays | None = None
@@ -332,8 +337,7 @@ class IsMpc:
             slack = np.zeros(self._ns)
             adapt = self._adaptation(t_s, plan)
             if adapt is not None:
-                return self._step_adapted(t0, state, com, vel, z0, w, rot, mb, mb_b, z0_b, rhs_b, shifted, yaw_h,
-                                          adapt, plan)
+                return self._step_adapted(t0, state, com, vel, z0, w, rot, mb, mb_b, z0_b, rhs_b, yaw_h, adapt, plan)
             for a in range(2):
                 g = np.concatenate([-2.0 * self._w_c * mb_b[:, a], slack])
                 g[0] -= 2.0 * z0_b[a]
@@ -397,8 +401,8 @@ class IsMpc:
 
     def _step_adapted(self, t0: float, state: MpcState, com: np.ndarray, vel: np.ndarray, z0: np.ndarray,
                       w: np.ndarray, rot: np.ndarray, mb: np.ndarray, mb_b: np.ndarray, z0_b: np.ndarray,
-                      rhs_b: np.ndarray, shifted: np.ndarray | None, yaw_h: np.ndarray,
-                      adapt: tuple[np.ndarray, float], plan: FootstepPlan) -> MpcResult:
+                      rhs_b: np.ndarray, yaw_h: np.ndarray, adapt: tuple[np.ndarray, float],
+                      plan: FootstepPlan) -> MpcResult:
         """The split QP per axis with one more variable: the shift d of the next footsteps (box frame), cost
         ``w_c sum (z_i - mb_i - a_i d)^2 + w_d d^2``, box ``lo <= z - a d <= hi``, stability
         ``sum q_i z_i + a_c d = b`` (the tail moves with them), ``d`` within the adaptation limits."""
@@ -411,16 +415,11 @@ class IsMpc:
         d_hi = np.array([p.footstep_adaptation_m[0], p.footstep_adaptation_m[1]])
         if outward < 0:
             d_lo[1], d_hi[1] = -p.footstep_adaptation_m[1], p.footstep_adaptation_inward_m
-        h_zz = self._h1.toarray()
-        H = np.zeros((n + 1, n + 1))
-        H[:n, :n] = h_zz
+        H, C = self._adapted_h.copy(), self._adapted_c.copy()
         H[:n, n] = H[n, :n] = -2.0 * self._w_c * a
         H[n, n] = 2.0 * self._w_c * float(a @ a) + 2.0 * w_d
         A = np.concatenate([self._q, [a_tail]]).reshape(1, -1)
-        C = np.zeros((n + 1, n + 1))
-        C[:n, :n] = np.eye(n)
         C[:n, n] = -a
-        C[n, n] = 1.0
         sol = np.empty((n, 2))
         shift_b = np.zeros(2)
         build_ms = (time.perf_counter() - t0) * 1e3

@@ -50,10 +50,10 @@ class WbcParams(Params):
 
     The default weights (CoM 100, hands 10, centroidal angular momentum damping 10 with kd 10, torso and pelvis 10,
     posture 0.5) let the angular momentum damping and the posture take part of the CoM acceleration IS-MPC plans
-    (``scripts/walk.sh --pattern all``: realised vs commanded slope about 0.55 forward, 0.67 lateral); the robust
-    IS-MPC closes that gap from the measured state each tick. :meth:`lip_tracking` is the set under which the QP
-    realises the plan (the LIP then holds), not the default because with it the grasp guards let go on the bar
-    scenarios and with the human leader (measured in the closed-loop issue's note).
+    (``scripts/walk.sh --pattern all``: realised vs commanded slope about 0.55 forward, 0.67 lateral).
+    :meth:`lip_tracking` is the set under which the QP realises the plan (the LIP then holds) and the one the
+    closed-loop MPC states take (``coop_control.agent.wbc_params_for``); it is not the default because with it the
+    grasp guards let go on the bar scenarios and with the human leader (measured in the closed-loop issue's note).
 
     ``yaw_friction_mu`` bounds the yaw torque of each sole, ``|tz| <= yaw_friction_mu fz`` (m): the simulator's
     box feet resist yaw only through friction at their contact points, and without this row the QP is free to
@@ -98,8 +98,8 @@ class WbcParams(Params):
         planned one: the CoM task (3000) outweighs the centroidal angular momentum damping (100, with a low gain,
         kd 2, so that it does not brake the body's rotation after a push), the hands (30), torso and pelvis (10) and
         the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
-        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --wbc lip_tracking``: slope 0.88 / 0.94 (x / y),
-        R^2 0.89 / 1.00, planned vs contact ZMP 1.3 cm RMS."""
+        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --wbc lip_tracking``: slope 0.91 / 0.94 (x / y),
+        R^2 0.95 / 1.00, planned vs contact ZMP 1.3 cm RMS."""
         return cls(**{'w_com': 3000.0, 'w_hand': 30.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0,
                       **overrides})
 

@@ -151,6 +151,7 @@ class World:
         self.last_commands: dict[str, ServoCommand] = {}
         self._state_cache: dict[str, tuple[tuple[float, int], RobotState]] = {}
         self._feet_cache: dict[str, tuple[tuple[float, int], np.ndarray]] = {}
+        self._subtree_cache: dict[str, tuple[tuple[float, int], None]] = {}
         self._version = 0            # bumped whenever the state changes without the time changing
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, 'floor')
         self._wrench = np.zeros(6)
@@ -260,14 +261,18 @@ class World:
 
     def com_velocity_mps(self, name: str) -> np.ndarray:
         """Ground truth: the velocity of the robot's centre of mass (world frame), at the instant of :meth:`com_m`."""
-        mujoco.mj_subtreeVel(self.model, self.data)
+        self._subtree_velocities()
         return self.data.subtree_linvel[self.robots[name].root_body].copy()
 
     def angular_momentum(self, name: str) -> np.ndarray:
         """Ground truth: the robot's centroidal angular momentum L (kg m^2/s, world frame, about its CoM), at the
         instant of :meth:`com_m`."""
-        mujoco.mj_subtreeVel(self.model, self.data)
+        self._subtree_velocities()
         return self.data.subtree_angmom[self.robots[name].root_body].copy()
+
+    def _subtree_velocities(self) -> None:
+        """MuJoCo's subtree linear velocities and angular momenta of every body, once per physics state."""
+        self._once_per_state(self._subtree_cache, '', lambda _: mujoco.mj_subtreeVel(self.model, self.data))
 
     def hand_wrenches(self, name: str) -> np.ndarray:
         """Ground truth: (2, 6) the external wrench on each hand body (left, right: a grasp's weld, a load applied
@@ -280,13 +285,7 @@ class World:
         """Ground truth: (2, 6) the wrench every contact of the sole box (left, right) receives, summed per foot: force
         (world frame) and moment about the world origin, from the contact forces of the last physics step (computed
         once per physics state, like :meth:`state`; treat it as read-only)."""
-        key = (float(self.data.time), self._version)
-        cached = self._feet_cache.get(name)
-        if cached is not None and cached[0] == key:
-            return cached[1]
-        wrench = self._contact_wrenches(name)
-        self._feet_cache[name] = (key, wrench)
-        return wrench
+        return self._once_per_state(self._feet_cache, name, self._contact_wrenches)
 
     def _contact_wrenches(self, name: str) -> np.ndarray:
         r, d = self.robots[name], self.data
@@ -306,13 +305,17 @@ class World:
 
     def state(self, name: str) -> RobotState:
         """The robot's sensor readout now (computed once per physics state; treat it as read-only)."""
+        return self._once_per_state(self._state_cache, name, self._read_state)
+
+    def _once_per_state(self, cache: dict, name: str, compute):
+        """``compute(name)``, kept in ``cache`` until the physics state changes (time or :attr:`_version`)."""
         key = (float(self.data.time), self._version)
-        cached = self._state_cache.get(name)
+        cached = cache.get(name)
         if cached is not None and cached[0] == key:
             return cached[1]
-        state = self._read_state(name)
-        self._state_cache[name] = (key, state)
-        return state
+        value = compute(name)
+        cache[name] = (key, value)
+        return value
 
     def _read_state(self, name: str) -> RobotState:
         r, d = self.robots[name], self.data
