@@ -18,6 +18,10 @@ def test_modes_validate():
         AgentParams(mpc_state='blend', mpc_feedback_gain=0.0)
     with pytest.raises(ParameterError, match='observer_zmp'):
         AgentParams(observer_zmp='contact')
+    with pytest.raises(ParameterError, match='feasibility_blend'):
+        AgentParams(feasibility_blend=(0.5, 1.0))
+    with pytest.raises(ParameterError, match='relaxed_stability_weight'):
+        AgentParams(relaxed_stability_weight=-1.0)
 
 
 def test_the_observer_reads_the_measured_zmp_by_default():

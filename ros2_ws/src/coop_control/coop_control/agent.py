@@ -37,7 +37,7 @@ from coop_control.footstep import (
 from coop_control.ismpc import IsMpc, MpcParams, MpcState
 from coop_control.lip import pendulum_frequency
 from coop_control.observer import DisturbanceObserver, ObserverParams
-from coop_control.params import ParameterError, Params, require_positive
+from coop_control.params import ParameterError, Params, require_non_negative, require_positive
 from coop_control.robot_model import RobotModel
 from coop_control.rotations import cross3, mean_yaw, rotation_z, yaw_of_matrix
 from coop_control.sensors import q_from_sensors
@@ -67,6 +67,14 @@ class AgentParams(Params):
     causes (eq. 1), so the CoM plans to lean against it; without it the whole-body QP has to find that offset
     within the soles alone. Standing from t = 0, the CoM reaches that lean over ``load_feedforward_ramp_s``.
 
+    ``feasibility_blend`` (closed loops only): when the IS-MPC is infeasible from the measured (estimated) state
+    (after a push the DCM can lie where no ZMP in the moving boxes brings it back with the footsteps fixed), it is
+    solved again from the reference state moved only these fractions of the way to the measured one, with w_hat
+    blended the same way from the w the reference was planned with; the first feasible one is used, and the WBC
+    tracks that state, so its CoM feedback acts on the rest of the error as in the open loop. When none is
+    feasible, the QP with the stability constraint made soft (``relaxed_stability_weight`` on its violation,
+    :attr:`MpcParams.stability_slack_weight`) gives the ZMP plan that comes nearest, from the last state tried.
+
     ``ankle_centred_zmp`` centres the IS-MPC ZMP box (``MpcParams.zmp_offset_x_m``) in the CoP range of each sole
     where the ankle pitch torque of the robot's weight plus the nominal load stays within its limit
     (:meth:`Agent.ankle_zmp_offset_m`): 2 mm towards the heel unloaded, 12 mm with 7.5 kg on the hands (the G1's
@@ -84,6 +92,8 @@ class AgentParams(Params):
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
     observer_zmp: str = 'measured'          # the observer's ZMP: 'measured' (sole F/T sensors) or 'planned'
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
+    feasibility_blend: tuple[float, ...] = (0.5, 0.25, 0.0)  # closed loop, QP infeasible: retry these fractions
+    relaxed_stability_weight: float = 1e6   # closed loop, no retry feasible: soft stability QP (m^-2; 0: off)
 
     def validate(self) -> None:
         require_positive(self, 'dcm_preview_s')
@@ -93,6 +103,9 @@ class AgentParams(Params):
             raise ParameterError('mpc_state', f'must be one of {MPC_STATES}, got {self.mpc_state!r}')
         if not 0.0 < self.mpc_feedback_gain <= 1.0:
             raise ParameterError('mpc_feedback_gain', f'must be in (0, 1], got {self.mpc_feedback_gain!r}')
+        if any(not 0.0 <= f < 1.0 for f in self.feasibility_blend):
+            raise ParameterError('feasibility_blend', f'fractions must be in [0, 1), got {self.feasibility_blend!r}')
+        require_non_negative(self, 'relaxed_stability_weight')
         if self.observer_zmp not in ('measured', 'planned'):
             raise ParameterError('observer_zmp', f"must be 'measured' or 'planned', got {self.observer_zmp!r}")
 
@@ -132,6 +145,8 @@ class TickOutput:
     w_hat_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))   # w planned against (eq. 1)
     mpc_state: str = ''                     # AgentParams.mpc_state
     footstep_shift_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # IS-MPC moved steps[1:]
+    mpc_feasibility: float = 1.0            # fraction of the measured correction the MPC started from (closed loop)
+    mpc_relaxed: bool = False               # the soft-stability QP gave the plan (no feasible start)
 
 
 @dataclasses.dataclass
@@ -168,6 +183,10 @@ class GeneratorOutput:
     mpc_ok: bool
     mpc_ms: float
     footstep_shift_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # IS-MPC moved steps[1:]
+    start: np.ndarray | None = None         # (3, 2) the state the generator started from
+    w_xy: np.ndarray | None = None          # the disturbance it planned against
+    feasibility: float = 1.0                # AgentParams.feasibility_blend fraction used (1: the measured state)
+    relaxed: bool = False                   # the soft-stability QP gave the plan
 
 
 @dataclasses.dataclass
@@ -250,6 +269,9 @@ class Agent:
         self._mpc_state = np.stack([com[:2], vel[:2], com[:2]])
         self._stop_requested = False
         self.mpc.reset()
+        if self._relaxed_mpc is not None:
+            self._relaxed_mpc.reset()
+        self._mpc_w = None
         if self._walking_com_weight is not None:          # back to the walking weight after a stop
             self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self._walking_com_weight)
             self._walking_com_weight = None
@@ -287,6 +309,10 @@ class Agent:
         if self.p.ankle_centred_zmp:
             mpc_params = dataclasses.replace(mpc_params, zmp_offset_x_m=self.ankle_zmp_offset_m(force_z_n))
         self.mpc = IsMpc(mpc_params, self.gait, self.eta)
+        relaxed = dataclasses.replace(mpc_params, stability_slack_weight=self.p.relaxed_stability_weight,
+                                      footstep_adaptation_m=(0.0, 0.0))
+        self._relaxed_mpc = IsMpc(relaxed, self.gait, self.eta) if self.p.relaxed_stability_weight > 0 else None
+        self._mpc_w: np.ndarray | None = None     # the w the reference state was planned with
         mp = self.mpc.params
         self.dcm = DcmGenerator(self.eta, CONTROL_PERIOD_S, self.p.dcm_preview_s, self.gait.double_support_s,
                                 (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
@@ -338,17 +364,20 @@ class Agent:
         self._init_from_first_tick(q, m)
         self._stop_if_requested(t)
         z_com = self._ground_z + self.robot.com_height_m
-        mpc_ms, mpc_ok = 0.0, True
+        mpc_ms, mpc_ok, feasibility, relaxed = 0.0, True, 1.0, False
         if self.plan is None:
             ref, w_hat = self._standing_reference(t, m, hand_forces_world, z_com)
             feet = FootTargets.standing(m)
             footstep_shift = np.zeros(2)
         else:
             plan = self._update_plan(t, planner_args)
+            reference = self._mpc_state.copy()
             start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, hand_forces_world)
-            gen = self._generate_com(t, start, plan, w_hat)
+            gen = self._generate_com(t, start, plan, w_hat, reference)
+            start, w_hat = gen.start, gen.w_xy      # where the closed loop could start from (feasibility_blend)
             plan = self.plan                    # the MPC may have moved the next footsteps
             mpc_ms, mpc_ok, footstep_shift = gen.mpc_ms, gen.mpc_ok, gen.footstep_shift_xy
+            feasibility, relaxed = gen.feasibility, gen.relaxed
             ref = self._walking_reference(start, gen, w_hat, z_com)
             ref.yaw_rad, feet = self._swing(t, plan, m)
         hand_targets_world, hand_velocities_world = self._hand_targets(ref, hand_targets_world, hand_velocities_world)
@@ -359,7 +388,7 @@ class Agent:
                           com_acceleration_ref_mps2=np.asarray(ref.acceleration_mps2, dtype=float).copy(),
                           w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy(),
                           mpc_state=self.p.mpc_state,
-                          footstep_shift_xy=footstep_shift)
+                          footstep_shift_xy=footstep_shift, mpc_feasibility=feasibility, mpc_relaxed=relaxed)
 
     def _measure(self, q: np.ndarray, v: np.ndarray, sensors: Any) -> Measurement:
         """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``, and the ZMP of the
@@ -473,17 +502,33 @@ class Agent:
     def _closed_loop(self) -> bool:
         return self.p.mpc_state != 'reference'
 
-    def _generate_com(self, t_s: float, start: np.ndarray, plan: FootstepPlan,
-                      w_hat: np.ndarray | None) -> GeneratorOutput:
+    def _generate_com(self, t_s: float, start: np.ndarray, plan: FootstepPlan, w_hat: np.ndarray | None,
+                      reference: np.ndarray) -> GeneratorOutput:
         """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
-        ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state."""
+        ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state. In the closed
+        loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``), then with
+        the soft stability constraint."""
         tm = time.perf_counter()
         res = None
-        mpc_ok = True
         shift = np.zeros(2)
+        feasibility, relaxed = 1.0, False
         if self.p.com_generator != 'dcm':
-            res = self.mpc.step(t_s, MpcState(start[0].copy(), start[1].copy(), start[2].copy()), plan, w_hat)
-            mpc_ok = res.ok
+            res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
+            if not res.ok and self._closed_loop:
+                measured, w_measured = start, w_hat
+                w_reference = self._mpc_w if self._mpc_w is not None else w_hat
+                for feasibility in self.p.feasibility_blend:
+                    start = reference + feasibility * (measured - reference)
+                    w_hat = None if w_measured is None else (
+                        w_reference + feasibility * (w_measured - w_reference))
+                    res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
+                    if res.ok:
+                        break
+                if not res.ok and self._relaxed_mpc is not None:
+                    relaxed_res = self._mpc_step(self._relaxed_mpc, t_s, start, plan, w_hat)
+                    if relaxed_res.ok:
+                        res, relaxed = relaxed_res, True
+        mpc_ok = True if res is None else res.ok
         if res is not None and (res.ok or self.p.com_generator == 'ismpc'):
             c, cv, ca, zmp = res.com, res.com_velocity, res.com_acceleration, res.zmp.copy()
             self.generator_used = 'ismpc'
@@ -495,7 +540,12 @@ class Agent:
             self.generator_used = 'dcm'
         mpc_ms = (time.perf_counter() - tm) * 1e3
         self._mpc_state = np.stack([c, cv, zmp])
-        return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms, shift)
+        self._mpc_w = None if w_hat is None else np.asarray(w_hat, dtype=float).copy()
+        return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms, shift, start, w_hat, feasibility, relaxed)
+
+    @staticmethod
+    def _mpc_step(mpc: IsMpc, t_s: float, start: np.ndarray, plan: FootstepPlan, w_hat: np.ndarray | None):
+        return mpc.step(t_s, MpcState(start[0].copy(), start[1].copy(), start[2].copy()), plan, w_hat)
 
     def _walking_reference(self, start: np.ndarray, gen: GeneratorOutput, w_hat: np.ndarray | None,
                            z_com: float) -> ComReference:
