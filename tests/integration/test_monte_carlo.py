@@ -77,3 +77,110 @@ def test_script_runs_short_scenarios_and_writes_the_summary(tmp_path):
     bad = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '0', '--out', str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'Traceback' not in bad.stderr
+
+
+def _summary_without_wall_clock(out):
+    """The summary less the real-time factor (wall time), its floats rounded to 6 significant digits: two runs of
+    one scenario agree to about 1e-9 m (solver round-off), not bit for bit."""
+    summary = json.loads((out / 'summary.json').read_text())
+    summary.pop('realtime_factor')
+
+    def rounded(v):
+        if isinstance(v, float):
+            return float(f'{v:.6g}')
+        if isinstance(v, dict):
+            return {k: rounded(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [rounded(x) for x in v]
+        return v
+    return rounded(summary)
+
+
+def _mc(*args, timeout=600):
+    return subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def _children(pid: int) -> list[int]:
+    import pathlib
+
+    kids = []
+    for task in pathlib.Path(f'/proc/{pid}/task').iterdir():
+        kids += [int(c) for c in (task / 'children').read_text().split()]
+    return kids
+
+
+def test_two_workers_give_the_serial_summary_and_a_killed_worker_resumes_without_rerunning(tmp_path):
+    import os
+    import signal
+    import time
+
+    batch = ['--runs', '4', '--duration', '1.0', '--seed', '11']
+    serial = _mc(*batch, '--out', str(tmp_path / 'serial'), '--workers', '1')
+    assert serial.returncode == 0, serial.stderr[-2000:]
+    parallel = _mc(*batch, '--out', str(tmp_path / 'parallel'), '--workers', '2')
+    assert parallel.returncode == 0, parallel.stderr[-2000:]
+    assert _summary_without_wall_clock(tmp_path / 'parallel') == _summary_without_wall_clock(tmp_path / 'serial')
+    assert _summary_without_wall_clock(tmp_path / 'serial')['successes'] == 4
+
+    # a worker killed while the batch runs: the finished runs stay, --resume runs the rest, each run once
+    out = tmp_path / 'killed'
+    proc = subprocess.Popen([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '6', '--duration', '1.0',
+                             '--seed', '11', '--out', str(out), '--workers', '2'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not list(out.glob('run_*/result.json')) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    finished_before = {p.parent.name for p in out.glob('run_*/result.json')}
+    assert finished_before, 'no run finished'
+    workers = [c for c in _children(proc.pid) if 'spawn' in pathlib_cmdline(c)]
+    assert workers, 'no worker process found'
+    os.kill(workers[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=300)
+    finished_before = {p.parent.name for p in out.glob('run_*/result.json')}
+    assert proc.returncode == 1 and '--resume' in err, err[-2000:]
+    assert len(finished_before) < 6
+    resumed = _mc('--resume', str(out), '--workers', '2')
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    assert f'{len(finished_before)} of 6 runs already finished' in resumed.stderr
+    for i in range(6):
+        attempts = (out / f'run_{i:03d}' / 'attempts.log').read_text().splitlines()
+        # a finished run is never started again; a run that the kill interrupted was started twice at most
+        assert len(attempts) == (1 if f'run_{i:03d}' in finished_before else len(attempts)) and len(attempts) <= 2
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['runs'] == 6 and summary['planned_runs'] == 6
+    serial6 = _mc('--runs', '6', '--duration', '1.0', '--seed', '11', '--out', str(tmp_path / 'serial6'),
+                  '--workers', '1')
+    assert serial6.returncode == 0, serial6.stderr[-2000:]
+    assert _summary_without_wall_clock(out) == _summary_without_wall_clock(tmp_path / 'serial6')
+
+
+def pathlib_cmdline(pid: int) -> str:
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as f:
+            return f.read().replace(b'\0', b' ').decode()
+    except OSError:
+        return ''
+
+
+def test_dask_cluster_of_two_workers_gives_the_serial_summary(tmp_path):
+    """--scheduler on a local Dask cluster of two worker processes started here (the optional extra)."""
+    import pytest
+
+    distributed = pytest.importorskip('distributed', reason='the optional cluster extra (requirements-cluster.txt) '
+                                                            'is not installed')
+    batch = ['--runs', '3', '--duration', '1.0', '--seed', '4']
+    serial = _mc(*batch, '--out', str(tmp_path / 'serial'), '--workers', '1')
+    assert serial.returncode == 0, serial.stderr[-2000:]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        result = _mc(*batch, '--out', str(tmp_path / 'dask'), '--scheduler', cluster.scheduler_address)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert _summary_without_wall_clock(tmp_path / 'dask') == _summary_without_wall_clock(tmp_path / 'serial')
+
+
+def test_bad_batch_arguments_are_one_line_errors(tmp_path):
+    for args, text in ((['--resume', str(tmp_path)], 'no batch.json'),
+                       (['--runs', '2', '--out', str(tmp_path), '--workers', '0'], '--workers'),
+                       (['--runs', '2'], '--runs and --out are required')):
+        bad = _mc(*args, timeout=60)
+        assert bad.returncode == 2 and text in bad.stderr and 'Traceback' not in bad.stderr, bad.stderr

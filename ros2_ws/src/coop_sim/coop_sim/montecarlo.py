@@ -173,6 +173,12 @@ def summary_markdown(summary: dict, runs: Sequence[dict]) -> str:
     return '\n'.join(lines) + '\n'
 
 
+WALL_CLOCK_KEYS = ('wall_time_s', 'realtime_factor', 'realtime_slip_s')   # what differs between identical runs
+BATCH_FILE = 'batch.json'          # the batch's draw (seed, runs, envelope, carriers, duration, mode)
+RESULT_FILE = 'result.json'        # a finished run: name, scenario, metrics (written last, atomically)
+ATTEMPTS_FILE = 'attempts.log'     # one line per start of the run (a resumed batch never starts a finished one)
+
+
 def _run_ros(runner: pathlib.Path, scenario_path: pathlib.Path, run_dir: pathlib.Path,
              duration_s: float | None) -> dict:
     """One scenario through the three-process ``runner`` (``run_scenario.py``); its ``metrics.json``."""
@@ -185,48 +191,178 @@ def _run_ros(runner: pathlib.Path, scenario_path: pathlib.Path, run_dir: pathlib
     return json.loads(metrics_path.read_text()) if metrics_path.exists() else {'end_reason': 'no metrics'}
 
 
-def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
-                    duration_s: float | None = None, ros_runner: pathlib.Path | None = None,
-                    carriers: Sequence[int] = (2,)) -> dict:
-    """``runs`` random scenarios drawn with ``seed``, each run to ``out/run_NNN/`` (``scenario.yaml``, metrics),
-    then ``out/summary.json`` and ``out/summary.md``; returns the summary. Run i has ``carriers[i % len]``
-    carriers.
+def write_atomic(path: pathlib.Path, text: str) -> None:
+    """``text`` into ``path`` through a temporary file and a rename: a reader sees all of it or nothing."""
+    tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
-    Runs use the one-process lockstep runner; with ``ros_runner`` (the ``run_scenario.py`` script) each
-    runs as three ROS processes instead. ``duration_s`` cuts every run.
-    """
+
+def run_one(run_dir: str, duration_s: float | None = None, ros_runner: str | None = None) -> dict:
+    """Run the scenario in ``run_dir/scenario.yaml`` (a worker's task: plain arguments, importable by name);
+    writes ``run_dir/result.json`` when it finishes and returns it."""
     import yaml
 
     from coop_sim.inprocess import run_inprocess
     from coop_sim.scenario import parse_scenario
 
-    out = pathlib.Path(out)
+    run_dir_path = pathlib.Path(run_dir)
+    path = run_dir_path / 'scenario.yaml'
+    data = yaml.safe_load(path.read_text())
+    with open(run_dir_path / ATTEMPTS_FILE, 'a') as f:
+        f.write(f'{time.time():.3f} pid {os.getpid()}\n')
+    if ros_runner is not None:
+        metrics = _run_ros(pathlib.Path(ros_runner), path, run_dir_path, duration_s)
+    else:
+        metrics = run_inprocess(parse_scenario(data, str(path)), duration_s, out=run_dir_path)
+    result = {'name': data['name'], 'scenario': data, 'metrics': metrics}
+    from coop_sim.episode import json_safe
+
+    write_atomic(run_dir_path / RESULT_FILE, json.dumps(json_safe(result), indent=1))
+    return result
+
+
+def plan_batch(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
+               duration_s: float | None = None, ros: bool = False, carriers: Sequence[int] = (2,)) -> dict:
+    """Draw the batch's scenarios (in order, from one generator seeded ``seed``: what a serial run draws) into
+    ``out/run_NNN/scenario.yaml``, and the batch's description into ``out/batch.json``; returns it."""
+    import yaml
+
     out.mkdir(parents=True, exist_ok=True)
     envelope = envelope or Envelope()
     rng = np.random.default_rng(seed)
-    results = []
-    wall0 = time.monotonic()
     for i in range(runs):
         data = random_scenario(rng, i, envelope, carriers[i % len(carriers)])
         run_dir = out / f'run_{i:03d}'
         run_dir.mkdir(exist_ok=True)
-        path = run_dir / 'scenario.yaml'
-        path.write_text(yaml.safe_dump(data, sort_keys=False))
-        if ros_runner is not None:
-            metrics = _run_ros(ros_runner, path, run_dir, duration_s)
-        else:
-            metrics = run_inprocess(parse_scenario(data, str(path)), duration_s, out=run_dir)
-        results.append({'name': data['name'], 'scenario': data, 'metrics': metrics})
-        ok = success(metrics)
-        print(f'[{i + 1}/{runs}] {data["name"]}: {"ok" if ok else metrics.get("end_reason")} '
-              f'({metrics.get("sim_time_s", 0):.1f} s sim, {time.monotonic() - wall0:.0f} s wall so far)',
-              file=sys.stderr, flush=True)
+        write_atomic(run_dir / 'scenario.yaml', yaml.safe_dump(data, sort_keys=False))
+    batch = {'runs': runs, 'seed': seed, 'duration_s': duration_s, 'mode': 'ros' if ros else 'inprocess',
+             'envelope': dataclasses.asdict(envelope), 'carriers': list(carriers)}
+    write_atomic(out / BATCH_FILE, json.dumps(batch, indent=1))
+    return batch
+
+
+def load_batch(out: pathlib.Path) -> dict:
+    """The batch described in ``out/batch.json`` (``--resume``); a clear error when there is none."""
+    path = out / BATCH_FILE
+    if not path.exists():
+        raise FileNotFoundError(f'{out}: no {BATCH_FILE} (not a Monte Carlo batch directory)')
+    return json.loads(path.read_text())
+
+
+def finished_runs(out: pathlib.Path, runs: int) -> dict[int, dict]:
+    """Run index -> its result, for every run of the batch that finished (``result.json`` written)."""
+    done = {}
+    for i in range(runs):
+        path = out / f'run_{i:03d}' / RESULT_FILE
+        if path.exists():
+            done[i] = json.loads(path.read_text())
+    return done
+
+
+def write_summary(out: pathlib.Path, batch: dict) -> dict:
+    """``summary.json`` and ``summary.md`` rebuilt from the finished runs' ``result.json``; returns the summary."""
+    results = [r for _, r in sorted(finished_runs(out, batch['runs']).items())]
     summary = summarize(results)
-    summary['seed'] = seed
-    summary['mode'] = 'ros' if ros_runner is not None else 'inprocess'
-    summary['envelope'] = {'mass_kg': list(envelope.mass_kg), 'max_speed_mps': envelope.max_speed_mps,
-                           'max_yaw_rate_rps': envelope.max_yaw_rate_rps}
-    summary['carriers'] = list(carriers)
-    (out / 'summary.json').write_text(json.dumps(summary, indent=2))
-    (out / 'summary.md').write_text(summary_markdown(summary, results))
+    summary['planned_runs'] = batch['runs']
+    summary['seed'] = batch['seed']
+    summary['mode'] = batch['mode']
+    env = batch['envelope']
+    summary['envelope'] = {'mass_kg': list(env['mass_kg']), 'max_speed_mps': env['max_speed_mps'],
+                           'max_yaw_rate_rps': env['max_yaw_rate_rps']}
+    summary['carriers'] = list(batch['carriers'])
+    write_atomic(out / 'summary.json', json.dumps(summary, indent=2))
+    write_atomic(out / 'summary.md', summary_markdown(summary, results))
     return summary
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else (os.cpu_count() or 1)
+
+
+def _report(i: int, runs: int, result: dict, done: int, todo: int, wall0: float) -> None:
+    m = result['metrics']
+    print(f'[{done}/{todo}] run_{i:03d} {result["name"]}: {"ok" if success(m) else m.get("end_reason")} '
+          f'({m.get("sim_time_s", 0):.1f} s sim, {time.monotonic() - wall0:.0f} s wall so far)',
+          file=sys.stderr, flush=True)
+
+
+def execute_batch(out: pathlib.Path, batch: dict, workers: int = 1, scheduler: str | None = None,
+                  ros_runner: pathlib.Path | None = None) -> dict:
+    """Run every run of ``batch`` in ``out`` that has not finished: serially (``workers`` 1), in ``workers``
+    processes of this machine, or on the Dask cluster at ``scheduler``; each run's ``result.json`` is written as
+    it finishes, then the summary is rebuilt from them all. Returns the summary."""
+    done = finished_runs(out, batch['runs'])
+    todo = [i for i in range(batch['runs']) if i not in done]
+    duration_s = batch['duration_s']
+    runner = str(ros_runner) if ros_runner is not None else None
+    if batch['mode'] == 'ros' and runner is None:
+        raise ValueError('a batch of ROS runs needs the run_scenario.py runner')
+    wall0 = time.monotonic()
+    if done:
+        print(f'monte_carlo: {len(done)} of {batch["runs"]} runs already finished; running {len(todo)}',
+              file=sys.stderr, flush=True)
+    args = {i: (str(out.resolve() / f'run_{i:03d}'), duration_s, runner) for i in todo}
+    if scheduler is not None:
+        _execute_dask(scheduler, args, wall0, batch['runs'])
+    elif workers <= 1:
+        for n, i in enumerate(todo, 1):
+            _report(i, batch['runs'], run_one(*args[i]), n, len(todo), wall0)
+    else:
+        import concurrent.futures
+        import multiprocessing
+
+        # spawn: each worker a fresh interpreter (no MuJoCo or solver state inherited through fork)
+        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context('spawn')) as pool:
+            futures = {pool.submit(run_one, *args[i]): i for i in todo}
+            try:
+                for n, f in enumerate(concurrent.futures.as_completed(futures), 1):
+                    _report(futures[f], batch['runs'], f.result(), n, len(todo), wall0)
+            except concurrent.futures.process.BrokenProcessPool as exc:
+                write_summary(out, batch)
+                raise BatchInterrupted(f'a worker process died ({exc}); the finished runs are kept: '
+                                       f'continue with --resume {out}') from exc
+    return write_summary(out, batch)
+
+
+class BatchInterrupted(RuntimeError):
+    """The batch stopped before every run finished (a worker died); ``--resume`` continues it."""
+
+
+def _execute_dask(scheduler: str, args: dict[int, tuple], wall0: float, runs: int) -> None:
+    """The runs as tasks on the Dask distributed cluster at ``scheduler`` (its workers run this workspace's
+    environment); a task whose worker dies is run again by the scheduler elsewhere."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError as exc:
+        raise RuntimeError('--scheduler needs the optional cluster extra: pip install -r requirements-cluster.txt') \
+            from exc
+    with Client(scheduler, timeout='30s') as client:
+        futures = {client.submit(run_one, *a, key=f'coop-mc-{pathlib.Path(a[0]).parent.name}-{i:03d}', pure=False): i
+                   for i, a in args.items()}
+        for n, f in enumerate(as_completed(futures), 1):
+            _report(futures[f], runs, f.result(), n, len(args), wall0)
+
+
+def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
+                    duration_s: float | None = None, ros_runner: pathlib.Path | None = None,
+                    carriers: Sequence[int] = (2,), workers: int = 1, scheduler: str | None = None) -> dict:
+    """``runs`` random scenarios drawn with ``seed``, each run to ``out/run_NNN/`` (``scenario.yaml``, metrics,
+    ``result.json``), then ``out/summary.json`` and ``out/summary.md``; returns the summary. Run i has
+    ``carriers[i % len]`` carriers.
+
+    Runs use the one-process lockstep runner; with ``ros_runner`` (the ``run_scenario.py`` script) each
+    runs as three ROS processes instead. ``duration_s`` cuts every run. ``workers``, ``scheduler``: see
+    :func:`execute_batch`; the results do not depend on them (each run is seeded by its own scenario).
+    """
+    out = pathlib.Path(out)
+    batch = plan_batch(out, runs, seed, envelope, duration_s, ros_runner is not None, carriers)
+    return execute_batch(out, batch, workers, scheduler, ros_runner)
+
+
+def resume_monte_carlo(out: pathlib.Path, workers: int = 1, scheduler: str | None = None,
+                       ros_runner: pathlib.Path | None = None) -> dict:
+    """Continue the batch in ``out``: the runs without a ``result.json`` only; returns the full summary."""
+    out = pathlib.Path(out)
+    return execute_batch(out, load_batch(out), workers, scheduler, ros_runner)
