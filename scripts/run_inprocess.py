@@ -13,6 +13,7 @@ import json
 import pathlib
 import sys
 
+from coop_sim.network import add_link_argument
 from coop_sim.video import add_video_arguments
 
 
@@ -25,18 +26,24 @@ def main(argv=None) -> int:
     p.add_argument('--follower-params', type=pathlib.Path, default=None, help="the follower's own YAML")
     p.add_argument('--progress', type=float, default=1.0, help='progress line every N sim seconds (0: none)')
     p.add_argument('--no-snapshots', action='store_true', help='skip snapshots.png (the offscreen render)')
+    add_link_argument(p)
     add_video_arguments(p)
     args = p.parse_args(argv)
     if args.video and args.out is None:
         p.error('--video needs --out')
     from coop_control.params import ParameterError
     from coop_sim.inprocess import run_inprocess
+    from coop_sim.network import LinkOption, scenario_with_links
     from coop_sim.scenario import load_scenario
 
     try:
         scenario = load_scenario(args.scenario)
+        links = [LinkOption.parse(t) for t in args.link]
+        if links and args.out is not None:
+            args.out.mkdir(parents=True, exist_ok=True)
+        scenario = scenario_with_links(scenario, links, args.out / 'scenario.yaml' if args.out and links else None)
         metrics = run_inprocess(scenario, args.duration, args.out, args.follower_params, args.progress)
-    except ParameterError as exc:
+    except (ParameterError, ValueError) as exc:
         print(f'run_inprocess: {exc}', file=sys.stderr)
         return 2
     if args.out is not None:
@@ -51,7 +58,10 @@ def main(argv=None) -> int:
             write_run_video(args.out, scenario, args.video_size, 'run_inprocess')
     keys = ('completed', 'end_reason', 'realtime_factor', 'object_path_rmse_m', 'follower_velocity_rmse_mps',
             'follower_base_displacement_m')
-    print(json.dumps({k: metrics.get(k) for k in keys}, indent=1))
+    summary = {k: metrics.get(k) for k in keys}
+    if 'network' in metrics:
+        summary['network'] = metrics['network']
+    print(json.dumps(summary, indent=1))
     return 0 if metrics['completed'] else 1
 
 

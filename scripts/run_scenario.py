@@ -22,6 +22,7 @@ import signal
 import sys
 
 from coop_sim.live_view import DEFAULT_HOST, DEFAULT_PORT
+from coop_sim.network import add_link_argument
 from coop_sim.video import add_video_arguments
 
 
@@ -41,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit of the whole run (s)')
     p.add_argument('--task-topic', action='store_true',
                    help="the leader robot takes its task from /leader/cmd_vel (scripts/teleop.sh leader)")
+    add_link_argument(p)
     add_video_arguments(p)
     p.add_argument('--live', action='store_true',
                    help='serve the 3D scene and every topic live over the Foxglove WebSocket protocol (the recorder '
@@ -68,11 +70,16 @@ def live_port_problem(host: str, port: int) -> str | None:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from coop_sim.launcher import LaunchOptions, launch_scenario
+    from coop_sim.network import LinkOption, scenario_with_links
     from coop_sim.scenario import ScenarioError, load_scenario
 
     try:
         scenario = load_scenario(args.scenario)
-    except ScenarioError as exc:
+        links = [LinkOption.parse(t) for t in args.link]
+        if links:
+            args.out.mkdir(parents=True, exist_ok=True)
+            scenario = scenario_with_links(scenario, links, args.out / 'scenario.yaml')
+    except (ScenarioError, ValueError) as exc:
         print(f'run_scenario: {exc}', file=sys.stderr)
         return 2
     if args.realtime and args.free_run:
@@ -120,7 +127,10 @@ def main(argv=None) -> int:
     metrics = json.loads(metrics_path.read_text())
     keys = ('completed', 'end_reason', 'fallen', 'grasp_kept', 'realtime_factor', 'object_path_rmse_m',
             'follower_velocity_rmse_mps')
-    print(json.dumps({k: metrics.get(k) for k in keys}, indent=1))
+    summary = {k: metrics.get(k) for k in keys}
+    if 'network' in metrics:
+        summary['network'] = metrics['network']
+    print(json.dumps(summary, indent=1))
     return rc
 
 

@@ -81,6 +81,7 @@ class AgentNode(Node):
         self._last_sensor_stamp_ns: int | None = None
         self._held_stamp: int | None = None   # the stamp last answered by a held tick (no sensors)
         self.held_ticks = 0
+        self.stale_inputs = 0
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
             post_callback=lambda _jump: self._on_clock_ns(self.get_clock().now().nanoseconds))
@@ -97,6 +98,9 @@ class AgentNode(Node):
                 self._last_sensor_stamp_ns = stamp
             else:                           # the sim resent this tick's sensors: repeat the answer
                 self.command_pub.publish(self._answered[stamp])
+            return
+        if self._last_sensor_stamp_ns is not None and stamp < self._last_sensor_stamp_ns:
+            self.stale_inputs += 1          # older than the bundle it used: never used after a newer one
             return
         sensors = sensor_data_from_bundle(msg, len(self.joint_names))
         timing.add_since('conversion', t0)

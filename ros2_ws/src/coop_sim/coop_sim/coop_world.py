@@ -222,12 +222,13 @@ class CoopWorld(World):
         self.apply_command(name, ServoCommand(r.joint_names, self.data.qpos[r.qpos_adr].copy(), np.zeros(n), effort,
                                               np.full(n, kp_nm_per_rad), np.full(n, kd_nms_per_rad)))
 
-    def step(self) -> None:
-        """One control period; a human leader's hand forces are recomputed at every physics step."""
+    def step(self, nstep: int | None = None) -> None:
+        """One control period (``nstep``: that many physics steps); a human leader's hand forces are recomputed at
+        every physics step."""
         if self.human is None:
-            super().step()
+            super().step(nstep)
             return
-        for _ in range(self.substeps):
+        for _ in range(self.substeps if nstep is None else nstep):
             self.human.apply()
             mujoco.mj_step(self.model, self.data)
 

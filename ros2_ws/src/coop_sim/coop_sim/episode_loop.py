@@ -35,6 +35,7 @@ from coop_control.wbc import ServoCommand
 from coop_sim.coop_world import CoopWorld
 from coop_sim.episode import Episode
 from coop_sim.faults import FaultEvent, Faults
+from coop_sim.network import Network, has_link_faults
 
 NS_PER_S = 1_000_000_000
 
@@ -45,6 +46,7 @@ class AgentCommand:
 
     servo: ServoCommand
     open_hands: bool = False
+    stamp_ns: int | None = None       # the stamp of the sensors it answers (a tick without sensors: the clock's)
 
 
 class Transport(Protocol):
@@ -97,6 +99,9 @@ class EpisodeLoop:
         self.duration_s = duration_s if duration_s is not None else world.scenario.duration_s
         self.progress_s, self.log, self.after_apply = progress_s, log, after_apply
         self.crashed: set[str] = set()
+        # the agents' impaired links (coop_sim.network), when the scenario has link faults
+        self.network = (Network(world.scenario, tuple(world.agents), world.control_period_s, world.timestep_s)
+                        if has_link_faults(world.scenario) else None)
         self.physics_ms: list[float] = []       # wall time of each tick's physics step
         self.wall_start_s = time.monotonic()
         self._next_progress_s = progress_s
@@ -120,6 +125,8 @@ class EpisodeLoop:
         finally:
             wall_s = self.wall_time_s()
             extra = self.transport.finish()
+            if self.network is not None:
+                extra['network'] = self.network.metrics()
             metrics = self.episode.metrics(wall_s, **extra)
             if out is not None:
                 self.episode.save(out, metrics)
@@ -151,6 +158,8 @@ class EpisodeLoop:
                 self.crashed.add(event.crashes)
                 world.hold_servos(event.crashes)          # its drives hold where the joints are
             self.transport.fault(event)
+        if self.network is not None:
+            sensors = self.network.deliver(k, stamp_ns, sensors)      # what reaches each agent this period
         self.transport.send(k, stamp_ns, sensors)
         episode.record()
         commands = self.transport.exchange(k, stamp_ns, sensors)
@@ -158,22 +167,59 @@ class EpisodeLoop:
             if episode.end_reason == 'completed':
                 episode.end_reason = self.transport.stop_reason or 'interrupted'
             return False
-        for agent, command in commands.items():
-            if agent in self.crashed:
-                continue                                  # its servos hold the last command it sent
-            world.apply_command(agent, command.servo)
-            if command.open_hands:
-                world.release_grasp(agent)
-        if self.after_apply is not None:
-            self.after_apply()
-        episode.record_command()
-        t0 = time.perf_counter()
-        world.step()
-        self.physics_ms.append((time.perf_counter() - t0) * 1e3)
+        commands = {a: c for a, c in commands.items() if a not in self.crashed}   # a crashed agent's servos hold
+        if self.network is None:
+            for agent, command in commands.items():
+                self._apply(agent, command)
+            self._step(world.substeps)
+        else:
+            self._step_through_network(k, stamp_ns, commands)
         if self.end_checks() is not None:
             return False
         self._report_progress()
         return True
+
+    def _apply(self, agent: str, command: AgentCommand) -> None:
+        self.world.apply_command(agent, command.servo)
+        if command.open_hands:
+            self.world.release_grasp(agent)
+
+    def _step(self, nstep: int, first: bool = True) -> None:
+        """``nstep`` physics steps; ``first``: the period's first, after its first commands are applied."""
+        if first:
+            if self.after_apply is not None:
+                self.after_apply()
+            self.episode.record_command()
+        t0 = time.perf_counter()
+        self.world.step(nstep)
+        if first:
+            self.physics_ms.append(0.0)
+        self.physics_ms[-1] += (time.perf_counter() - t0) * 1e3
+
+    def _step_through_network(self, k: int, stamp_ns: int, commands: dict[str, AgentCommand]) -> None:
+        """The period with the agents' links between them and their servos: each command applied at the physics
+        step it arrives at, the servo hold started where the commands stopped (:class:`coop_sim.network.Network`)."""
+        world, network = self.world, self.network
+        network.commands_sent(k, stamp_ns, commands)
+        arrivals, hold_now = network.arrivals(stamp_ns, world.substeps)
+        for agent in hold_now:
+            if agent not in self.crashed:
+                world.hold_servos(agent)
+        done = 0
+        for step, agent, command in arrivals:
+            if agent in self.crashed:
+                continue
+            if step > done:
+                self._step(step - done, first=done == 0)
+                done = step
+            self._apply(agent, command)
+        self._step(world.substeps - done, first=done == 0)
+
+    def input_age_s(self, agent: str, stamp_ns: int) -> float:
+        """How long the agent has been without sensors at ``stamp_ns`` (its link, or a sensor dropout)."""
+        if self.network is not None:
+            return self.network.input_age_s(agent, stamp_ns)
+        return self.faults.dropout_age_s(agent)
 
     def end_checks(self) -> str | None:
         """After the physics step: the reason the run ends now, else None."""

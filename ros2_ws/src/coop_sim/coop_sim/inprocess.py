@@ -71,7 +71,9 @@ class InProcessTransport:
         if sensors is None:
             last = self._last_sensor_t.get(agent, -np.inf)
             return role.tick_without_sensors(t_s) if t_s - last > role.gate.params.stale_after_s else None
-        self._last_sensor_t[agent] = t_s
+        if sensors.t_s < self._last_sensor_t.get(agent, -np.inf):
+            return None                    # older than the input it used: never used after a newer one
+        self._last_sensor_t[agent] = sensors.t_s
         return role.tick(sensors)
 
     def send(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> None:
@@ -85,7 +87,9 @@ class InProcessTransport:
             out = self._tick(agent, role, t_s, sensors.get(agent))
             if out is None:                            # no command: the servos hold the last one
                 continue
-            commands[agent] = AgentCommand(out.tick.command, out.open_hands)
+            data = sensors.get(agent)
+            stamp = int(round(data.t_s * NS_PER_S)) if data is not None else stamp_ns     # what it answers
+            commands[agent] = AgentCommand(out.tick.command, out.open_hands, stamp)
             t = out.tick
             self.episode.report(agent, self.episode.world.time_s,
                                 (t.mpc_ms, out.footstep_ms, t.wbc_ms, (time.perf_counter() - t0) * 1e3),

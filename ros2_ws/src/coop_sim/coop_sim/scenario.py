@@ -47,9 +47,14 @@ GRASPS = ('side_by_side', 'one_handle')
 LEADER_KINDS = ('robot', 'human')
 AGENTS = ('leader', 'follower')         # the two carriers' names; with more followers 'follower' names them all
 ROLES = ('leader', 'follower')
-FAULT_KINDS = ('push', 'wrench_nan', 'sensor_dropout', 'leader_crash', 'object_mass')
+FAULT_KINDS = ('push', 'wrench_nan', 'sensor_dropout', 'leader_crash', 'object_mass', 'link_delay', 'link_loss',
+               'partition')
 FAULT_KEYS = {'push': ('agent', 'force', 'duration'), 'wrench_nan': ('agent', 'duration'),
-              'sensor_dropout': ('agent', 'duration'), 'leader_crash': (), 'object_mass': ('mass',)}
+              'sensor_dropout': ('agent', 'duration'), 'leader_crash': (), 'object_mass': ('mass',),
+              'link_delay': ('agent', 'duration', 'latency', 'jitter', 'direction'),
+              'link_loss': ('agent', 'duration', 'loss', 'direction'), 'partition': ('agent', 'duration')}
+LINK_KINDS = ('link_delay', 'link_loss', 'partition')     # the agent's network link (coop_sim.network)
+LINK_DIRECTIONS = ('both', 'sensors', 'commands')         # sensors: sim -> agent; commands: agent -> sim
 
 
 class ScenarioError(ParameterError):
@@ -109,10 +114,14 @@ class FaultSpec(Params):
     """A fault the sim injects at ``t_s``: ``push`` (force on the agent's torso, world frame, for
     ``duration_s``), ``wrench_nan`` (the agent's wrist wrenches become NaN), ``sensor_dropout`` (the agent's
     sensors are not published), ``leader_crash`` (the leader process is killed; its servos hold the last
-    command), ``object_mass`` (the object's mass becomes ``mass_kg``)."""
+    command), ``object_mass`` (the object's mass becomes ``mass_kg``). On the agent's network link
+    (:mod:`coop_sim.network`), for ``duration_s``, in ``direction`` (``both``, ``sensors``: sim -> agent,
+    ``commands``: agent -> sim): ``link_delay`` (each message ``latency_s`` later, plus a uniform draw in
+    +-``jitter_s``), ``link_loss`` (each message lost with probability ``loss``, 0..1) and ``partition`` (every
+    message both ways lost)."""
 
     KEYS = {'t': 't_s', 'kind': 'kind', 'agent': 'agent', 'duration': 'duration_s', 'force': 'force_n',
-            'mass': 'mass_kg'}
+            'mass': 'mass_kg', 'latency': 'latency_s', 'jitter': 'jitter_s', 'loss': 'loss', 'direction': 'direction'}
 
     kind: str
     t_s: float
@@ -120,6 +129,10 @@ class FaultSpec(Params):
     duration_s: float = 0.0
     force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mass_kg: float = 0.0
+    latency_s: float = 0.0
+    jitter_s: float = 0.0
+    loss: float = 0.0
+    direction: str = 'both'
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None, prefix: str = '',
@@ -143,6 +156,18 @@ class FaultSpec(Params):
             require_positive(self, 'duration_s')
         if 'mass' in needs:
             require_positive(self, 'mass_kg')
+        if 'latency' in needs:
+            require_non_negative(self, 'latency_s', 'jitter_s')
+            if self.jitter_s > self.latency_s:
+                raise ParameterError('jitter', f'at most the latency ({self.latency_s} s): a message cannot arrive '
+                                               f'before it was sent, got {self.jitter_s}')
+        if 'loss' in needs and not 0.0 <= self.loss <= 1.0:
+            raise ParameterError('loss', f'expected a probability in 0..1, got {self.loss}')
+        require_choice(self, 'direction', LINK_DIRECTIONS)
+
+    def on_link(self, direction: str) -> bool:
+        """A link fault acting on messages of ``direction`` ('sensors' or 'commands')."""
+        return self.kind in LINK_KINDS and (self.kind == 'partition' or self.direction in ('both', direction))
 
     def started(self, t_s: float) -> bool:
         """``t_s`` is at or past the fault's time (summed simulator time: 3.9999999 means 4.0)."""

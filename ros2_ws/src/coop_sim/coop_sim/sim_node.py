@@ -38,7 +38,13 @@ from coop_sim.faults import FaultEvent
 from coop_sim.scenario import ScenarioError, load_scenario
 
 DROPOUT_GRACE_S = 0.15      # a dropped agent answers on /clock after its 100 ms stale limit; wait for it after this
+NS_PER_S = 1_000_000_000
 SLIP_RESET_S = 0.1          # --realtime: behind the wall clock by more than this, re-anchor instead of catching up
+
+
+def sensor_stamp_ns(data) -> int:
+    """The stamp (ns) of a :class:`coop_control.sensors.SensorData`."""
+    return int(round(data.t_s * NS_PER_S))
 
 
 class WallPacer:
@@ -197,7 +203,8 @@ class RosTransport:
             return
         servo = ServoCommand(self.world.robot_model.joint_names, c['position'], c['velocity'], c['effort'],
                              c['kp'], c['kd'])
-        self.commands[agent] = (time_to_ns(msg.header.stamp), AgentCommand(servo, bool(msg.open_hands)))
+        stamp_ns = time_to_ns(msg.header.stamp)
+        self.commands[agent] = (stamp_ns, AgentCommand(servo, bool(msg.open_hands), stamp_ns))
         self._conversion_ms += (time.perf_counter() - t0) * 1e3
 
     def _on_gait(self, agent: str, msg) -> None:
@@ -223,8 +230,10 @@ class RosTransport:
         publish_s = 0.0
         stamp = ns_to_time(stamp_ns)
         self._clock_msg.clock = stamp
+        period_ns = int(round(self.world.control_period_s * NS_PER_S))
         for agent, st in self._sensors.items():
-            fill_sensor_bundle(self._bundles[agent], stamp_ns, k, st)
+            own_ns = sensor_stamp_ns(st)              # the tick's, or an older one delayed on the agent's link
+            fill_sensor_bundle(self._bundles[agent], own_ns, own_ns // period_ns if own_ns != stamp_ns else k, st)
         t1 = time.perf_counter()
         self.clock_pub.publish(self._clock_msg)     # first: a recorder logs the tick's messages at this sim time
         for agent in self._sensors:
@@ -286,7 +295,7 @@ class RosTransport:
     # ----------------------------------------------------------------------------- the loop's transport
 
     def start(self, loop: EpisodeLoop) -> None:
-        self.episode, self._faults = loop.episode, loop.faults
+        self.episode, self._faults, self._loop = loop.episode, loop.faults, loop
         if self.world.human is not None:          # a teleoperated human: judged by the twists it was sent
             self.episode.follow_commands('/human/cmd_vel', lambda: self.world.human.twist)
         elif self.args.task_topic:
@@ -345,13 +354,20 @@ class RosTransport:
         world = self.world
         wait_start = last_publish = time.monotonic()
         limit = self.args.startup_timeout if k == 0 else self.args.command_timeout
-        # an agent whose sensors are dropped answers on /clock only once its input is stale (100 ms, the
-        # agents' contract): not awaited until then, awaited again after (lockstep keeps its timeline)
-        excused = {a for a in world.agents if self._faults.dropout_age_s(a) < DROPOUT_GRACE_S} | self.crashed
+        # each agent answers the bundle it was sent (its own stamp: its link may delay it); one without sensors
+        # (dropped, or lost on its link) answers on /clock only once its input is stale (100 ms, the agents'
+        # contract): not awaited until then, awaited again after (lockstep keeps its timeline)
+        expected = {}
+        for a in world.agents:
+            if a in self.crashed or a in self.unresponsive:
+                continue
+            if a in self._sensors:
+                expected[a] = sensor_stamp_ns(self._sensors[a])
+            elif self._loop.input_age_s(a, stamp_ns) >= DROPOUT_GRACE_S:
+                expected[a] = stamp_ns
         while not self.stop:
-            waiting = [a for a in world.agents
-                       if a not in self.unresponsive and a not in excused
-                       and self.commands.get(a, (-1,))[0] != stamp_ns]
+            waiting = [a for a, stamp in expected.items()
+                       if a not in self.unresponsive and self.commands.get(a, (-1,))[0] != stamp]
             if not waiting:
                 break
             self.loop.spin_once(0.01)

@@ -250,9 +250,11 @@ class World:
         self.data.xfrc_applied[b, :3] = force_world_n
         self.data.xfrc_applied[b, 3:] = 0.0 if torque_world_nm is None else torque_world_nm
 
-    def step(self) -> None:
-        """One control period: ``substeps`` physics steps with the servos applied at each."""
-        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+    def step(self, nstep: int | None = None) -> None:
+        """One control period: ``substeps`` physics steps with the servos applied at each (``nstep``: that many)."""
+        n = self.substeps if nstep is None else nstep
+        if n > 0:
+            mujoco.mj_step(self.model, self.data, nstep=n)
 
     def com_m(self, name: str) -> np.ndarray:
         """Ground truth: the robot's centre of mass (world frame), as MuJoCo computed it at the start of the last
