@@ -1,7 +1,7 @@
 """Run a scenario headless: sim, leader and follower as separate processes, then metrics and plots.
 
 Usage: scripts/run_scenario.sh SCENARIO --out DIR [--duration S] [--no-record] [--realtime | --free-run] [--video]
-                              [--live [--live-port P] [--live-host H]]
+                              [--live [--live-port P] [--live-host H]] [--hosts] [--link AGENT:LAT_MS:JIT_MS:LOSS_PCT]
 
 SCENARIO is a bundled name (s1, ...) or a YAML path. The processes get a ROS domain of their own
 and discovery limited to this machine; all of them are stopped on exit or Ctrl-C (no orphans).
@@ -10,7 +10,9 @@ DIR/velocity.png, DIR/footsteps.png, DIR/snapshots.png (coop_sim.plots) and DIR/
 command line of every process started); with --video also DIR/run.mp4 (coop_sim.video), rendered after
 the run from what the sim saved. run.mcap carries /scene, the 3D view Foxglove shows with
 docs/foxglove_layout.json. --live serves the same topics and scene while the run goes (Foxglove WebSocket
-protocol, on this machine, port 8765 by default); the run itself is the same with or without it.
+protocol, on this machine, port 8765 by default); the run itself is the same with or without it. --hosts puts
+every process on a host of its own (network namespaces on one bridge; DDS over UDP, no shared memory); --link
+impairs an agent's network link (latency, jitter, loss; coop_sim.network), as link faults in the scenario do.
 """
 
 from __future__ import annotations
@@ -42,6 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit of the whole run (s)')
     p.add_argument('--task-topic', action='store_true',
                    help="the leader robot takes its task from /leader/cmd_vel (scripts/teleop.sh leader)")
+    p.add_argument('--hosts', action='store_true',
+                   help='each process on a host of its own: a network namespace per process, veth links to one '
+                        'bridge, a private subnet for the run, DDS over UDP on it with no shared memory '
+                        '(coop_sim.hosts; needs root); DIR/hosts.json names them and the bytes each one sent')
     add_link_argument(p)
     add_video_arguments(p)
     p.add_argument('--live', action='store_true',
@@ -91,6 +97,16 @@ def main(argv=None) -> int:
     if args.live and args.no_record:
         print('run_scenario: --live is served by the recorder; it cannot go with --no-record', file=sys.stderr)
         return 2
+    if args.hosts and args.live:
+        print('run_scenario: --live serves on this machine; with --hosts the recorder is on a host of its own',
+              file=sys.stderr)
+        return 2
+    if args.hosts:
+        from coop_sim.hosts import hosts_problem
+
+        if (problem := hosts_problem()) is not None:
+            print(f'run_scenario: {problem}', file=sys.stderr)
+            return 2
     if not 0 <= args.live_port <= 65535:
         print(f'run_scenario: --live-port must be in 0..65535, got {args.live_port}', file=sys.stderr)
         return 2
@@ -106,7 +122,8 @@ def main(argv=None) -> int:
     options = LaunchOptions(duration_s=args.duration, realtime=args.realtime, free_run=args.free_run,
                             record=not args.no_record, domain_id=args.domain_id,
                             follower_params=args.follower_params, timeout_s=args.timeout, task_topic=args.task_topic,
-                            live_port=args.live_port if args.live else None, live_host=args.live_host)
+                            live_port=args.live_port if args.live else None, live_host=args.live_host,
+                            hosts=args.hosts)
     rc = launch_scenario(scenario, args.out, options)
     metrics_path = args.out / 'metrics.json'
     if not metrics_path.exists():

@@ -59,6 +59,7 @@ class LaunchOptions:
     live_port: int | None = None          # serve the live view (record_node --live) on this port; None: off
     live_host: str = DEFAULT_HOST
     timing: bool = False                  # every node saves the parts of its ticks to out/<name>_timing.npz
+    hosts: bool = False                   # each process on a host of its own (coop_sim.hosts: netns, veth, bridge)
 
 
 def process_env(domain_id: int | None) -> dict[str, str]:
@@ -117,12 +118,25 @@ class ScenarioProcesses:
         self.commands: dict[str, list[str]] = {}
         self.logs = {}
         self._reported: set[str] = set()
+        self.hosts = None          # coop_sim.hosts.Hosts while the run has separate hosts
+
+    def host_names(self) -> list[str]:
+        """The run's processes: the sim, the recorder (when recording), the leader robot, every follower."""
+        names = ['sim']
+        if self.options.record and record_available():
+            names.append('record')
+        if self.scenario.leader.kind == 'robot':
+            names.append('leader')
+        return names + list(self.scenario.follower_names)
+
+    def on_host(self, name: str, cmd: list[str]) -> list[str]:
+        return cmd if self.hosts is None else self.hosts.command(name, cmd)
 
     def start(self, name: str, cmd: list[str]) -> None:
         self.commands[name] = cmd
         self.logs[name] = open(self.out / f'{name}.log', 'w')   # noqa: SIM115 - closed in stop_all
-        self.procs.append((name, subprocess.Popen(cmd, env=self.env, stdout=self.logs[name], stderr=subprocess.STDOUT,
-                                                  start_new_session=True)))
+        self.procs.append((name, subprocess.Popen(self.on_host(name, cmd), env=self.env, stdout=self.logs[name],
+                                                  stderr=subprocess.STDOUT, start_new_session=True)))
 
     def check_exits(self) -> None:
         """Report, once each, the agent processes that have ended."""
@@ -152,7 +166,25 @@ class ScenarioProcesses:
             f.close()
 
     def run(self) -> int:
-        """Start every process, forward the sim's output until it exits; returns its exit status (130: interrupted)."""
+        """Start every process (each on a host of its own with ``options.hosts``), forward the sim's output until it
+        exits; returns its exit status (130: interrupted)."""
+        if not self.options.hosts:
+            return self._run()
+        from coop_sim.hosts import Hosts, dds_environment, write_fastdds_profile
+
+        with Hosts(self.host_names()) as hosts:
+            self.hosts = hosts
+            self.env.update(dds_environment(write_fastdds_profile(self.out / 'fastdds_hosts.xml')))
+            (self.out / 'hosts.json').write_text(json.dumps(hosts.description(), indent=1))
+            try:
+                return self._run()
+            finally:
+                description = hosts.description()
+                description['traffic'] = hosts.traffic()
+                (self.out / 'hosts.json').write_text(json.dumps(description, indent=1))
+                self.hosts = None
+
+    def _run(self) -> int:
         scenario, out, options = self.scenario, self.out, self.options
         follower_params = {n: options.follower_params or write_follower_params(scenario, out / params_file(n), n)
                            for n in scenario.follower_names}
@@ -173,7 +205,8 @@ class ScenarioProcesses:
                            + ([] if name == 'follower' else ['--namespace', name]) + timing_args(out, name, options))
             self.commands['sim'] = sim_cmd
             (out / 'processes.json').write_text(json.dumps(self.commands, indent=1))
-            sim = subprocess.Popen(sim_cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            sim = subprocess.Popen(self.on_host('sim', sim_cmd), env=self.env, stdout=subprocess.PIPE,
+                                   stderr=subprocess.STDOUT, text=True,
                                    start_new_session=True)
             self.procs.append(('sim', sim))
             for line in sim.stdout:
