@@ -19,7 +19,7 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from coop_ros.agent_node import add_timing_argument
+    from coop_ros.agent_node import add_control_timer_argument, add_timing_argument
 
     p = argparse.ArgumentParser(
         prog='follower_node',
@@ -29,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--robot', default='g1', help='robot model (default g1)')
     p.add_argument('--namespace', default='follower', help='ROS namespace (default follower)')
     add_timing_argument(p)
+    add_control_timer_argument(p)
     return p
 
 
@@ -51,7 +52,8 @@ def main(argv=None) -> int:
     rclpy.init()
     robot = load_robot(args.robot)
     role = config.role(robot)
-    node = AgentNode('follower', args.namespace, role, robot.joint_names, NodeTiming(args.timing))
+    node = AgentNode('follower', args.namespace, role, robot.joint_names, NodeTiming(args.timing),
+                     control_timer=args.control_timer)
     node.get_logger().info(f'follower ready ({robot.name}, {len(config.obstacles)} obstacles in its own map)')
     return spin_agent(node)
 

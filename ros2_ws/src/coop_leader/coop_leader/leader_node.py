@@ -21,7 +21,7 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from coop_ros.agent_node import add_timing_argument
+    from coop_ros.agent_node import add_control_timer_argument, add_timing_argument
 
     p = argparse.ArgumentParser(
         prog='leader_node',
@@ -31,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--task-topic', action='store_true', help='take the task from /leader/cmd_vel instead')
     p.add_argument('--robot', default='g1', help='robot model (default g1)')
     add_timing_argument(p)
+    add_control_timer_argument(p)
     return p
 
 
@@ -61,7 +62,8 @@ def main(argv=None) -> int:
     lift = task.lift_at if task.lift_profile and not args.task_topic else None
     role = LeaderRole(robot, velocity, params.stance_in_object_xy, lift=lift,
                       obstacles=params.obstacles)
-    node = AgentNode('leader', 'leader', role, robot.joint_names, NodeTiming(args.timing))
+    node = AgentNode('leader', 'leader', role, robot.joint_names, NodeTiming(args.timing),
+                     control_timer=args.control_timer)
     if args.task_topic:
         def on_twist(msg: Twist) -> None:
             latest['twist'] = (msg.linear.x, msg.linear.y, msg.angular.z)

@@ -43,6 +43,13 @@ def add_timing_argument(parser) -> None:
                              '.npz) to FILE on exit')
 
 
+def add_control_timer_argument(parser) -> None:
+    """``--control-timer``: every period ticks; one without a new bundle ticks on the held inputs (coop_sim.network)."""
+    parser.add_argument('--control-timer', action='store_true',
+                        help='tick every control period: a period without a new sensor bundle ends, at the next '
+                             '/clock, in a tick on the held inputs (the sim starts agents so on an impaired link)')
+
+
 class Role(Protocol):
     """What the node needs from a coop_control role object."""
 
@@ -55,7 +62,7 @@ class AgentNode(Node):
     """Thin node: sensor bundle -> :class:`SensorData` -> ``role.tick`` -> messages."""
 
     def __init__(self, node_name: str, namespace: str, role: Role, joint_names: tuple[str, ...],
-                 timing: NodeTiming | None = None, **kwargs):
+                 timing: NodeTiming | None = None, control_timer: bool = False, **kwargs):
         kwargs.setdefault('start_parameter_services', False)     # no services: the wait loop serves subscriptions
         super().__init__(node_name, namespace=namespace,
                          parameter_overrides=[Parameter('use_sim_time', Parameter.Type.BOOL, True)], **kwargs)
@@ -82,6 +89,13 @@ class AgentNode(Node):
         self._held_stamp: int | None = None   # the stamp last answered by a held tick (no sensors)
         self.held_ticks = 0
         self.stale_inputs = 0
+        # the control timer (--control-timer, over an impaired link, coop_sim.network): period k starts at /clock t_k
+        # or at the first bundle the sim sent in it (its ``tick``), whichever comes first; a period k-1 in which no
+        # new bundle came ends then in a tick on the held inputs, one period after the last tick
+        self.control_timer = control_timer
+        self._last_tick_ns: int | None = None
+        self._timer_k: int | None = None      # the last period the timer started
+        self._fresh_k: int | None = None      # the period of the last bundle it ticked on (the bundle's ``tick``)
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
             post_callback=lambda _jump: self._on_clock_ns(self.get_clock().now().nanoseconds))
@@ -93,18 +107,21 @@ class AgentNode(Node):
         if self._idle_from is not None:
             timing.add('idle', (t0 - self._idle_from) * 1e3)
         stamp = time_to_ns(msg.header.stamp)
+        if self.control_timer:
+            self._timer_tick(int(msg.tick))
         if stamp in self._answered:
             if stamp == self._held_stamp:   # sensors are back: the next /clock must not hold again
                 self._last_sensor_stamp_ns = stamp
             else:                           # the sim resent this tick's sensors: repeat the answer
                 self.command_pub.publish(self._answered[stamp])
             return
-        if self._last_sensor_stamp_ns is not None and stamp < self._last_sensor_stamp_ns:
-            self.stale_inputs += 1          # older than the bundle it used: never used after a newer one
+        last = self._last_tick_ns if self.control_timer else self._last_sensor_stamp_ns
+        if last is not None and (stamp <= last if self.control_timer else stamp < last):
+            self.stale_inputs += 1          # not newer than what it ticked on: never used twice, nor after a newer one
             return
         sensors = sensor_data_from_bundle(msg, len(self.joint_names))
         timing.add_since('conversion', t0)
-        self._tick(stamp, sensors, t0)
+        self._tick(stamp, sensors, t0, int(msg.tick))
         self._idle_from = time.perf_counter()
 
     def _on_fault(self, msg: String) -> None:
@@ -115,7 +132,13 @@ class AgentNode(Node):
             os.kill(os.getpid(), signal.SIGKILL)
 
     def _on_clock_ns(self, stamp: int) -> None:
-        """No complete sensor set for longer than the gate's stale limit: tick on the clock, holding."""
+        """No complete sensor set for longer than the gate's stale limit: tick on the clock, holding. With the
+        control timer: a period without a new bundle ends in a held tick one period after the last tick."""
+        if self.control_timer:
+            from coop_control.constants import CONTROL_PERIOD_S
+
+            self._timer_tick(int(round(stamp / (CONTROL_PERIOD_S * 1e9))))
+            return
         last = self._last_sensor_stamp_ns
         gate = getattr(self.role, 'gate', None)
         if last is None or gate is None or stamp in self._answered:
@@ -128,7 +151,24 @@ class AgentNode(Node):
                 self._publish(stamp, out, time.perf_counter())
                 self._held_stamp = stamp  # answered without sensors (see _on_sensors)
 
-    def _tick(self, stamp_ns: int, sensors: SensorData, t0: float) -> None:
+    def _timer_tick(self, k: int) -> None:
+        """Period ``k`` starts: a held tick if period k-1 brought no new bundle."""
+        from coop_control.constants import CONTROL_PERIOD_S
+
+        if self._timer_k is not None and k <= self._timer_k:
+            return
+        self._timer_k = k
+        if k > 0 and self._fresh_k != k - 1 and self._last_tick_ns is not None:
+            held = getattr(self.role, 'tick_without_sensors', None)
+            self._last_tick_ns += int(round(CONTROL_PERIOD_S * 1e9))
+            out = held(ns_to_s(self._last_tick_ns)) if held is not None else None
+            if out is not None:
+                self.held_ticks += 1
+                self._publish(self._last_tick_ns, out, time.perf_counter())
+
+    def _tick(self, stamp_ns: int, sensors: SensorData, t0: float, period: int | None = None) -> None:
+        self._last_tick_ns = stamp_ns
+        self._fresh_k = period
         self._last_sensor_stamp_ns = stamp_ns
         self._held_stamp = None
         t1 = time.perf_counter()

@@ -58,9 +58,11 @@ class InProcessTransport:
         self.started_wall_s: float | None = None
         self.stop_reason: str | None = None
         self._last_sensor_t: dict[str, float] = {}
+        self.loop: EpisodeLoop | None = None
 
     def start(self, loop: EpisodeLoop) -> None:
         self.episode = loop.episode        # where each tick's own report goes
+        self.loop = loop
 
     def fault(self, event: FaultEvent) -> None:
         if event.crashes is not None:
@@ -82,20 +84,32 @@ class InProcessTransport:
     def exchange(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> dict[str, AgentCommand]:
         t_s = stamp_ns / NS_PER_S
         commands, self.outputs = {}, {}
+        network = self.loop.network if self.loop is not None else None
         for agent, role in self.roles.items():
-            t0 = time.perf_counter()
-            out = self._tick(agent, role, t_s, sensors.get(agent))
-            if out is None:                            # no command: the servos hold the last one
-                continue
-            data = sensors.get(agent)
-            stamp = int(round(data.t_s * NS_PER_S)) if data is not None else stamp_ns     # what it answers
-            commands[agent] = AgentCommand(out.tick.command, out.open_hands, stamp)
-            t = out.tick
-            self.episode.report(agent, self.episode.world.time_s,
-                                (t.mpc_ms, out.footstep_ms, t.wbc_ms, (time.perf_counter() - t0) * 1e3),
-                                out.delta_p_xy, out.status, out.rejected_inputs, out.solver_failures,
-                                t.com_acceleration_ref_mps2[:2], t.zmp_ref_xy, t.w_hat_xy, t.mpc_state)
-            self.outputs[agent] = out
+            ticks = []                                 # (stamp it answers, the role's tick)
+            if network is None:
+                data = sensors.get(agent)
+                stamp = int(round(data.t_s * NS_PER_S)) if data is not None else stamp_ns
+                ticks.append((stamp, lambda a=agent, r=role, d=data: self._tick(a, r, t_s, d)))
+            else:                                      # as the node's control timer (coop_sim.network)
+                if agent in network.held_now:
+                    held_ns = network.held_now[agent]
+                    ticks.append((held_ns, lambda r=role, h=held_ns: r.tick_without_sensors(h / NS_PER_S)))
+                if agent in sensors:
+                    data = sensors[agent]
+                    ticks.append((int(round(data.t_s * NS_PER_S)), lambda r=role, d=data: r.tick(d)))
+            for stamp, tick in ticks:
+                t0 = time.perf_counter()
+                out = tick()
+                if out is None:                        # no command: the servos hold the last one
+                    continue
+                commands[agent] = AgentCommand(out.tick.command, out.open_hands, stamp)
+                t = out.tick
+                self.episode.report(agent, self.episode.world.time_s,
+                                    (t.mpc_ms, out.footstep_ms, t.wbc_ms, (time.perf_counter() - t0) * 1e3),
+                                    out.delta_p_xy, out.status, out.rejected_inputs, out.solver_failures,
+                                    t.com_acceleration_ref_mps2[:2], t.zmp_ref_xy, t.w_hat_xy, t.mpc_state)
+                self.outputs[agent] = out
         return commands
 
     def finish(self) -> dict:

@@ -25,6 +25,7 @@ from coop_control.robot_model import load_robot
 from coop_sim.agent_files import LEADER_PARAMS_FILE, params_file, write_follower_params, write_leader_params
 from coop_sim.faults import CRASH_KINDS
 from coop_sim.live_view import DEFAULT_HOST
+from coop_sim.network import has_link_faults
 from coop_sim.scenario import SCENARIO_ATTACHMENT, Scenario
 
 EXPECTED_EXITS = (0, -signal.SIGINT, -signal.SIGKILL)      # a clean end, the launcher's stop, a crash fault
@@ -195,14 +196,18 @@ class ScenarioProcesses:
                 # log times from /clock; the sim waits for the recorder before its first tick (nothing is missed)
                 self.start('record', record_command(scenario, out, options))
                 sim_cmd += ['--wait-for-subscriber', 'record']
+            # over impaired links (coop_sim.network) every agent ticks each period, on held inputs when none came
+            timer = ['--control-timer'] if has_link_faults(scenario) else []
             if scenario.leader.kind == 'robot':
                 leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)
                 self.start('leader', [executable('coop_leader', 'leader_node'), '--params', str(leader_file)]
-                           + (['--task-topic'] if options.task_topic else []) + timing_args(out, 'leader', options))
+                           + (['--task-topic'] if options.task_topic else []) + timer
+                           + timing_args(out, 'leader', options))
             # the same follower whatever leads and however many carry: no argument tells it who else holds the object
             for name, path in follower_params.items():
                 self.start(name, [executable('coop_follower', 'follower_node'), '--params', str(path)]
-                           + ([] if name == 'follower' else ['--namespace', name]) + timing_args(out, name, options))
+                           + ([] if name == 'follower' else ['--namespace', name]) + timer
+                           + timing_args(out, name, options))
             self.commands['sim'] = sim_cmd
             (out / 'processes.json').write_text(json.dumps(self.commands, indent=1))
             sim = subprocess.Popen(self.on_host('sim', sim_cmd), env=self.env, stdout=subprocess.PIPE,

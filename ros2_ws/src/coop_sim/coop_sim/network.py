@@ -10,9 +10,12 @@ sim clock paced to the wall clock) and the in-process run see the same link, dra
   the agent, the direction and the message's stamp); otherwise it arrives at t + latency + jitter * u, u uniform
   in [-1, 1] (the ``link_delay`` faults in effect at t, summed);
 - sensors: the agent gets, in the control period [t_k, t_k+1) its sensors arrive in, the newest bundle newer
-  than any it had (it answers at once: compute takes no sim time); an older or superseded bundle is discarded
-  and counted (``sensors_stale``: never used twice, nor after a newer one); a period with nothing new for it
-  counts in ``sensor_periods_missed``;
+  than any it ticked on (it answers at once: compute takes no sim time); an older or superseded bundle is
+  discarded and counted (``sensors_stale``: never used twice, nor after a newer one); a period with nothing new
+  for it counts in ``sensor_periods_missed``;
+- the agent's control timer: a period in which it got nothing new ends, at the next tick, in a tick on its last
+  inputs held (``held_ticks``; ``CarrierRole.tick_without_sensors`` at the time one period after its last tick,
+  stamped so: a held input is never taken as new, and the role's stale limit makes it stand after 100 ms);
 - commands: the answer to a bundle stamped t_m leaves at the bundle's arrival, and is applied at the first
   physics step at or after it arrives, if newer than the command applied (``commands_stale`` otherwise);
   ``commands_late``: applied after the period of its sensors ended (t_m + one period);
@@ -36,7 +39,7 @@ from coop_sim.scenario import LINK_KINDS, FaultSpec, Scenario
 
 NS_PER_S = 1_000_000_000
 DIRECTIONS = ('sensors', 'commands')
-COUNTERS = ('sensors_sent', 'sensors_lost', 'sensors_stale', 'sensor_periods_missed', 'commands_sent',
+COUNTERS = ('sensors_sent', 'sensors_lost', 'sensors_stale', 'sensor_periods_missed', 'held_ticks', 'commands_sent',
             'commands_lost', 'commands_late', 'commands_stale', 'command_held_periods', 'servo_hold_periods')
 
 
@@ -99,11 +102,21 @@ class Network:
         self._holding: set[str] = set()
         self._arrived: dict[tuple[str, int], int] = {}    # (agent, bundle stamp) -> when it reached the agent
         self._answered = dict.fromkeys(agents, -1)        # the newest stamp of a command put on the link
+        self._last_tick = dict.fromkeys(agents, -1)       # the time (ns) of the agent's last tick, fresh or held
+        self._fresh = dict.fromkeys(agents, True)         # it ticked on a new bundle in the last period
+        self.held_now: dict[str, int] = {}                # this period: agent -> the time of its held tick (ns)
         self._seq = 0
 
     def deliver(self, k: int, stamp_ns: int, sensors: dict[str, SensorData]) -> dict[str, SensorData]:
-        """Tick k's sensors onto the links; per agent, the newest fresh bundle that arrives in this period."""
+        """Tick k's sensors onto the links; per agent, the newest fresh bundle that arrives in this period. First
+        the held ticks of the agents that got nothing new in the last period (:attr:`held_now`)."""
         end_ns = stamp_ns + self.period_ns
+        self.held_now = {}
+        for agent in self.links:
+            if k > 0 and not self._fresh[agent] and self._last_tick[agent] >= 0:
+                self._last_tick[agent] += self.period_ns
+                self.held_now[agent] = self._last_tick[agent]
+                self.counts[agent]['held_ticks'] += 1
         for agent, data in sensors.items():
             c = self.counts[agent]
             c['sensors_sent'] += 1
@@ -117,17 +130,18 @@ class Network:
             newest = None
             while queue and queue[0][0] < end_ns:
                 arrival, stamp, data = heapq.heappop(queue)
-                if stamp <= self._sensor_stamp[agent] or (newest is not None and stamp < newest[1]):
+                if stamp <= self._last_tick[agent] or (newest is not None and stamp < newest[1]):
                     self.counts[agent]['sensors_stale'] += 1
                     continue
                 if newest is not None:
                     self.counts[agent]['sensors_stale'] += 1       # superseded within the period
                 newest = (arrival, stamp, data)
+            self._fresh[agent] = newest is not None
             if newest is None:
                 if k > 0:
                     self.counts[agent]['sensor_periods_missed'] += 1
                 continue
-            self._sensor_stamp[agent] = newest[1]
+            self._sensor_stamp[agent] = self._last_tick[agent] = newest[1]
             self._arrived[(agent, newest[1])] = newest[0]
             out[agent] = newest[2]
         return out
@@ -139,8 +153,8 @@ class Network:
 
     def commands_sent(self, k: int, stamp_ns: int, commands: dict) -> None:
         """The agents' answers this period (``AgentCommand`` with ``stamp_ns``; one already put on the link, the
-        transport's latest, is skipped) onto the links: each leaves when its bundle arrived (a tick without sensors:
-        at this tick)."""
+        transport's latest, is skipped; an agent's held tick and its fresh one in one period: the fresh one) onto
+        the links: each leaves when its bundle arrived (a held tick: at this tick)."""
         arrived = self._arrived
         for agent, command in commands.items():
             stamp = command.stamp_ns if command.stamp_ns is not None else stamp_ns

@@ -230,10 +230,10 @@ class RosTransport:
         publish_s = 0.0
         stamp = ns_to_time(stamp_ns)
         self._clock_msg.clock = stamp
-        period_ns = int(round(self.world.control_period_s * NS_PER_S))
         for agent, st in self._sensors.items():
-            own_ns = sensor_stamp_ns(st)              # the tick's, or an older one delayed on the agent's link
-            fill_sensor_bundle(self._bundles[agent], own_ns, own_ns // period_ns if own_ns != stamp_ns else k, st)
+            # stamped when measured (this tick, or earlier when delayed on the agent's link); tick: the period it
+            # is delivered in (the agent's control timer, coop_ros.agent_node)
+            fill_sensor_bundle(self._bundles[agent], sensor_stamp_ns(st), k, st)
         t1 = time.perf_counter()
         self.clock_pub.publish(self._clock_msg)     # first: a recorder logs the tick's messages at this sim time
         for agent in self._sensors:
@@ -361,8 +361,12 @@ class RosTransport:
         for a in world.agents:
             if a in self.crashed or a in self.unresponsive:
                 continue
+            network = self._loop.network
             if a in self._sensors:
                 expected[a] = sensor_stamp_ns(self._sensors[a])
+            elif network is not None:         # its control timer's held tick (coop_sim.network), if one is due
+                if a in network.held_now:
+                    expected[a] = network.held_now[a]
             elif self._loop.input_age_s(a, stamp_ns) >= DROPOUT_GRACE_S:
                 expected[a] = stamp_ns
         while not self.stop:
