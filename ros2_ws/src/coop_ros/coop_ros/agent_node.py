@@ -96,6 +96,7 @@ class AgentNode(Node):
         self._last_tick_ns: int | None = None
         self._timer_k: int | None = None      # the last period the timer started
         self._fresh_k: int | None = None      # the period of the last bundle it ticked on (the bundle's ``tick``)
+        self._timer_held_ns: int | None = None    # the stamp of its last held tick
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
             post_callback=lambda _jump: self._on_clock_ns(self.get_clock().now().nanoseconds))
@@ -109,14 +110,19 @@ class AgentNode(Node):
         stamp = time_to_ns(msg.header.stamp)
         if self.control_timer:
             self._timer_tick(int(msg.tick))
-        if stamp in self._answered:
+        if stamp in self._answered and not (self.control_timer and stamp == self._timer_held_ns):
             if stamp == self._held_stamp:   # sensors are back: the next /clock must not hold again
                 self._last_sensor_stamp_ns = stamp
             else:                           # the sim resent this tick's sensors: repeat the answer
                 self.command_pub.publish(self._answered[stamp])
             return
-        last = self._last_tick_ns if self.control_timer else self._last_sensor_stamp_ns
-        if last is not None and (stamp <= last if self.control_timer else stamp < last):
+        last = self._last_sensor_stamp_ns
+        if self.control_timer:
+            stale = ((last is not None and stamp <= last)
+                     or (self._last_tick_ns is not None and stamp < self._last_tick_ns))
+        else:
+            stale = last is not None and stamp < last
+        if stale:
             self.stale_inputs += 1          # not newer than what it ticked on: never used twice, nor after a newer one
             return
         sensors = sensor_data_from_bundle(msg, len(self.joint_names))
@@ -164,6 +170,7 @@ class AgentNode(Node):
             out = held(ns_to_s(self._last_tick_ns)) if held is not None else None
             if out is not None:
                 self.held_ticks += 1
+                self._timer_held_ns = self._last_tick_ns
                 self._publish(self._last_tick_ns, out, time.perf_counter())
 
     def _tick(self, stamp_ns: int, sensors: SensorData, t0: float, period: int | None = None) -> None:

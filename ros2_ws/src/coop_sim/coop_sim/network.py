@@ -15,7 +15,8 @@ sim clock paced to the wall clock) and the in-process run see the same link, dra
   for it counts in ``sensor_periods_missed``;
 - the agent's control timer: a period in which it got nothing new ends, at the next tick, in a tick on its last
   inputs held (``held_ticks``; ``CarrierRole.tick_without_sensors`` at the time one period after its last tick,
-  stamped so: a held input is never taken as new, and the role's stale limit makes it stand after 100 ms);
+  stamped so: a held input is never taken as new, and the role's stale limit makes it stand after 100 ms); a
+  bundle older than that tick is stale, one stamped as it still ticks (the measurement it went without);
 - commands: the answer to a bundle stamped t_m leaves at the bundle's arrival, and is applied at the first
   physics step at or after it arrives, if newer than the command applied (``commands_stale`` otherwise);
   ``commands_late``: applied after the period of its sensors ended (t_m + one period);
@@ -130,7 +131,10 @@ class Network:
             newest = None
             while queue and queue[0][0] < end_ns:
                 arrival, stamp, data = heapq.heappop(queue)
-                if stamp <= self._last_tick[agent] or (newest is not None and stamp < newest[1]):
+                # stale: not newer than the bundle it last ticked on, older than its held tick (a bundle stamped as
+                # its held tick still brings the measurement the held tick went without)
+                if (stamp <= self._sensor_stamp[agent] or stamp < self._last_tick[agent]
+                        or (newest is not None and stamp < newest[1])):
                     self.counts[agent]['sensors_stale'] += 1
                     continue
                 if newest is not None:
