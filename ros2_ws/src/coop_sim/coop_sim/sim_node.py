@@ -134,6 +134,7 @@ class RosTransport:
         self.object_pub = n.create_publisher(PoseStamped, '/object/pose', TELEMETRY_QOS)
         self.pubs = {}
         self.commands: dict[str, tuple[int, AgentCommand]] = {}
+        self._answers: dict[str, int] = {}     # how many commands with the latest stamp each agent sent
         self.episode: Episode | None = None
         self.crashed: set[str] = set()
         self.unresponsive: set[str] = set()
@@ -204,6 +205,9 @@ class RosTransport:
         servo = ServoCommand(self.world.robot_model.joint_names, c['position'], c['velocity'], c['effort'],
                              c['kp'], c['kd'])
         stamp_ns = time_to_ns(msg.header.stamp)
+        previous = self.commands.get(agent)
+        # answers with this stamp so far: an agent's held tick and the bundle stamped as it both answer with it
+        self._answers[agent] = self._answers.get(agent, 0) + 1 if previous and previous[0] == stamp_ns else 1
         self.commands[agent] = (stamp_ns, AgentCommand(servo, bool(msg.open_hands), stamp_ns))
         self._conversion_ms += (time.perf_counter() - t0) * 1e3
 
@@ -362,16 +366,18 @@ class RosTransport:
             if a in self.crashed or a in self.unresponsive:
                 continue
             network = self._loop.network
+            held = network.held_now.get(a) if network is not None else None    # its control timer's held tick
             if a in self._sensors:
-                expected[a] = sensor_stamp_ns(self._sensors[a])
-            elif network is not None:         # its control timer's held tick (coop_sim.network), if one is due
-                if a in network.held_now:
-                    expected[a] = network.held_now[a]
-            elif self._loop.input_age_s(a, stamp_ns) >= DROPOUT_GRACE_S:
-                expected[a] = stamp_ns
+                own = sensor_stamp_ns(self._sensors[a])
+                expected[a] = (own, 2 if held == own else 1)
+            elif held is not None:
+                expected[a] = (held, 1)
+            elif network is None and self._loop.input_age_s(a, stamp_ns) >= DROPOUT_GRACE_S:
+                expected[a] = (stamp_ns, 1)
         while not self.stop:
-            waiting = [a for a, stamp in expected.items()
-                       if a not in self.unresponsive and self.commands.get(a, (-1,))[0] != stamp]
+            waiting = [a for a, (stamp, n) in expected.items()
+                       if a not in self.unresponsive
+                       and (self.commands.get(a, (-1,))[0] != stamp or self._answers.get(a, 0) < n)]
             if not waiting:
                 break
             self.loop.spin_once(0.01)
