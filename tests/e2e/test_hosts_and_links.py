@@ -25,10 +25,10 @@ def _run(out, *extra: str) -> tuple[dict, dict]:
     return json.loads((out / 'metrics.json').read_text()), np.load(out / 'timeseries.npz')
 
 
-def _same_footsteps(a, b, agents=('leader', 'follower'), atol_m=2e-3, atol_s=1e-6):
+def _same_footsteps(a, b, agents=('leader', 'follower'), atol_m=2e-3, atol_s=1e-6, min_steps=4):
     for agent in agents:
         sa, sb = a[f'landed_{agent}'], b[f'landed_{agent}']          # rows: x, y, yaw, foot, t_s
-        assert len(sa) == len(sb) >= 4, (agent, len(sa), len(sb))
+        assert len(sa) == len(sb) >= min_steps, (agent, len(sa), len(sb))
         np.testing.assert_array_equal(sa[:, 3], sb[:, 3])           # the same feet
         np.testing.assert_allclose(sa[:, 4], sb[:, 4], atol=atol_s)  # landed at the same ticks
         np.testing.assert_allclose(sa[:, :2], sb[:, :2], atol=atol_m)
@@ -88,5 +88,10 @@ def test_an_impaired_link_over_ros_gives_the_one_process_counters_and_footsteps(
     for name in ('sensors_lost', 'sensors_stale', 'held_ticks', 'commands_lost', 'commands_late',
                  'command_held_periods'):
         assert follower[name] > 0, (name, follower)
-    # the same steps; under this link the servo holds make the contact detection differ by a tick at most
-    _same_footsteps(ros, np.load(tmp_path / 'local' / 'timeseries.npz'), atol_s=0.0101)
+    # the same run: under this link the follower mostly stands (held inputs, the servo hold), the leader walks
+    local = np.load(tmp_path / 'local' / 'timeseries.npz')
+    _same_footsteps(ros, local, min_steps=2)
+    for agent in ('leader', 'follower'):
+        n = min(len(ros[f'base_{agent}']), len(local[f'base_{agent}']))
+        assert n >= 0.9 * DURATION_S / 0.01
+        np.testing.assert_allclose(ros[f'base_{agent}'][:n], local[f'base_{agent}'][:n], atol=2e-3)
