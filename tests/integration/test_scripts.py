@@ -9,7 +9,7 @@ from conftest import REPO_ROOT
 
 SCRIPTS = ('run_scenario.sh', 'run_inprocess.sh', 'run_all_scenarios.sh', 'walk.sh', 'bench.sh', 'plot_run.sh',
            'render.sh', 'monte_carlo.sh', 'record.sh', 'replay.sh', 'teleop.sh', 'push_sweep.sh',
-           'heaviest_table.sh')
+           'heaviest_table.sh', 'link_grid.sh')
 
 
 def _run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -46,6 +46,15 @@ def test_help(script):
     ('heaviest_table.sh', '--step', '-1'),
     ('heaviest_table.sh', '--scenario', 'no_such_scenario'),
     ('walk.sh', '--mpc-state', 'psychic', '--out', '/tmp/coop_bad_args'),
+    ('run_scenario.sh', 's1', '--out', '/tmp/coop_bad_args', '--link', 'follower:fast'),
+    ('run_scenario.sh', 's1', '--out', '/tmp/coop_bad_args', '--link', 'nobody:5:1:1'),
+    ('run_scenario.sh', 's1', '--out', '/tmp/coop_bad_args', '--hosts', '--live'),
+    ('run_inprocess.sh', 's1', '--link', 'follower:5:9:1'),
+    ('link_grid.sh', '--out', '/tmp/coop_bad_args', '--loss', '0,150'),
+    ('link_grid.sh', '--out', '/tmp/coop_bad_args', '--agent', 'nobody'),
+    ('link_grid.sh', '--out', '/tmp/coop_bad_args', '--latency', 'x'),
+    ('monte_carlo.sh', '--resume', '/nonexistent/batch'),
+    ('monte_carlo.sh', '--runs', '2', '--out', '/tmp/coop_bad_args', '--workers', '2', '--scheduler', 'tcp://x:1'),
 ])
 def test_bad_arguments_exit_2_with_a_message(args):
     result = _run(*args)
