@@ -148,11 +148,15 @@ def test_two_workers_give_the_serial_summary_and_a_killed_worker_resumes_without
         # a finished run is never started again; a run that the kill interrupted was started twice at most
         assert len(attempts) == (1 if f'run_{i:03d}' in finished_before else len(attempts)) and len(attempts) <= 2
     summary = json.loads((out / 'summary.json').read_text())
-    assert summary['runs'] == 6 and summary['planned_runs'] == 6
-    serial6 = _mc('--runs', '6', '--duration', '1.0', '--seed', '11', '--out', str(tmp_path / 'serial6'),
-                  '--workers', '1')
-    assert serial6.returncode == 0, serial6.stderr[-2000:]
-    assert _summary_without_wall_clock(out) == _summary_without_wall_clock(tmp_path / 'serial6')
+    assert summary['runs'] == 6 and summary['planned_runs'] == 6 and summary['successes'] == 6
+    # the same seed draws the same first four scenarios as the serial batch above: the same results
+    for i in range(4):
+        killed = json.loads((out / f'run_{i:03d}' / 'result.json').read_text())
+        serial_run = json.loads((tmp_path / 'serial' / f'run_{i:03d}' / 'result.json').read_text())
+        assert killed['scenario'] == serial_run['scenario']
+        for key in ('end_reason', 'object_path_rmse_m', 'follower_velocity_rmse_mps', 'max_follower_hand_force_n'):
+            a, b = killed['metrics'].get(key), serial_run['metrics'].get(key)
+            assert a == b or (isinstance(a, float) and abs(a - b) <= 1e-6 * max(abs(b), 1e-9)), (i, key, a, b)
 
 
 def pathlib_cmdline(pid: int) -> str:

@@ -33,12 +33,11 @@ import time
 import numpy as np
 
 from coop_sim.episode import Episode
-from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
+from coop_sim.episode_loop import NS_PER_S, AgentCommand, EpisodeLoop, stderr_line
 from coop_sim.faults import FaultEvent
 from coop_sim.scenario import ScenarioError, load_scenario
 
 DROPOUT_GRACE_S = 0.15      # a dropped agent answers on /clock after its 100 ms stale limit; wait for it after this
-NS_PER_S = 1_000_000_000
 SLIP_RESET_S = 0.1          # --realtime: behind the wall clock by more than this, re-anchor instead of catching up
 
 
