@@ -10,6 +10,11 @@ races) republishes the same command. Real-time mode (the sim's ``--realtime``) i
 stamps sensors on the wall clock and holds commands. The node is served by a :class:`coop_ros.wait_loop.WaitLoop`
 (no executor); with ``--timing FILE`` it saves the parts of its ticks (:mod:`coop_ros.node_timing`).
 
+``--control-timer`` (over an impaired link, :mod:`coop_sim.network`): every control period ticks; a period in
+which no new bundle came ends, when the next one starts (its ``/clock`` or its first bundle's ``tick``), in a
+tick on the held inputs one period after the last tick; a bundle older than the last tick is stale (counted,
+never used).
+
 ``fault`` (``std_msgs/String``, ``"<kind> <agent>"``) carries the sim's fault events that stop this agent
 (``leader_crash``): on one naming this agent the process stops at once, as a crashed computer would.
 """

@@ -16,6 +16,9 @@ Tick k (sim time t_k = k * period, stamped in integer nanoseconds):
    commanded for this period, the physics steps one period;
 6. end checks: a fall (a crashed agent's fall lets its hands go and does not end the run), a lost grasp.
 
+With link faults in the scenario (:class:`coop_sim.network.Network`) step 3 sends what each agent's link delivers
+this period, and step 5 applies each command at the physics step it arrives at (the servo watchdog first).
+
 The agents are the world's list (``world.agents``): nothing here names a leader or a follower.
 """
 

@@ -7,7 +7,9 @@ parameter file (:mod:`coop_sim.agent_files`); the sim writes ``metrics.json``
 and ``timeseries.npz`` into the output directory, the recorder ``run.mcap`` with the 3D scene (and, asked for,
 the live view), ``processes.json`` holds each command line. A
 ``leader_crash`` fault stops the leader's own process (the sim tells it on ``/leader/fault``); the
-launcher reports it.
+launcher reports it. With ``hosts`` each process runs on a host of its own (:mod:`coop_sim.hosts`: a network
+namespace on the run's bridge, DDS over UDP on its subnet); with link faults in the scenario the agents run
+their control timer (``--control-timer``, :mod:`coop_sim.network`).
 """
 
 from __future__ import annotations

@@ -18,6 +18,8 @@ are slower than real time the sim slips behind instead of stepping on stale comm
 reported. ``--free-run``: advances on the wall clock whatever the agents do, a late command misses its
 period and the servos hold the previous one (a timing stress test). Ends at the scenario's duration, on a
 fall or on a lost grasp, and writes ``metrics.json`` (and ``timeseries.npz`` for the plots) into ``--out``.
+With link faults (:mod:`coop_sim.network`) it sends each agent what its link delivers and awaits exactly the
+answers the link lets through (each delivered bundle's, each held tick's), so the run equals the one-process run.
 """
 
 from __future__ import annotations
