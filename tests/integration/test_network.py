@@ -145,3 +145,14 @@ def test_each_impairment_shows_in_the_counters(kind, keys, counters):
         assert follower['sensors_lost'] == 30 and follower['commands_lost'] >= 29, follower
     if kind != 'partition':            # a partition of 0.3 s while carrying may end the run; the others must not
         assert m['completed'], m['end_reason']
+
+
+@pytest.mark.slow
+def test_s1_completes_with_the_followers_link_at_5_ms_and_1_percent_loss():
+    """The issue's bar: the whole s1 (30 s) with the follower's link at 5 ms +-1 ms one way and 1 % loss."""
+    scenario = scenario_with_links(load_scenario('s1'), [LinkOption.parse('follower:5:1:1')])
+    m = run_inprocess(scenario)
+    assert m['completed'] and m['grasp_kept'], m['end_reason']
+    follower = m['network']['follower']
+    assert follower['sensors_lost'] > 10 and follower['commands_lost'] > 10 and follower['commands_late'] > 1000
+    assert m['follower_velocity_rmse_mps'] < 0.02
