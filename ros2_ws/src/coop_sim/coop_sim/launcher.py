@@ -7,7 +7,9 @@ parameter file (:mod:`coop_sim.agent_files`); the sim writes ``metrics.json``
 and ``timeseries.npz`` into the output directory, the recorder ``run.mcap`` with the 3D scene (and, asked for,
 the live view), ``processes.json`` holds each command line. A
 ``leader_crash`` fault stops the leader's own process (the sim tells it on ``/leader/fault``); the
-launcher reports it.
+launcher reports it. With ``hosts`` each process runs on a host of its own (:mod:`coop_sim.hosts`: a network
+namespace on the run's bridge, DDS over UDP on its subnet); with link faults in the scenario the agents run
+their control timer (``--control-timer``, :mod:`coop_sim.network`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from coop_control.robot_model import load_robot
 from coop_sim.agent_files import LEADER_PARAMS_FILE, params_file, write_follower_params, write_leader_params
 from coop_sim.faults import CRASH_KINDS
 from coop_sim.live_view import DEFAULT_HOST
+from coop_sim.network import has_link_faults
 from coop_sim.scenario import SCENARIO_ATTACHMENT, Scenario
 
 EXPECTED_EXITS = (0, -signal.SIGINT, -signal.SIGKILL)      # a clean end, the launcher's stop, a crash fault
@@ -59,6 +62,7 @@ class LaunchOptions:
     live_port: int | None = None          # serve the live view (record_node --live) on this port; None: off
     live_host: str = DEFAULT_HOST
     timing: bool = False                  # every node saves the parts of its ticks to out/<name>_timing.npz
+    hosts: bool = False                   # each process on a host of its own (coop_sim.hosts: netns, veth, bridge)
 
 
 def process_env(domain_id: int | None) -> dict[str, str]:
@@ -117,12 +121,25 @@ class ScenarioProcesses:
         self.commands: dict[str, list[str]] = {}
         self.logs = {}
         self._reported: set[str] = set()
+        self.hosts = None          # coop_sim.hosts.Hosts while the run has separate hosts
+
+    def host_names(self) -> list[str]:
+        """The run's processes: the sim, the recorder (when recording), the leader robot, every follower."""
+        names = ['sim']
+        if self.options.record and record_available():
+            names.append('record')
+        if self.scenario.leader.kind == 'robot':
+            names.append('leader')
+        return names + list(self.scenario.follower_names)
+
+    def on_host(self, name: str, cmd: list[str]) -> list[str]:
+        return cmd if self.hosts is None else self.hosts.command(name, cmd)
 
     def start(self, name: str, cmd: list[str]) -> None:
         self.commands[name] = cmd
         self.logs[name] = open(self.out / f'{name}.log', 'w')   # noqa: SIM115 - closed in stop_all
-        self.procs.append((name, subprocess.Popen(cmd, env=self.env, stdout=self.logs[name], stderr=subprocess.STDOUT,
-                                                  start_new_session=True)))
+        self.procs.append((name, subprocess.Popen(self.on_host(name, cmd), env=self.env, stdout=self.logs[name],
+                                                  stderr=subprocess.STDOUT, start_new_session=True)))
 
     def check_exits(self) -> None:
         """Report, once each, the agent processes that have ended."""
@@ -152,7 +169,25 @@ class ScenarioProcesses:
             f.close()
 
     def run(self) -> int:
-        """Start every process, forward the sim's output until it exits; returns its exit status (130: interrupted)."""
+        """Start every process (each on a host of its own with ``options.hosts``), forward the sim's output until it
+        exits; returns its exit status (130: interrupted)."""
+        if not self.options.hosts:
+            return self._run()
+        from coop_sim.hosts import Hosts, dds_environment, write_fastdds_profile
+
+        with Hosts(self.host_names()) as hosts:
+            self.hosts = hosts
+            self.env.update(dds_environment(write_fastdds_profile(self.out / 'fastdds_hosts.xml')))
+            (self.out / 'hosts.json').write_text(json.dumps(hosts.description(), indent=1))
+            try:
+                return self._run()
+            finally:
+                description = hosts.description()
+                description['traffic'] = hosts.traffic()
+                (self.out / 'hosts.json').write_text(json.dumps(description, indent=1))
+                self.hosts = None
+
+    def _run(self) -> int:
         scenario, out, options = self.scenario, self.out, self.options
         follower_params = {n: options.follower_params or write_follower_params(scenario, out / params_file(n), n)
                            for n in scenario.follower_names}
@@ -163,17 +198,22 @@ class ScenarioProcesses:
                 # log times from /clock; the sim waits for the recorder before its first tick (nothing is missed)
                 self.start('record', record_command(scenario, out, options))
                 sim_cmd += ['--wait-for-subscriber', 'record']
+            # over impaired links (coop_sim.network) every agent ticks each period, on held inputs when none came
+            timer = ['--control-timer'] if has_link_faults(scenario) else []
             if scenario.leader.kind == 'robot':
                 leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)
                 self.start('leader', [executable('coop_leader', 'leader_node'), '--params', str(leader_file)]
-                           + (['--task-topic'] if options.task_topic else []) + timing_args(out, 'leader', options))
+                           + (['--task-topic'] if options.task_topic else []) + timer
+                           + timing_args(out, 'leader', options))
             # the same follower whatever leads and however many carry: no argument tells it who else holds the object
             for name, path in follower_params.items():
                 self.start(name, [executable('coop_follower', 'follower_node'), '--params', str(path)]
-                           + ([] if name == 'follower' else ['--namespace', name]) + timing_args(out, name, options))
+                           + ([] if name == 'follower' else ['--namespace', name]) + timer
+                           + timing_args(out, name, options))
             self.commands['sim'] = sim_cmd
             (out / 'processes.json').write_text(json.dumps(self.commands, indent=1))
-            sim = subprocess.Popen(sim_cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            sim = subprocess.Popen(self.on_host('sim', sim_cmd), env=self.env, stdout=subprocess.PIPE,
+                                   stderr=subprocess.STDOUT, text=True,
                                    start_new_session=True)
             self.procs.append(('sim', sim))
             for line in sim.stdout:

@@ -18,6 +18,8 @@ are slower than real time the sim slips behind instead of stepping on stale comm
 reported. ``--free-run``: advances on the wall clock whatever the agents do, a late command misses its
 period and the servos hold the previous one (a timing stress test). Ends at the scenario's duration, on a
 fall or on a lost grasp, and writes ``metrics.json`` (and ``timeseries.npz`` for the plots) into ``--out``.
+With link faults (:mod:`coop_sim.network`) it sends each agent what its link delivers and awaits exactly the
+answers the link lets through (each delivered bundle's, each held tick's), so the run equals the one-process run.
 """
 
 from __future__ import annotations
@@ -33,12 +35,17 @@ import time
 import numpy as np
 
 from coop_sim.episode import Episode
-from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
+from coop_sim.episode_loop import NS_PER_S, AgentCommand, EpisodeLoop, stderr_line
 from coop_sim.faults import FaultEvent
 from coop_sim.scenario import ScenarioError, load_scenario
 
 DROPOUT_GRACE_S = 0.15      # a dropped agent answers on /clock after its 100 ms stale limit; wait for it after this
 SLIP_RESET_S = 0.1          # --realtime: behind the wall clock by more than this, re-anchor instead of catching up
+
+
+def sensor_stamp_ns(data) -> int:
+    """The stamp (ns) of a :class:`coop_control.sensors.SensorData`."""
+    return int(round(data.t_s * NS_PER_S))
 
 
 class WallPacer:
@@ -128,6 +135,7 @@ class RosTransport:
         self.object_pub = n.create_publisher(PoseStamped, '/object/pose', TELEMETRY_QOS)
         self.pubs = {}
         self.commands: dict[str, tuple[int, AgentCommand]] = {}
+        self._answers: dict[str, int] = {}     # how many commands with the latest stamp each agent sent
         self.episode: Episode | None = None
         self.crashed: set[str] = set()
         self.unresponsive: set[str] = set()
@@ -197,7 +205,11 @@ class RosTransport:
             return
         servo = ServoCommand(self.world.robot_model.joint_names, c['position'], c['velocity'], c['effort'],
                              c['kp'], c['kd'])
-        self.commands[agent] = (time_to_ns(msg.header.stamp), AgentCommand(servo, bool(msg.open_hands)))
+        stamp_ns = time_to_ns(msg.header.stamp)
+        previous = self.commands.get(agent)
+        # answers with this stamp so far: an agent's held tick and the bundle stamped as it both answer with it
+        self._answers[agent] = self._answers.get(agent, 0) + 1 if previous and previous[0] == stamp_ns else 1
+        self.commands[agent] = (stamp_ns, AgentCommand(servo, bool(msg.open_hands), stamp_ns))
         self._conversion_ms += (time.perf_counter() - t0) * 1e3
 
     def _on_gait(self, agent: str, msg) -> None:
@@ -224,7 +236,9 @@ class RosTransport:
         stamp = ns_to_time(stamp_ns)
         self._clock_msg.clock = stamp
         for agent, st in self._sensors.items():
-            fill_sensor_bundle(self._bundles[agent], stamp_ns, k, st)
+            # stamped when measured (this tick, or earlier when delayed on the agent's link); tick: the period it
+            # is delivered in (the agent's control timer, coop_ros.agent_node)
+            fill_sensor_bundle(self._bundles[agent], sensor_stamp_ns(st), k, st)
         t1 = time.perf_counter()
         self.clock_pub.publish(self._clock_msg)     # first: a recorder logs the tick's messages at this sim time
         for agent in self._sensors:
@@ -286,7 +300,7 @@ class RosTransport:
     # ----------------------------------------------------------------------------- the loop's transport
 
     def start(self, loop: EpisodeLoop) -> None:
-        self.episode, self._faults = loop.episode, loop.faults
+        self.episode, self._faults, self._loop = loop.episode, loop.faults, loop
         if self.world.human is not None:          # a teleoperated human: judged by the twists it was sent
             self.episode.follow_commands('/human/cmd_vel', lambda: self.world.human.twist)
         elif self.args.task_topic:
@@ -345,13 +359,26 @@ class RosTransport:
         world = self.world
         wait_start = last_publish = time.monotonic()
         limit = self.args.startup_timeout if k == 0 else self.args.command_timeout
-        # an agent whose sensors are dropped answers on /clock only once its input is stale (100 ms, the
-        # agents' contract): not awaited until then, awaited again after (lockstep keeps its timeline)
-        excused = {a for a in world.agents if self._faults.dropout_age_s(a) < DROPOUT_GRACE_S} | self.crashed
+        # each agent answers the bundle it was sent (its own stamp: its link may delay it); one without sensors
+        # (dropped, or lost on its link) answers on /clock only once its input is stale (100 ms, the agents'
+        # contract): not awaited until then, awaited again after (lockstep keeps its timeline)
+        expected = {}
+        for a in world.agents:
+            if a in self.crashed or a in self.unresponsive:
+                continue
+            network = self._loop.network
+            held = network.held_now.get(a) if network is not None else None    # its control timer's held tick
+            if a in self._sensors:
+                own = sensor_stamp_ns(self._sensors[a])
+                expected[a] = (own, 2 if held == own else 1)
+            elif held is not None:
+                expected[a] = (held, 1)
+            elif network is None and self._loop.input_age_s(a, stamp_ns) >= DROPOUT_GRACE_S:
+                expected[a] = (stamp_ns, 1)
         while not self.stop:
-            waiting = [a for a in world.agents
-                       if a not in self.unresponsive and a not in excused
-                       and self.commands.get(a, (-1,))[0] != stamp_ns]
+            waiting = [a for a, (stamp, n) in expected.items()
+                       if a not in self.unresponsive
+                       and (self.commands.get(a, (-1,))[0] != stamp or self._answers.get(a, 0) < n)]
             if not waiting:
                 break
             self.loop.spin_once(0.01)
