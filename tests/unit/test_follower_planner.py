@@ -9,6 +9,7 @@ from coop_control.follower_planner import (
     FollowerFootstepPlanner,
     FollowerPlannerParams,
     HandErrorPid,
+    WindowMean,
     pivot_shift,
     transportation_angle,
 )
@@ -122,6 +123,45 @@ def test_degenerate_turn_steps_out_of_the_curve_regular_does_not():
                    0.01)
     assert regular.delta_theta == pytest.approx(0.1)
     np.testing.assert_allclose(regular.pivot_shift_m, 0.0)
+
+
+def test_window_mean_averages_the_last_window_only():
+    mean = WindowMean(1.0)
+    assert mean.update(0.0, 2.0) == pytest.approx(2.0)           # fewer samples than a window: all of them
+    assert mean.update(0.5, 4.0) == pytest.approx(3.0)
+    assert mean.update(1.0, 6.0) == pytest.approx(5.0)           # t = 0 left the window (0, 1]
+    assert mean.update(3.0, -1.0) == pytest.approx(-1.0)
+
+
+def _pivot_shifts(window_steps: int, angle_at) -> tuple[np.ndarray, FollowerFootstepPlanner]:
+    """Lateral pivot shift each tick over two gait cycles, the hands' axis at ``angle_at(t)`` in F."""
+    params = FollowerPlannerParams(pivot_regular_grasp=True, pivot_beyond_grasp_m=1.1, pivot_window_steps=window_steps)
+    planner = FollowerFootstepPlanner(params, GAIT)
+    plan, shifts = _standing(), []
+    for k in range(int(round(4 * GAIT.step_duration_s / 0.01))):
+        t = 0.01 * k
+        rot = rotation_2d(angle_at(t))
+        plan = planner.update(t, plan, np.r_[rot @ REF_L[:2], 0.8], np.r_[rot @ REF_R[:2], 0.8], REF_L, REF_R,
+                              FRAME, 0.01)
+        shifts.append(planner.pivot_shift_m[1])
+    return np.array(shifts), planner
+
+
+def test_pivot_window_removes_the_gait_sway_and_keeps_a_turn():
+    """The hands' axis swaying +-0.045 rad at the gait frequency (as measured walking): 1.3 m from the pivot this
+    tick's angle moves the step targets up to 6 cm sideways; its mean over a gait cycle does not. A steady yaw lag
+    (a turn) gives the same shift either way once a cycle has passed."""
+    cycle_s = 2 * GAIT.step_duration_s
+    def sway(t):
+        return 0.045 * math.sin(2 * math.pi * t / cycle_s)
+    raw, _ = _pivot_shifts(0, sway)
+    averaged, _ = _pivot_shifts(2, sway)
+    after_a_cycle = slice(int(round(cycle_s / 0.01)), None)
+    assert np.max(np.abs(raw[after_a_cycle])) > 0.055
+    assert np.max(np.abs(averaged[after_a_cycle])) < 0.002
+    turn, planner = _pivot_shifts(2, lambda t: 0.02)
+    assert planner.pivot_theta == pytest.approx(0.02)
+    np.testing.assert_allclose(planner.pivot_shift_m, pivot_shift(0.5 * (REF_L + REF_R)[:2], 0.02, 1.1), atol=1e-12)
 
 
 def test_negative_pivot_is_rejected():

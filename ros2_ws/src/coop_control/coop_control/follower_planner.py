@@ -26,6 +26,11 @@ points where the follower must go. We therefore use the hand **displacement**
   ``pivot_regular_grasp`` (an extension for long objects carried by more than two) the regular case turns
   about that pivot too: a carrier at one end of a long table, its object's middle ``pivot_beyond_grasp_m``
   ahead, then swings out of the curve as the rigid body's end does, instead of trailing inside it.
+  With ``pivot_window_steps`` the pivot shift takes Delta theta averaged over the last that many steps
+  (:class:`WindowMean`; 2 = one gait cycle) instead of this tick's: walking, the hands' axis sways in F
+  at the gait frequency (about +-0.045 rad, measured on the stretcher's front follower), which the pivot
+  ``pivot_beyond_grasp_m`` = 1.1 m away would turn into +-0.06 m of lateral step target, more than the
+  +-0.05 m the step region leaves; a turn's yaw lag survives the average.
 * QP: ``min sum_j || p_j - p_{j-1} - R_j (Delta p + (0, +-ell)) ||^2`` over ``p_1..p_F`` (Delta p plus the
   pivot shift above in the degenerate case) with
   ``R_1 = R_F``, ``R_j = R_F R(Delta theta)`` (j >= 2), kinematic rectangles
@@ -44,6 +49,7 @@ shifted and extended by stepping in place, sets ``last_status`` and counts ``fai
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import time
@@ -77,13 +83,14 @@ class FollowerPlannerParams(Params):
     degenerate_epsilon_m: float = 0.02               # reference hands closer than this: degenerate axis
     pivot_beyond_grasp_m: float = 0.5                # degenerate case: pivot this far beyond P
     pivot_regular_grasp: bool = False                # the regular case turns about the same pivot
+    pivot_window_steps: int = 0                      # pivot shift from Delta theta averaged over this many steps
     relative_axis: bool = True                       # Delta theta relative to the reference hands' axis
     obstacle_slots: int = 8                          # obstacles handled by the NLP (nearest first)
     ipopt_max_iter: int = 60
     ipopt_tol: float = 1e-6
 
     def validate(self) -> None:
-        require_non_negative(self, 'kp', 'kd', 'ki', 'pivot_beyond_grasp_m')
+        require_non_negative(self, 'kp', 'kd', 'ki', 'pivot_beyond_grasp_m', 'pivot_window_steps')
         require_positive(self, 'derivative_cutoff_hz', 'integral_limit_m', 'degenerate_epsilon_m', 'obstacle_slots',
                          'ipopt_max_iter', 'ipopt_tol')
 
@@ -121,6 +128,22 @@ def pivot_shift(p_ref_xy: np.ndarray, delta_theta_rad: float, beyond_m: float) -
         return np.zeros(2)
     c = p * (1.0 + beyond_m / dist)
     return c - rotation_2d(delta_theta_rad) @ c
+
+
+class WindowMean:
+    """Mean of a signal over the last ``window_s`` seconds of samples (all of them while fewer have come)."""
+
+    def __init__(self, window_s: float):
+        self.window_s = float(window_s)
+        self._samples: collections.deque[tuple[float, float]] = collections.deque()
+        self._sum = 0.0
+
+    def update(self, t_s: float, value: float) -> float:
+        self._samples.append((float(t_s), float(value)))
+        self._sum += float(value)
+        while self._samples[0][0] <= t_s - self.window_s:
+            self._sum -= self._samples.popleft()[1]
+        return self._sum / len(self._samples)
 
 
 class HandErrorPid:
@@ -203,6 +226,8 @@ class FollowerFootstepPlanner:
         self.delta_theta = 0.0
         self.hand_error = np.zeros(2)
         self.pivot_shift_m = np.zeros(2)
+        self.pivot_theta = 0.0            # the Delta theta the pivot shift turns by (rad)
+        self._pivot_mean = WindowMean(params.pivot_window_steps * gait.step_duration_s)
         self.last_solve_ms = 0.0
         self.last_status = 'init'
         self.last_used_nlp = False
@@ -229,7 +254,9 @@ class FollowerFootstepPlanner:
                 angle = wrap_angle(angle - transportation_angle(b_l, b_r, degenerate=degenerate))
             lim = self.params.limits.max_step_rotation_rad
             self.delta_theta = float(np.clip(angle, -lim, lim))
-            self.pivot_shift_m = (pivot_shift(0.5 * (b_l + b_r), self.delta_theta, self.params.pivot_beyond_grasp_m)
+            self.pivot_theta = (self._pivot_mean.update(t_s, self.delta_theta) if self.params.pivot_window_steps
+                                else self.delta_theta)
+            self.pivot_shift_m = (pivot_shift(0.5 * (b_l + b_r), self.pivot_theta, self.params.pivot_beyond_grasp_m)
                                   if degenerate or self.params.pivot_regular_grasp else np.zeros(2))
         except Exception as exc:  # a control tick must not raise
             return self._fallback(current, t_s, f'bad input: {exc}')
