@@ -77,3 +77,32 @@ def test_script_runs_short_scenarios_and_writes_the_summary(tmp_path):
     bad = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '0', '--out', str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'Traceback' not in bad.stderr
+
+
+def test_n_carrier_layouts_pivot_at_the_far_end_only():
+    """The followers at the far end turn about the object's middle on a gait-cycle mean of Delta theta; the one
+    beside the leader about its own feet (the paper's follower). Checked on what each follower's own file gets."""
+    from coop_sim.agent_files import follower_config
+    from coop_sim.montecarlo import carrier_layout
+    from coop_sim.objects import OBJECTS
+
+    rng = np.random.default_rng(11)
+    seen = set()
+    for i in range(12):
+        data = random_scenario(rng, i, Envelope(), 3 + i % 2)
+        s = parse_scenario(data)
+        geometry = OBJECTS[s.object.kind]
+        leader_side = data['carriers'][0]['grasp'][geometry.grasp_key]
+        for entry, name in zip(data['carriers'][1:], s.robot_names[1:], strict=True):
+            planner = follower_config(s, name).planner
+            if entry['grasp'][geometry.grasp_key] == leader_side:
+                seen.add('beside the leader')
+                assert not planner.pivot_regular_grasp
+            else:
+                seen.add('far end')
+                assert planner.pivot_regular_grasp
+                assert planner.pivot_beyond_grasp_m == 0.5 * geometry.length_m
+                assert planner.pivot_window_steps == 2
+    assert seen == {'beside the leader', 'far end'}
+    assert [c['grasp'] for c in carrier_layout(4, 'stretcher')][:2] == [{'handle': 'front', 'at': -0.25},
+                                                                         {'handle': 'front', 'at': 0.25}]

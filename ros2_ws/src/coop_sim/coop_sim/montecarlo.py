@@ -45,24 +45,34 @@ class Envelope(Params):
 
 
 CARRIER_OFFSET_M = 0.25      # two carriers at one end stand this far either side of its middle
+PIVOT_WINDOW_STEPS = 2       # the far-end followers' pivot turns by Delta theta averaged over a gait cycle
 
 
 def carrier_layout(carriers: int, kind: str) -> list[dict]:
     """The ``carriers:`` list of ``carriers`` (3 or 4) on a long table or stretcher (``kind``): the leader at the
-    front (beside follower_1 with four), two followers side by side at the back, each turning about the object's
-    middle (``pivot_regular_grasp``, as the bundled n3_long_table and n4_stretcher)."""
+    front (beside follower_1 with four), two followers side by side at the back.
+
+    The followers at the back turn about the object's middle (``pivot_regular_grasp``, as the bundled n3_long_table
+    and n4_stretcher) with Delta theta averaged over a gait cycle (``pivot_window_steps`` 2: the hands' axis sways
+    +-0.045 rad with the gait, +-0.06 m of lateral step target through a 1.1 m pivot otherwise). The follower beside
+    the leader turns about its own feet, as in the paper: that end moves as the leader's stiff hands do, and a pivot
+    there adds a sidestep of about 1.3 m x the object's yaw to what its hands ask (measured, Monte Carlo seed 0 run
+    11, a lateral segment on the stretcher that yawed the object by 0.18 rad: with the pivot this follower fell at
+    17.0 s, without it the run completed)."""
     from coop_sim.objects import OBJECTS
 
     if carriers not in (3, 4):
         raise ValueError(f'carrier layouts for 3 or 4 carriers, got {carriers}')
     geometry = OBJECTS[kind]
     key = geometry.grasp_key
-    planner = {'pivot_regular_grasp': True, 'pivot_beyond_grasp_m': 0.5 * geometry.length_m}
+    far_end = {'pivot_regular_grasp': True, 'pivot_beyond_grasp_m': 0.5 * geometry.length_m,
+               'pivot_window_steps': PIVOT_WINDOW_STEPS}
 
-    def follower(side: str, at_m: float) -> dict:
-        return {'role': 'follower', 'grasp': {key: side, 'at': at_m}, 'planner': dict(planner)}
+    def follower(side: str, at_m: float, planner: dict | None = None) -> dict:
+        entry = {'role': 'follower', 'grasp': {key: side, 'at': at_m}}
+        return {**entry, 'planner': dict(planner)} if planner else entry
 
-    back = [follower('back', CARRIER_OFFSET_M), follower('back', -CARRIER_OFFSET_M)]
+    back = [follower('back', CARRIER_OFFSET_M, far_end), follower('back', -CARRIER_OFFSET_M, far_end)]
     if carriers == 3:
         return [{'role': 'leader', 'grasp': {key: 'front'}}, *back]
     return [{'role': 'leader', 'grasp': {key: 'front', 'at': -CARRIER_OFFSET_M}}, follower('front', CARRIER_OFFSET_M),
