@@ -1,5 +1,7 @@
 """IS-MPC with footstep adaptation (MpcParams.footstep_adaptation_m) on one G1 in MuJoCo, closed on the observer:
-a lateral push that the fixed footsteps cannot recover from is caught by moving the next footsteps."""
+a lateral push that the fixed footsteps cannot recover from is caught by moving the next footsteps (the closed
+loop's other recovery, AgentParams.feasibility_blend and the relaxed QP, off: it alone catches this push,
+tests/integration/test_closed_loop_push.py)."""
 
 from __future__ import annotations
 
@@ -23,7 +25,8 @@ def _pushed_walk(adaptation_m: tuple[float, float]) -> tuple[bool, float]:
     robot = load_robot('g1')
     world = World([RobotPlacement('r0', robot)])
     gait = GaitParams(step_width_m=robot.foot_separation_m)
-    agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), AgentParams(mpc_state='observer'),
+    params = AgentParams(mpc_state='observer', feasibility_blend=(), relaxed_stability_weight=0.0)
+    agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), params,
                   mpc_params=MpcParams(footstep_adaptation_m=adaptation_m))
     torso = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'r0/{robot.torso_frame}')
     largest = 0.0
