@@ -1,7 +1,8 @@
-"""The robust IS-MPC closed on the observer (AgentParams.mpc_state = 'observer') catches a lateral push on one G1
-walking alone: where the measured state leaves the IS-MPC's feasible set, it starts from the reference state moved
-part of the way (AgentParams.feasibility_blend) and the WBC's CoM feedback does the rest; without that the QP is
-infeasible tick after tick and the robot falls."""
+"""Lateral pushes on one G1 walking alone at 0.1 m/s, the IS-MPC closed on the observer (AgentParams.mpc_state =
+'observer'), in MuJoCo: where the measured state leaves the IS-MPC's feasible set (fixed footsteps), it starts from
+the reference state moved part of the way (AgentParams.feasibility_blend) and the WBC's CoM feedback does the rest;
+without that the QP is infeasible tick after tick and the robot falls. With the blend off, footstep adaptation
+(MpcParams.footstep_adaptation_m) catches a smaller push the fixed footsteps cannot take."""
 
 from __future__ import annotations
 
@@ -11,23 +12,26 @@ import pytest
 
 from coop_control.agent import Agent, AgentParams
 from coop_control.footstep import GaitParams
+from coop_control.ismpc import MpcParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
 from coop_control.robot_model import load_robot
 from coop_sim.world import RobotPlacement, World
 
 PUSH_T_S, PUSH_DURATION_S, END_S = 4.0, 0.2, 6.5
+NO_BLEND = {'feasibility_blend': (), 'relaxed_stability_weight': 0.0}
 
 
-def _pushed_walk(params: AgentParams, force_y_n: float) -> tuple[bool, list[float], int]:
-    """(fell, the feasibility fraction of every walking tick, MPC failures) for a forward walk at 0.1 m/s pushed
-    sideways at the torso."""
+def _pushed_walk(force_y_n: float, mpc_params: MpcParams | None = None, **agent_params) -> dict:
+    """A forward walk pushed sideways at the torso: whether it fell, the feasibility fraction of every walking tick,
+    the MPC failures and the largest footstep shift the MPC made (m)."""
     robot = load_robot('g1')
     world = World([RobotPlacement('r0', robot)])
     gait = GaitParams(step_width_m=robot.foot_separation_m)
-    agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait), params)
+    agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait),
+                  AgentParams(mpc_state='observer', **agent_params), mpc_params=mpc_params)
     torso = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'r0/{robot.torso_frame}')
     z0 = float(robot.q_standing[2])
-    feasibility, failures = [], 0
+    run = {'fell': False, 'feasibility': [], 'failures': 0, 'largest_shift_m': 0.0}
     for _ in range(int(round(END_S / world.control_period_s))):
         s = world.state('r0')
         if agent.plan is None and s.t_s >= 0.5 - 1e-9:
@@ -38,24 +42,33 @@ def _pushed_walk(params: AgentParams, force_y_n: float) -> tuple[bool, list[floa
         world.apply_command('r0', out.command)
         world.step()
         if agent.plan is not None:
-            feasibility.append(out.mpc_feasibility)
-            failures += not out.mpc_ok
+            run['feasibility'].append(out.mpc_feasibility)
+            run['failures'] += not out.mpc_ok
+            run['largest_shift_m'] = max(run['largest_shift_m'], float(np.linalg.norm(out.footstep_shift_xy)))
         if s.base_position_m[2] / z0 < 0.7:
-            return True, feasibility, failures
-    return False, feasibility, failures
+            run['fell'] = True
+            break
+    return run
 
 
 @pytest.mark.parametrize('force_y_n', [40.0, -40.0])
 def test_the_closed_loop_catches_a_40_n_push_walking(force_y_n):
-    fell, feasibility, failures = _pushed_walk(AgentParams(mpc_state='observer'), force_y_n)
-    assert not fell
-    assert failures == 0
-    assert min(feasibility) < 1.0           # the measured state did leave the feasible set
-    assert feasibility[-1] == 1.0           # ... and the MPC starts from it again once recovered
+    run = _pushed_walk(force_y_n)
+    assert not run['fell']
+    assert run['failures'] == 0
+    assert min(run['feasibility']) < 1.0         # the measured state did leave the feasible set
+    assert run['feasibility'][-1] == 1.0         # ... and the MPC starts from it again once recovered
 
 
 def test_without_the_feasibility_blend_the_same_push_fells_it():
-    params = AgentParams(mpc_state='observer', feasibility_blend=(), relaxed_stability_weight=0.0)
-    fell, _, failures = _pushed_walk(params, 40.0)
-    assert fell
-    assert failures > 10
+    run = _pushed_walk(40.0, **NO_BLEND)
+    assert run['fell']
+    assert run['failures'] > 10
+
+
+@pytest.mark.parametrize('adaptation_m, survives', [((0.0, 0.0), False), ((0.1, 0.1), True)])
+def test_with_the_blend_off_moving_the_next_footsteps_catches_a_push_the_fixed_ones_cannot(adaptation_m, survives):
+    run = _pushed_walk(-10.0, MpcParams(footstep_adaptation_m=adaptation_m), **NO_BLEND)
+    assert run['fell'] != survives
+    if survives:
+        assert run['largest_shift_m'] > 0.01     # it was the footsteps that moved
