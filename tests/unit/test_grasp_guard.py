@@ -44,6 +44,20 @@ def test_the_object_rolling_in_the_hands_releases_before_the_pull_is_large():
     assert not any(_feed(shared, REST + np.array([[0.0, 0.0, -12.0], [0.0, 0.0, -12.0]]), 50))
 
 
+def test_with_both_hands_on_one_handle_the_split_of_the_vertical_load_is_not_a_roll():
+    rolled = REST + np.array([[0.0, 0.0, -8.0], [0.0, 0.0, 8.0]])     # 16 N apart
+    stacked = GraspGuard()
+    stacked.set_grasp(np.array([[0.3, 0.0, 0.85], [0.3, 0.01, 0.75]]))     # one above the other on a handle
+    assert not stacked.watches_roll
+    assert not any(_feed(stacked, rolled, 50))
+    pulled = REST + np.array([[0.0, 0.0, -30.0], [0.0, 0.0, 0.0]])     # ... a pull still lets go
+    assert _feed(stacked, pulled, 10, 0.5)[-1]
+    apart = GraspGuard()
+    apart.set_grasp(np.array([[0.3, 0.25, 0.8], [0.3, -0.25, 0.8]]))       # side by side on a table's edge
+    assert apart.watches_roll
+    assert _feed(apart, rolled, 10)[-1]
+
+
 def test_a_short_jolt_does_not_release():
     guard = GraspGuard()
     jolt = REST + np.array([[0.0, 40.0, 0.0], [0.0, 40.0, 0.0]])

@@ -237,6 +237,7 @@ class CarrierRole:
             # the hands' rest positions r_bar are where they hold the object now (any grasp: side by side on a
             # table, one above the other on a bar's handle), measured in F like everything the robot knows
             self.r_ref_local = self.measured_hands_local.copy()
+            self.grasp_guard.set_grasp(self.r_ref_local)
             for k, h in enumerate(self.hands):
                 h.set_reference(self.r_ref_local[k])
                 h.reset()
