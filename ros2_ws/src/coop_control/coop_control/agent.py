@@ -293,6 +293,16 @@ class Agent:
         (:func:`wbc_params_for`)."""
         self.p = dataclasses.replace(self.p, mpc_state=mpc_state)
         self.wbc.p = wbc_params_for(mpc_state)
+        self._relaxed_mpc = self._relaxed_generator()
+
+    def _relaxed_generator(self) -> IsMpc | None:
+        """The IS-MPC with the soft stability constraint that a closed loop falls back on when no start is feasible
+        (``relaxed_stability_weight``); None in the open loop, which never uses it."""
+        if not self._closed_loop or self.p.relaxed_stability_weight <= 0:
+            return None
+        params = dataclasses.replace(self.mpc.params, stability_slack_weight=self.p.relaxed_stability_weight,
+                                     footstep_adaptation_m=(0.0, 0.0))
+        return IsMpc(params, self.gait, self.eta)
 
     def set_mpc_params(self, params: MpcParams) -> None:
         """New IS-MPC parameters; the MPC is rebuilt (kept across :meth:`set_vertical_hand_force`)."""
@@ -309,9 +319,7 @@ class Agent:
         if self.p.ankle_centred_zmp:
             mpc_params = dataclasses.replace(mpc_params, zmp_offset_x_m=self.ankle_zmp_offset_m(force_z_n))
         self.mpc = IsMpc(mpc_params, self.gait, self.eta)
-        relaxed = dataclasses.replace(mpc_params, stability_slack_weight=self.p.relaxed_stability_weight,
-                                      footstep_adaptation_m=(0.0, 0.0))
-        self._relaxed_mpc = IsMpc(relaxed, self.gait, self.eta) if self.p.relaxed_stability_weight > 0 else None
+        self._relaxed_mpc = self._relaxed_generator()
         self._mpc_w: np.ndarray | None = None     # the w the reference state was planned with
         mp = self.mpc.params
         self.dcm = DcmGenerator(self.eta, CONTROL_PERIOD_S, self.p.dcm_preview_s, self.gait.double_support_s,

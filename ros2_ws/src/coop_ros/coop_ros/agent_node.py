@@ -31,12 +31,22 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from coop_control.carrier_role import RoleOutput
+from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.sensors import SensorData
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import GaitState, JointCommand, SensorBundle
-from coop_ros.conversions import footstep_plan_msg, joint_command_msg, ns_to_s, sensor_data_from_bundle, time_to_ns
+from coop_ros.conversions import (
+    footstep_plan_msg,
+    joint_command_msg,
+    ns_to_s,
+    s_to_ns,
+    sensor_data_from_bundle,
+    time_to_ns,
+)
 from coop_ros.node_timing import NodeTiming
 from coop_ros.qos import CONTROL_QOS, TELEMETRY_QOS
+
+CONTROL_PERIOD_NS = s_to_ns(CONTROL_PERIOD_S)
 
 
 def add_timing_argument(parser) -> None:
@@ -146,9 +156,7 @@ class AgentNode(Node):
         """No complete sensor set for longer than the gate's stale limit: tick on the clock, holding. With the
         control timer: a period without a new bundle ends in a held tick one period after the last tick."""
         if self.control_timer:
-            from coop_control.constants import CONTROL_PERIOD_S
-
-            self._timer_tick(int(round(stamp / (CONTROL_PERIOD_S * 1e9))))
+            self._timer_tick(int(round(stamp / CONTROL_PERIOD_NS)))
             return
         last = self._last_sensor_stamp_ns
         gate = getattr(self.role, 'gate', None)
@@ -164,14 +172,12 @@ class AgentNode(Node):
 
     def _timer_tick(self, k: int) -> None:
         """Period ``k`` starts: a held tick if period k-1 brought no new bundle."""
-        from coop_control.constants import CONTROL_PERIOD_S
-
         if self._timer_k is not None and k <= self._timer_k:
             return
         self._timer_k = k
         if k > 0 and self._fresh_k != k - 1 and self._last_tick_ns is not None:
             held = getattr(self.role, 'tick_without_sensors', None)
-            self._last_tick_ns += int(round(CONTROL_PERIOD_S * 1e9))
+            self._last_tick_ns += CONTROL_PERIOD_NS
             out = held(ns_to_s(self._last_tick_ns)) if held is not None else None
             if out is not None:
                 self.held_ticks += 1

@@ -17,6 +17,7 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
+from coop_control.constants import NS_PER_S
 from coop_control.footstep import Foot, Footstep, FootstepPlan
 from coop_control.rotations import matrix_from_quat_xyzw
 from coop_control.sensors import SensorData
@@ -24,8 +25,6 @@ from coop_msgs.msg import Footstep as FootstepMsg
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import JointCommand as JointCommandMsg
 from coop_msgs.msg import SensorBundle
-
-NS_PER_S = 1_000_000_000
 
 
 def ns_to_time(stamp_ns: int) -> Time:

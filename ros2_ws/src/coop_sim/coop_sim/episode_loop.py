@@ -33,14 +33,13 @@ from typing import Protocol
 
 import numpy as np
 
+from coop_control.constants import NS_PER_S
 from coop_control.sensors import SensorData
 from coop_control.wbc import ServoCommand
 from coop_sim.coop_world import CoopWorld
 from coop_sim.episode import Episode
 from coop_sim.faults import FaultEvent, Faults
 from coop_sim.network import Network, has_link_faults
-
-NS_PER_S = 1_000_000_000
 
 
 @dataclasses.dataclass(frozen=True)

@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from coop_control.carrier_role import CarrierRole, RoleOutput
+from coop_control.constants import NS_PER_S
 from coop_control.follower_config import load_follower_config
 from coop_control.leader_role import LeaderRole
 from coop_control.robot_model import RobotModel
@@ -26,8 +27,6 @@ from coop_sim.episode import Episode
 from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
 from coop_sim.faults import FaultEvent
 from coop_sim.scenario import Scenario
-
-NS_PER_S = 1_000_000_000
 
 
 def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -> dict[str, CarrierRole]:

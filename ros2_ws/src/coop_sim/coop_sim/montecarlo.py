@@ -291,7 +291,7 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else (os.cpu_count() or 1)
 
 
-def _report(i: int, runs: int, result: dict, done: int, todo: int, wall0: float) -> None:
+def _report(i: int, result: dict, done: int, todo: int, wall0: float) -> None:
     m = result['metrics']
     print(f'[{done}/{todo}] run_{i:03d} {result["name"]}: {"ok" if success(m) else m.get("end_reason")} '
           f'({m.get("sim_time_s", 0):.1f} s sim, {time.monotonic() - wall0:.0f} s wall so far)',
@@ -315,10 +315,10 @@ def execute_batch(out: pathlib.Path, batch: dict, workers: int = 1, scheduler: s
               file=sys.stderr, flush=True)
     args = {i: (str(out.resolve() / f'run_{i:03d}'), duration_s, runner) for i in todo}
     if scheduler is not None:
-        _execute_dask(scheduler, args, wall0, batch['runs'])
+        _execute_dask(scheduler, args, wall0)
     elif workers <= 1:
         for n, i in enumerate(todo, 1):
-            _report(i, batch['runs'], run_one(*args[i]), n, len(todo), wall0)
+            _report(i, run_one(*args[i]), n, len(todo), wall0)
     else:
         import concurrent.futures
         import multiprocessing
@@ -328,7 +328,7 @@ def execute_batch(out: pathlib.Path, batch: dict, workers: int = 1, scheduler: s
             futures = {pool.submit(run_one, *args[i]): i for i in todo}
             try:
                 for n, f in enumerate(concurrent.futures.as_completed(futures), 1):
-                    _report(futures[f], batch['runs'], f.result(), n, len(todo), wall0)
+                    _report(futures[f], f.result(), n, len(todo), wall0)
             except concurrent.futures.process.BrokenProcessPool as exc:
                 write_summary(out, batch)
                 raise BatchInterrupted(f'a worker process died ({exc}); the finished runs are kept: '
@@ -340,7 +340,7 @@ class BatchInterrupted(RuntimeError):
     """The batch stopped before every run finished (a worker died); ``--resume`` continues it."""
 
 
-def _execute_dask(scheduler: str, args: dict[int, tuple], wall0: float, runs: int) -> None:
+def _execute_dask(scheduler: str, args: dict[int, tuple], wall0: float) -> None:
     """The runs as tasks on the Dask distributed cluster at ``scheduler`` (its workers run this workspace's
     environment); a task whose worker dies is run again by the scheduler elsewhere."""
     try:
@@ -352,7 +352,7 @@ def _execute_dask(scheduler: str, args: dict[int, tuple], wall0: float, runs: in
         futures = {client.submit(run_one, *a, key=f'coop-mc-{pathlib.Path(a[0]).parent.name}-{i:03d}', pure=False): i
                    for i, a in args.items()}
         for n, f in enumerate(as_completed(futures), 1):
-            _report(futures[f], runs, f.result(), n, len(args), wall0)
+            _report(futures[f], f.result(), n, len(args), wall0)
 
 
 def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,

@@ -35,10 +35,10 @@ import math
 
 import numpy as np
 
+from coop_control.constants import NS_PER_S
 from coop_control.sensors import SensorData
 from coop_sim.scenario import LINK_KINDS, FaultSpec, Scenario
 
-NS_PER_S = 1_000_000_000
 DIRECTIONS = ('sensors', 'commands')
 COUNTERS = ('sensors_sent', 'sensors_lost', 'sensors_stale', 'sensor_periods_missed', 'held_ticks', 'commands_sent',
             'commands_lost', 'commands_late', 'commands_stale', 'command_held_periods', 'servo_hold_periods')

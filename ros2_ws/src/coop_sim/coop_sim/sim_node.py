@@ -34,8 +34,9 @@ import time
 
 import numpy as np
 
+from coop_control.constants import NS_PER_S
 from coop_sim.episode import Episode
-from coop_sim.episode_loop import NS_PER_S, AgentCommand, EpisodeLoop, stderr_line
+from coop_sim.episode_loop import AgentCommand, EpisodeLoop, stderr_line
 from coop_sim.faults import FaultEvent
 from coop_sim.scenario import ScenarioError, load_scenario
 
