@@ -13,6 +13,7 @@ import json
 import pathlib
 import sys
 
+from coop_control.agent import add_mpc_state_argument
 from coop_sim.network import add_link_argument
 from coop_sim.video import add_video_arguments
 
@@ -27,6 +28,7 @@ def main(argv=None) -> int:
     p.add_argument('--progress', type=float, default=1.0, help='progress line every N sim seconds (0: none)')
     p.add_argument('--no-snapshots', action='store_true', help='skip snapshots.png (the offscreen render)')
     add_link_argument(p)
+    add_mpc_state_argument(p)
     add_video_arguments(p)
     args = p.parse_args(argv)
     if args.video and args.out is None:
@@ -42,7 +44,8 @@ def main(argv=None) -> int:
         if links and args.out is not None:
             args.out.mkdir(parents=True, exist_ok=True)
         scenario = scenario_with_links(scenario, links, args.out / 'scenario.yaml' if args.out and links else None)
-        metrics = run_inprocess(scenario, args.duration, args.out, args.follower_params, args.progress)
+        metrics = run_inprocess(scenario, args.duration, args.out, args.follower_params, args.progress,
+                                mpc_state=args.mpc_state)
     except (ParameterError, ValueError) as exc:
         print(f'run_inprocess: {exc}', file=sys.stderr)
         return 2

@@ -23,6 +23,7 @@ import pathlib
 import signal
 import sys
 
+from coop_control.agent import add_mpc_state_argument
 from coop_sim.live_view import DEFAULT_HOST, DEFAULT_PORT
 from coop_sim.network import add_link_argument
 from coop_sim.video import add_video_arguments
@@ -49,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
                         'bridge, a private subnet for the run, DDS over UDP on it with no shared memory '
                         '(coop_sim.hosts; needs root); DIR/hosts.json names them and the bytes each one sent')
     add_link_argument(p)
+    add_mpc_state_argument(p)
     add_video_arguments(p)
     p.add_argument('--live', action='store_true',
                    help='serve the 3D scene and every topic live over the Foxglove WebSocket protocol (the recorder '
@@ -123,7 +125,7 @@ def main(argv=None) -> int:
                             record=not args.no_record, domain_id=args.domain_id,
                             follower_params=args.follower_params, timeout_s=args.timeout, task_topic=args.task_topic,
                             live_port=args.live_port if args.live else None, live_host=args.live_host,
-                            hosts=args.hosts)
+                            hosts=args.hosts, mpc_state=args.mpc_state)
     rc = launch_scenario(scenario, args.out, options)
     metrics_path = args.out / 'metrics.json'
     if not metrics_path.exists():

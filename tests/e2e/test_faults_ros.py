@@ -7,9 +7,12 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 from conftest import REPO_ROOT
+
+from coop_sim.metrics import landing_steps_m
 
 T = 2.0
 FOLLOWER_FAULTS = {
@@ -64,3 +67,25 @@ def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up
     assert not m['fallen']['follower']
     assert T < m['hands_opened_s']['follower'] < T + 2.0     # the follower's own decision, from its wrists
     assert m['hold_s']['follower'] >= 6.0 - (T + 2.0)        # standing from then on
+
+
+@pytest.mark.slow
+def test_follower_crash_kills_the_follower_process_and_the_run_goes_on(tmp_path):
+    m, log = _run(tmp_path, {'kind': 'follower_crash', 'agent': 'follower'}, 'robot', 4.0)
+    assert 'follower process killed (follower_crash fault)' in log
+    assert m['sim_time_s'] > T + 0.3            # the sim did not stop with the follower
+    assert m['unresponsive_agents'] == []       # a crashed follower is not waited for
+    assert not m['fallen']['leader']
+
+
+@pytest.mark.slow
+def test_a_blocked_follower_told_on_its_fault_topic_steps_in_place_then_walks_on(tmp_path):
+    m, _ = _run(tmp_path, {'kind': 'follower_blocked', 'agent': 'follower', 'duration': 1.0}, 'human', T + 1.7)
+    assert m['completed'], m['end_reason']
+    assert not m['fallen']['follower'] and m['grasp_kept']
+    with np.load(tmp_path / 'out' / 'timeseries.npz') as ts:
+        landed = ts['landed_follower']
+    during = landing_steps_m(landed, T + 0.5, T + 1.0)
+    assert during.size >= 1 and (during < 0.01).all(), during            # stepping in place
+    after = landing_steps_m(landed, T + 1.0, T + 1.7)
+    assert after.size >= 1 and (after > 0.02).any(), after               # then following again

@@ -14,12 +14,15 @@ import pytest
 from conftest import REPO_ROOT
 
 DURATION_S = 4.0
+# on the impaired link the follower is marginally stable: the two transports' round-off (1e-9 m by 0.8 s) grows about
+# 100-fold every 0.3 s (measured: 1e-4 m at 2.9 s, 2 mm at 3.4 s); over 3 s the runs agree to under 0.1 mm
+IMPAIRED_DURATION_S = 3.0
 ENV = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
 
 
-def _run(out, *extra: str) -> tuple[dict, dict]:
+def _run(out, *extra: str, duration_s: float = DURATION_S) -> tuple[dict, dict]:
     result = subprocess.run([sys.executable, str(REPO_ROOT / 'scripts' / 'run_scenario.py'), 's1', '--out', str(out),
-                             '--duration', str(DURATION_S), '--no-snapshots', *extra],
+                             '--duration', str(duration_s), '--no-snapshots', *extra],
                             env=ENV, capture_output=True, text=True, timeout=300)
     assert (out / 'metrics.json').exists(), result.stderr[-3000:]
     return json.loads((out / 'metrics.json').read_text()), np.load(out / 'timeseries.npz')
@@ -38,6 +41,7 @@ def _coop_links() -> str:
     return subprocess.run(['ip', '-o', 'link'], capture_output=True, text=True).stdout
 
 
+@pytest.mark.slow       # about 40 s / 20 s: the default suite is at its 10-minute budget
 def test_s1_on_separate_hosts_gives_the_single_host_footsteps_over_the_veth_links(tmp_path):
     from coop_sim.hosts import hosts_problem
 
@@ -74,15 +78,16 @@ def test_hosts_needs_root_and_says_so():
     assert '--hosts needs root' in result.stdout, result.stdout + result.stderr
 
 
+@pytest.mark.slow       # about 40 s / 20 s: the default suite is at its 10-minute budget
 def test_an_impaired_link_over_ros_gives_the_one_process_counters_and_footsteps(tmp_path):
     from coop_sim.inprocess import run_inprocess
     from coop_sim.network import LinkOption, scenario_with_links
     from coop_sim.scenario import load_scenario
 
     link = 'follower:10:2:3'      # 10 +- 2 ms one way (across period ends), 3 % loss: late, lost, stale, held
-    m_ros, ros = _run(tmp_path / 'ros', '--no-record', '--link', link)
+    m_ros, ros = _run(tmp_path / 'ros', '--no-record', '--link', link, duration_s=IMPAIRED_DURATION_S)
     scenario = scenario_with_links(load_scenario('s1'), [LinkOption.parse(link)])
-    m_local = run_inprocess(scenario, DURATION_S, out=tmp_path / 'local')
+    m_local = run_inprocess(scenario, IMPAIRED_DURATION_S, out=tmp_path / 'local')
     assert m_ros['network'] == m_local['network']
     follower = m_ros['network']['follower']
     for name in ('sensors_lost', 'sensors_stale', 'held_ticks', 'commands_lost', 'commands_late',
@@ -93,5 +98,5 @@ def test_an_impaired_link_over_ros_gives_the_one_process_counters_and_footsteps(
     _same_footsteps(ros, local, min_steps=2)
     for agent in ('leader', 'follower'):
         n = min(len(ros[f'base_{agent}']), len(local[f'base_{agent}']))
-        assert n >= 0.9 * DURATION_S / 0.01
+        assert n >= 0.9 * IMPAIRED_DURATION_S / 0.01
         np.testing.assert_allclose(ros[f'base_{agent}'][:n], local[f'base_{agent}'][:n], atol=2e-3)

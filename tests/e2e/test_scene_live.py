@@ -20,6 +20,8 @@ import numpy as np
 import pytest
 from conftest import REPO_ROOT
 
+pytestmark = pytest.mark.slow     # two recorded runs, about 40 s: the default suite is at its 10-minute budget
+
 DURATION_S = 3.0
 ENV = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
 SUBPROTOCOL = 'foxglove.sdk.v1'          # the protocol foxglove-sdk's server speaks (Foxglove WebSocket)

@@ -51,7 +51,7 @@ def _pushed_walk(force_y_n: float, mpc_params: MpcParams | None = None, **agent_
     return run
 
 
-@pytest.mark.parametrize('force_y_n', [40.0, -40.0])
+@pytest.mark.parametrize('force_y_n', [40.0, pytest.param(-40.0, marks=pytest.mark.slow)])   # -40: 14 s
 def test_the_closed_loop_catches_a_40_n_push_walking(force_y_n):
     run = _pushed_walk(force_y_n)
     assert not run['fell']

@@ -81,3 +81,16 @@ def test_a_crashed_agent_holds_where_it_is_and_its_commands_are_no_longer_applie
     assert (held.kp == 300.0).all()                                    # the drives' own hold, not the stand command
     assert (loop.world.last_commands['follower'].kp == STAND_KP).all()
     assert 'leader' in transport.sent[-1]                               # its sensors are still published
+
+
+def test_a_follower_crash_holds_the_follower_and_a_block_is_an_event_naming_the_follower_and_its_end():
+    loop, transport = _run(_scenario({'t': 0.1, 'kind': 'follower_crash', 'agent': 'follower'},
+                                     {'t': 0.05, 'kind': 'follower_blocked', 'agent': 'follower', 'duration': 0.5},
+                                     leader='robot'))
+    assert [(e.kind, e.crashes, e.blocks) for e in transport.events] == [
+        ('follower_blocked', None, 'follower'), ('follower_crash', 'follower', None)]
+    assert abs(transport.events[0].until_s - 0.55) < 1e-9
+    assert transport.events[0].text() == 'follower_blocked follower 0.550000'
+    assert loop.crashed == {'follower'}
+    assert (loop.world.last_commands['follower'].kp == 300.0).all()     # the drives' own hold
+    assert (loop.world.last_commands['leader'].kp == STAND_KP).all()

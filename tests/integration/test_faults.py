@@ -10,7 +10,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from coop_sim.inprocess import run_inprocess
+from coop_control.follower_feel import FollowerFeelParams
+from coop_sim.inprocess import inprocess_loop, run_inprocess
+from coop_sim.metrics import landing_steps_m
 from coop_sim.scenario import ScenarioError, parse_scenario
 
 FAULT_T = 2.0
@@ -49,6 +51,13 @@ def test_fault_entries_are_validated_and_errors_name_the_key():
         _scenario({'t': 1.0, 'kind': 'leader_crash'})
     with pytest.raises(ScenarioError, match=r'faults\[0\]\.speed'):
         _scenario({'t': 1.0, 'kind': 'object_mass', 'mass': 12.0, 'speed': 1})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.share'):
+        _scenario({'t': 1.0, 'kind': 'human_load'})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.share'):
+        _scenario({'t': 1.0, 'kind': 'human_load', 'share': 1.5})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.kind'):
+        _scenario({'t': 1.0, 'kind': 'human_load', 'share': 0.5}, leader='robot')      # no human to let go
+    assert _scenario({'t': 1.0, 'kind': 'human_load', 'share': 0.5}).faults[0].share == 0.5
 
 
 def test_nan_wrenches_are_rejected_counted_and_the_follower_holds_then_walks_again():
@@ -102,11 +111,14 @@ def test_a_lateral_push_on_the_follower_torso_is_survived():
     assert m['hands_opened_s'] == {}         # a push is not the partner going down: the hands hold on
 
 
-def test_a_heavier_object_is_carried_on():
-    # +20 %: the follower's share grows by 10 N over the nominal load its controllers assume (14 kg: it falls)
-    m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'object_mass', 'mass': 12.0}, duration=5.0))
+@pytest.mark.parametrize('leader', ['human', 'robot'])
+def test_a_6_kg_load_put_on_the_table_at_once_is_carried_on(leader):
+    # 10 -> 16 kg: each hand's share grows by 15 N over the weighed rest force, 20-24 N as the load lands; the
+    # grasp guards judge a pull without the vertical load both hands share, and keep holding
+    m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'object_mass', 'mass': 16.0}, leader=leader, duration=5.0))
     assert m['completed'], m['end_reason']
     assert m['grasp_kept'] and m['hands_opened_s'] == {}
+    assert not any(m['fallen'].values())
 
 
 @pytest.mark.parametrize('crash_t', [2.0, 2.3, 2.6, 4.0])      # crashes at different phases of the gait
@@ -146,3 +158,52 @@ def test_without_the_stiffer_weight_after_letting_go_the_follower_falls_after_a_
 
     m, _ = _run(_scenario({'t': 2.6, 'kind': 'leader_crash'}, leader='robot', duration=6.6), configure=configure)
     assert m['fallen']['follower']     # the sway it stopped in carries its CoM over the right foot (issue note)
+
+
+def test_follower_fault_entries_name_a_follower_and_errors_name_the_key():
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.duration'):
+        _scenario({'t': 1.0, 'kind': 'follower_blocked', 'agent': 'follower'})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.agent'):
+        _scenario({'t': 1.0, 'kind': 'follower_crash'})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.agent'):
+        _scenario({'t': 1.0, 'kind': 'follower_crash', 'agent': 'leader'}, leader='robot')
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.agent'):
+        _scenario({'t': 1.0, 'kind': 'follower_blocked', 'agent': 'follower_2', 'duration': 1.0})
+    with pytest.raises(ScenarioError, match=r'faults\[0\]\.duration'):
+        _scenario({'t': 1.0, 'kind': 'follower_blocked', 'agent': 'follower', 'duration': -1.0})
+    with pytest.raises(ScenarioError, match=r'leader\.feel\.stop_at_n'):
+        parse_scenario({'name': 'x', 'duration': 1.0, 'leader': {'velocity_profile': [[0.0, 0.0, 0.0, 0.0]],
+                                                                  'feel': {'slow_from_n': 9.0, 'stop_at_n': 8.0}}})
+    with pytest.raises(ScenarioError, match=r'leader\.feel'):
+        parse_scenario({
+            'name': 'x', 'duration': 1.0, 'leader': {'kind': 'human', 'velocity_profile': [[0.0, 0.0, 0.0, 0.0]],
+                                                     'feel': {'enabled': True}}})
+
+
+def test_a_blocked_follower_steps_in_place_and_walks_on_when_its_way_is_free():
+    """Its footsteps are frozen for the block (each foot lands where it was), its planner afresh afterwards. The run
+    ends 0.7 s after the block: behind a human who walked on, its hands stretched, it falls about 1 s after a block
+    (a leader that feels it gives way: scripts/leader_feel_compare.sh)."""
+    loop = inprocess_loop(_scenario({'t': FAULT_T, 'kind': 'follower_blocked', 'agent': 'follower',
+                                     'duration': 1.0}, duration=FAULT_T + 1.7))
+    m = loop.run()
+    assert m['completed'], m['end_reason']
+    assert not m['fallen']['follower'] and m['grasp_kept']
+    landed = np.array(loop.episode.landed['follower'])
+    during = landing_steps_m(landed, FAULT_T + 0.5, FAULT_T + 1.0)      # after the step in the air landed
+    assert during.size >= 1 and (during < 0.01).all(), during
+    after = landing_steps_m(landed, FAULT_T + 1.0, FAULT_T + 1.7)
+    assert after.size >= 1 and (after > 0.02).any(), after                   # it follows the human again
+
+
+@pytest.mark.slow
+def test_after_a_follower_crash_the_leader_that_feels_it_holds_and_stays_up():
+    """The crashed follower's servos hold; the leader feels the object stop giving, holds, and is not dragged over."""
+    roles = {}
+    scenario = _scenario({'t': 3.0, 'kind': 'follower_crash', 'agent': 'follower'}, leader='robot', duration=6.0)
+    scenario = dataclasses.replace(scenario, leader=dataclasses.replace(scenario.leader,
+                                                                        feel=FollowerFeelParams(enabled=True)))
+    m = run_inprocess(scenario, configure=roles.update)
+    assert m['completed'], m['end_reason']          # a crashed follower's fall does not end the run
+    assert not m['fallen']['leader']
+    assert roles['leader'].feel.holds >= 1

@@ -6,6 +6,7 @@ import json
 import subprocess
 
 import numpy as np
+import pytest
 from conftest import REPO_ROOT
 
 from coop_sim.montecarlo import Envelope, random_scenario, success, summarize
@@ -110,6 +111,7 @@ def _children(pid: int) -> list[int]:
     return kids
 
 
+@pytest.mark.slow       # about 20 s: the default suite is at its 10-minute budget
 def test_two_workers_give_the_serial_summary_and_a_killed_worker_resumes_without_rerunning(tmp_path):
     import os
     import signal
@@ -217,3 +219,32 @@ def test_n_carrier_layouts_pivot_at_the_far_end_only():
     assert seen == {'beside the leader', 'far end'}
     assert [c['grasp'] for c in carrier_layout(4, 'stretcher')][:2] == [{'handle': 'front', 'at': -0.25},
                                                                          {'handle': 'front', 'at': 0.25}]
+
+
+def test_n_carrier_followers_together_present_the_pairs_horizontal_admittance():
+    """The followers hold the object in parallel: in each layout their x, y damping and stiffness (as each one's own
+    file gets them) add up to the paper's follower's, z and the masses are the paper's; no team without a follower."""
+    import pytest
+
+    from coop_control.admittance import FOLLOWER_ADMITTANCE
+    from coop_sim.agent_files import follower_config
+    from coop_sim.montecarlo import team_admittance
+
+    paper = FOLLOWER_ADMITTANCE
+    rng = np.random.default_rng(1)
+    seen = set()
+    for i in range(8):
+        carriers = 3 + i % 2
+        s = parse_scenario(random_scenario(rng, i, Envelope(), carriers))
+        seen.add((carriers, s.object.kind))
+        gains = [follower_config(s, name).admittance for name in s.follower_names]
+        assert len(gains) == carriers - 1
+        for field in ('damping_nspm', 'stiffness_npm'):
+            total = np.sum([getattr(g, field) for g in gains], axis=0)
+            np.testing.assert_allclose(total[:2], np.array(getattr(paper, field))[:2], rtol=1e-9)
+            for g in gains:
+                assert getattr(g, field)[2] == getattr(paper, field)[2]
+        assert all(g.mass_kg == paper.mass_kg for g in gains)
+    assert seen == {(3, 'long_table'), (4, 'long_table'), (4, 'stretcher')}
+    with pytest.raises(ValueError, match='at least one follower'):
+        team_admittance(0)

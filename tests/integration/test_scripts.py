@@ -9,7 +9,7 @@ from conftest import REPO_ROOT
 
 SCRIPTS = ('run_scenario.sh', 'run_inprocess.sh', 'run_all_scenarios.sh', 'walk.sh', 'bench.sh', 'plot_run.sh',
            'render.sh', 'monte_carlo.sh', 'record.sh', 'replay.sh', 'teleop.sh', 'push_sweep.sh',
-           'heaviest_table.sh', 'link_grid.sh')
+           'heaviest_table.sh', 'link_grid.sh', 'tv_lip_compare.sh', 'leader_feel_compare.sh')
 
 
 def _run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -32,6 +32,8 @@ def test_help(script):
     ('run_scenario.sh', 's1', '--out', '/tmp/coop_bad_args', '--live', '--live-port', '70000'),
     ('record.sh', '/tmp/coop_bad_args.mcap', '--scene', 'no_such_scenario'),
     ('run_inprocess.sh', 'no_such_scenario'),
+    ('leader_feel_compare.sh', '--cases', 'meteor'),
+    ('leader_feel_compare.sh', '--summarise', '--out', '/tmp/coop_bad_args/no_traces'),
     ('run_inprocess.sh', 's1', '--follower-params', '/nonexistent/params.yaml'),
     ('walk.sh', '--pattern', 'moonwalk', '--out', '/tmp/coop_bad_args'),
     ('bench.sh', '--ticks', '1'),
@@ -44,6 +46,8 @@ def test_help(script):
     ('push_sweep.sh', '--scenario', 'h1', '--agent', 'leader'),
     ('push_sweep.sh', '--agent', 'nobody'),
     ('heaviest_table.sh', '--step', '-1'),
+    ('tv_lip_compare.sh', '--cases', 'meteor'),
+    ('tv_lip_compare.sh', '--duration', '-1'),
     ('heaviest_table.sh', '--scenario', 'no_such_scenario'),
     ('walk.sh', '--mpc-state', 'psychic', '--out', '/tmp/coop_bad_args'),
     ('run_scenario.sh', 's1', '--out', '/tmp/coop_bad_args', '--link', 'follower:fast'),

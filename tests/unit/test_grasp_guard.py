@@ -35,22 +35,58 @@ def test_a_sustained_pull_releases_after_release_after_s_and_stays_released():
     assert guard.update(1.0, REST, REST)                  # latched: normal forces afterwards change nothing
 
 
-def test_the_object_rolling_in_the_hands_releases_before_the_pull_is_large():
+def test_the_object_rolling_in_the_hands_while_it_drags_them_releases_before_the_pull_is_large():
     guard = GraspGuard()
-    rolled = REST + np.array([[0.0, 0.0, -7.0], [0.0, 0.0, 7.0]])     # 14 N apart, each hand only 7 N off
-    assert np.max(np.abs(rolled - REST)) < GraspGuardParams().release_force_n
-    assert _feed(guard, rolled, 10)[-1]
+    # 14 N apart, 6 N of net pull along the line between the hands (F's y: the partner topples sideways), each < 9 N off
+    dragged = REST + np.array([[0.0, 3.0, -7.0], [0.0, 3.0, 7.0]])
+    assert np.max(np.linalg.norm(dragged - REST, axis=1)) < GraspGuardParams().release_force_n
+    assert _feed(guard, dragged, 10)[-1]
     shared = GraspGuard()                                              # both hands loaded alike: weight sharing
     assert not any(_feed(shared, REST + np.array([[0.0, 0.0, -12.0], [0.0, 0.0, -12.0]]), 50))
 
 
+def test_a_roll_in_place_is_the_gait_or_a_push_and_does_not_release():
+    # a survived 40 N push on a carrier in the closed loop: the roll reaches 15 N for 0.2 s with under 4 N of net pull
+    guard = GraspGuard()
+    rolled = REST + np.array([[2.0, 1.5, -7.5], [1.0, 0.5, 7.5]])
+    assert not any(_feed(guard, rolled, 40))
+    assert not guard.released
+    # a load put on the object: the same roll, the carriers pulled 12 N towards each other (F's x), 3 N across
+    landing = REST + np.array([[6.0, 1.5, -7.5], [6.0, 1.5, 7.5]])
+    assert not any(_feed(guard, landing, 40, 0.4))
+    dragging = REST + np.array([[1.5, 4.0, -7.5], [0.5, 2.0, 7.5]])     # the same roll, 6 N across: a partner toppling
+    assert _feed(guard, dragging, 10, 0.8)[-1]
+
+
+def test_the_pull_across_is_taken_along_the_hands_line_in_the_world():
+    guard = GraspGuard()
+    guard.set_grasp(np.array([[0.3, 0.25, 0.8], [0.3, -0.25, 0.8]]))
+    across_when_turned = REST + np.array([[-3.0, 0.0, -7.0], [-3.0, 0.0, 7.0]])    # world -x: F's +y once F has turned
+    assert not any(_feed(guard, across_when_turned, 20))          # F facing +x: a pull towards the partner
+    turned = GraspGuard()
+    turned.set_grasp(np.array([[0.3, 0.25, 0.8], [0.3, -0.25, 0.8]]))
+    flags = [turned.update(0.01 * k, across_when_turned, REST, frame_yaw_rad=np.pi / 2) for k in range(10)]
+    assert flags[-1]
+
+
+def test_a_load_put_on_the_object_is_carried_on_a_dropped_share_releases():
+    guard = GraspGuard()
+    f_bar = REST[0, 2]
+    heavier = REST + np.array([[0.0, 0.0, 0.6 * f_bar], [0.0, 0.0, 0.6 * f_bar]])   # 6 kg on a 10 kg table
+    jolt = REST + np.array([[2.0, 0.0, 0.8 * f_bar], [2.0, 0.0, 0.8 * f_bar]])      # ... as it lands
+    assert not any(_feed(guard, jolt, 10) + _feed(guard, heavier, 100, 0.1))
+    lighter = REST + np.array([[0.0, 0.0, -0.6 * f_bar], [0.0, 0.0, -0.6 * f_bar]])  # 6 kg taken off
+    assert not any(_feed(guard, lighter, 100, 1.1))
+    assert _feed(guard, 2.0 * REST, 10, 2.1)[-1]          # the partner's whole share on this robot: it let go
+
+
 def test_with_both_hands_on_one_handle_the_split_of_the_vertical_load_is_not_a_roll():
-    rolled = REST + np.array([[0.0, 0.0, -8.0], [0.0, 0.0, 8.0]])     # 16 N apart
+    rolled = REST + np.array([[0.0, 3.0, -8.0], [0.0, 3.0, 8.0]])     # 16 N apart, 6 N of net pull across
     stacked = GraspGuard()
     stacked.set_grasp(np.array([[0.3, 0.0, 0.85], [0.3, 0.01, 0.75]]))     # one above the other on a handle
     assert not stacked.watches_roll
     assert not any(_feed(stacked, rolled, 50))
-    pulled = REST + np.array([[0.0, 0.0, -30.0], [0.0, 0.0, 0.0]])     # ... a pull still lets go
+    pulled = REST + np.array([[0.0, 0.0, -50.0], [0.0, 0.0, 0.0]])     # ... a pull still lets go
     assert _feed(stacked, pulled, 10, 0.5)[-1]
     apart = GraspGuard()
     apart.set_grasp(np.array([[0.3, 0.25, 0.8], [0.3, -0.25, 0.8]]))       # side by side on a table's edge
@@ -74,6 +110,10 @@ def test_disabled_guard_never_releases_and_bad_params_name_the_key():
     assert not any(_feed(guard, 3.0 * REST, 50))
     with pytest.raises(ParameterError, match='release_force_n'):
         GraspGuardParams.from_dict({'release_force_n': 0.0})
+    with pytest.raises(ParameterError, match='release_roll_drag_n'):
+        GraspGuardParams.from_dict({'release_roll_drag_n': -1.0})
+    with pytest.raises(ParameterError, match='release_load_fraction'):
+        GraspGuardParams.from_dict({'release_load_fraction': 0.0})
 
 
 def test_the_follower_file_sets_the_guard_and_a_bad_value_names_its_key(tmp_path):

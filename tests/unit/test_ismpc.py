@@ -12,7 +12,7 @@ from lip_walks import DELTA, ETA, GAIT, HALF_BOX, W_TRUE, plan_at, walked_state,
 from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
-from coop_control.lip import ExtendedLip
+from coop_control.lip import ExtendedLip, pendulum_frequency, time_varying_lip
 from coop_control.params import ParameterError
 from coop_control.rotations import rotation_2d
 
@@ -276,3 +276,78 @@ def test_footstep_adaptation_leaves_a_feasible_walk_nearly_as_planned():
     assert np.linalg.norm(adapted.footstep_shift_xy) < 0.01
     with pytest.raises(ParameterError, match='footstep_adaptation_m'):
         MpcParams(footstep_adaptation_m=(-0.1, 0.1))
+
+
+def _walk_ticks(mpc: IsMpc, t0_s: float, ticks: int, w: np.ndarray, etas=None) -> list:
+    """``ticks`` MPC ticks from the walked state at ``t0_s``, each started from the previous one's output."""
+    steps, prev0 = walking_steps()
+    state = walked_state(steps, prev0, t0_s)
+    out = []
+    for k in range(ticks):
+        t = t0_s + k * DELTA
+        if etas is not None:
+            mpc.set_eta_profile(etas(k))
+        res = mpc.step(t, state, plan_at(steps, prev0, t), w)
+        assert res.ok
+        out.append(res)
+        state = MpcState(res.com, res.com_velocity, res.zmp)
+    return out
+
+
+def test_a_constant_measured_eta_profile_is_the_mpc_built_with_that_eta_bit_for_bit():
+    w = np.array([0.1, -0.05])
+    today = _walk_ticks(IsMpc(MpcParams(), GAIT, ETA), 2.0, 8, w)
+    # told the measured force every tick, constant (the profile of eta_k all equal): today's MPC, bit for bit
+    mpc = IsMpc(MpcParams(), GAIT, ETA)
+    measured = _walk_ticks(mpc, 2.0, 8, w, etas=lambda k: np.full(mpc.grid_samples, ETA))
+    fields = ('zmp_trajectory', 'com', 'com_velocity', 'com_acceleration', 'zmp', 'zmp_velocity')
+    for a, b in zip(today, measured, strict=True):
+        for field in fields:
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    # after ticks on a varying force, back on a constant one: the same plans up to the solver's tolerance (the
+    # in-place updates of the stability row leave nothing behind but the solver's warm state)
+    ramp = ETA * (1.0 + 0.05 * np.linspace(0.0, 1.0, mpc.grid_samples))
+    mpc.reset()
+    _walk_ticks(mpc, 2.0, 3, w, etas=lambda k: ramp * (1.0 + 0.01 * k))
+    mpc.reset()
+    again = _walk_ticks(mpc, 2.0, 8, w, etas=lambda k: np.full(mpc.grid_samples, ETA))
+    for a, b in zip(today, again, strict=True):
+        for field in fields:
+            np.testing.assert_allclose(getattr(a, field), getattr(b, field), rtol=0, atol=1e-9)
+
+
+def test_a_time_varying_profile_meets_its_own_stability_condition_and_tends_to_the_constant_one():
+    steps, prev0 = walking_steps()
+    t = 3.0
+    plan = plan_at(steps, prev0, t)
+    state = walked_state(steps, prev0, t)
+    w = np.array([0.1, -0.05])
+    mpc = IsMpc(MpcParams(), GAIT, ETA)
+    heavier = pendulum_frequency(38.0, 0.75, -49.05 - 29.4)      # 6 kg more on the hands from 0.5 s on
+    etas = np.where(DELTA * np.arange(mpc.grid_samples) < 0.5, ETA, heavier)
+    mpc.set_eta_profile(etas)
+    res = mpc.step(t, state, plan, w)
+    assert res.ok and mpc.eta_now == ETA
+    # the LIP with those etas from the start state, the planned ZMP over the horizon and the box centres after
+    n = mpc.horizon_samples
+    centres, _ = moving_box(plan, t, mpc.grid_samples + 1, DELTA, GAIT.double_support_s)
+    z = np.vstack([state.zmp_xy, res.zmp_trajectory, centres[n + 1:]])
+    a, b, e = time_varying_lip(etas, DELTA)
+    s = np.stack([state.com_xy, state.com_velocity_xy, state.zmp_xy])
+    for i in range(mpc.grid_samples):
+        if i == n:      # the tail: the ZMP on the box centres from the horizon's end on
+            s[2] = centres[n]
+        s = a[i] @ s + np.outer(b[i], (z[i + 1] - s[2]) / DELTA) + np.outer(e[i], w)
+    # ends on the stable manifold of the LIP that follows (the last centre held, eta held); a miss at the start
+    # grows by exp(int eta dt) to the end
+    miss = s[0] + s[1] / heavier - (z[-1] - w / heavier**2)
+    assert np.all(np.abs(miss) * math.exp(-DELTA * etas.sum()) < MpcParams().eps_abs), miss   # the QP tolerance
+    # the same MPC back on a constant profile plans as one built for it (to 1e-6 m: the one built for the heavier
+    # load integrates its tail over fewer samples, 12 of its shorter time constants)
+    mpc.set_eta_profile(np.full(mpc.grid_samples, heavier))
+    mpc.reset()
+    fresh = IsMpc(MpcParams(), GAIT, heavier)
+    np.testing.assert_allclose(mpc.step(t, state, plan, w).zmp_trajectory, fresh.step(t, state, plan, w).zmp_trajectory,
+                               atol=1e-6)
+    with pytest.raises(ParameterError, match='etas'):
+        mpc.set_eta_profile(np.full(3, ETA))

@@ -21,6 +21,7 @@ from coop_sim.metrics import (
     rigid_point_reference_velocity,
     savgol_derivative,
     slope_r2,
+    support_margin_m,
     zmp_of_wrench,
     zmp_tracking_rmse_m,
 )
@@ -180,3 +181,12 @@ def test_observer_ratio_of_an_exact_a_biased_and_a_zero_estimate():
     biased = observer_w_rmse_ratio(t, true_w + [0.05, 0.0], true_w)
     rms_x = np.sqrt(np.mean(true_w[t > 1.0, 0] ** 2))
     assert biased['x'] == pytest.approx(0.05 / rms_x)
+
+
+def test_support_margin_is_the_signed_distance_to_the_polygon_edge():
+    square = np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]])
+    assert support_margin_m([0.1, 0.05], square) == pytest.approx(0.05)       # centre: the nearer edges
+    assert support_margin_m([0.19, 0.05], square) == pytest.approx(0.01)
+    assert support_margin_m([0.25, 0.05], square) == pytest.approx(-0.05)     # outside: negative
+    two_feet = np.vstack([square, square + [0.0, 0.2]])                       # the hull spans the gap
+    assert support_margin_m([0.1, 0.15], two_feet) == pytest.approx(0.1)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,7 @@ import pinocchio as pin
 
 from coop_control.constants import CONTROL_PERIOD_S, GRAVITY_MPS2
 from coop_control.dcm import DcmGenerator
+from coop_control.filters import LowPassFilter
 from coop_control.footstep import (
     Foot,
     Footstep,
@@ -46,6 +48,7 @@ from coop_control.wbc import JointCommand, WbcParams, WbcTargets, WholeBodyContr
 from coop_control.zmp import sole_zmp_xy
 
 MPC_STATES = ('reference', 'measured', 'blend', 'observer')
+LIP_FORCES = ('nominal', 'measured')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,13 +58,15 @@ class AgentParams(Params):
     ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]:
     the disturbance observer's CoM position and velocity, estimated from the measured CoM and the ZMP of the sole
     force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the WBC weights of
-    :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open
-    loop, with the nominal load's disturbance fed forward), ``'measured'`` (the measured CoM
+    :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open loop, with the nominal
+    load's disturbance fed forward), ``'measured'`` (the measured CoM
     position and velocity) or ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state
     each tick). The ZMP the MPC starts from is its own previous one (the input is the ZMP velocity). In the
     closed-loop modes the WBC is given the MPC state at t_k (not its prediction at t_k + delta) with the LIP
     acceleration of the ZMP planned over [t_k, t_k + delta]. With ``'observer'`` and ``load_feedforward`` the
     observer's w_hat starts from the known load's disturbance. ``observer_zmp``: see :meth:`Agent._observer_zmp`.
+    ``observer_w_in_mpc`` False keeps the observer's state as the start but plans against w = 0 (what the
+    disturbance estimate is worth).
 
     ``load_feedforward``: the known object load (``hand_forces_world``) enters the MPC as the disturbance it
     causes (eq. 1), so the CoM plans to lean against it; without it the whole-body QP has to find that offset
@@ -79,6 +84,16 @@ class AgentParams(Params):
     where the ankle pitch torque of the robot's weight plus the nominal load stays within its limit
     (:meth:`Agent.ankle_zmp_offset_m`): 2 mm towards the heel unloaded, 12 mm with 7.5 kg on the hands (the G1's
     ankle axis is 3.5 cm behind the sole centre, 35 N m).
+
+    ``lip_force`` (an extension beyond the paper, its ref. [20]): the f_z of the IS-MPC's prediction model.
+    ``'nominal'``: the paper's, ``vertical_hand_force_n`` (the weighed or nominal load), eta constant. ``'measured'``:
+    the force last given to :meth:`Agent.set_measured_vertical_force` (the role's filtered wrist forces, low-passed
+    once more at ``lip_force_cutoff_hz``) and, where
+    the agent knows how it will change (a lift), that change along the horizon: a time-varying LIP, eta_k per sample
+    of the horizon and the tail (:meth:`coop_control.ismpc.IsMpc.set_eta_profile`), and (``lip_load_moment``) the
+    feed-forward of the load's moment (``load_feedforward``) with the measured vertical forces. The eta profile is
+    updated only when it moves by more than ``lip_eta_tolerance`` (relative) from the one in use. The disturbance
+    observer and the DCM fallback keep the nominal eta.
     """
 
     vertical_hand_force_n: float = 0.0      # nominal f_z of the object on the hands (negative: hanging load)
@@ -94,9 +109,18 @@ class AgentParams(Params):
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
     feasibility_blend: tuple[float, ...] = (0.5, 0.25, 0.0)  # closed loop, QP infeasible: retry these fractions
     relaxed_stability_weight: float = 1e6   # closed loop, no retry feasible: soft stability QP (m^-2; 0: off)
+    observer_w_in_mpc: bool = True          # 'observer': w_hat in c_w (False: w = 0 planned, for comparison)
+    lip_force: str = 'nominal'              # f_z of the MPC's LIP: one of LIP_FORCES (class docstring)
+    lip_eta_tolerance: float = 5e-3         # 'measured': a new eta profile once eta moves this much (relative)
+    lip_force_cutoff_hz: float = 0.5        # 'measured': the wrist forces low-passed once more at this cutoff
+    lip_load_moment: bool = False           # 'measured': the load's moment (w feed-forward) of the measured f_z too
 
     def validate(self) -> None:
         require_positive(self, 'dcm_preview_s')
+        if self.lip_force not in LIP_FORCES:
+            raise ParameterError('lip_force', f'must be one of {LIP_FORCES}, got {self.lip_force!r}')
+        require_non_negative(self, 'lip_eta_tolerance')
+        require_positive(self, 'lip_force_cutoff_hz')
         if self.com_generator not in ('ismpc', 'dcm', 'auto'):
             raise ParameterError('com_generator', f"must be 'ismpc', 'dcm' or 'auto', got {self.com_generator!r}")
         if self.mpc_state not in MPC_STATES:
@@ -108,6 +132,15 @@ class AgentParams(Params):
         require_non_negative(self, 'relaxed_stability_weight')
         if self.observer_zmp not in ('measured', 'planned'):
             raise ParameterError('observer_zmp', f"must be 'measured' or 'planned', got {self.observer_zmp!r}")
+
+
+def add_mpc_state_argument(parser) -> None:
+    """``--mpc-state``, the command-line option of every runner and agent node: :attr:`AgentParams.mpc_state`
+    (None when not given: the agents keep their default)."""
+    parser.add_argument('--mpc-state', choices=MPC_STATES, default=None,
+                        help="what the IS-MPC starts from each tick: observer (the paper's robust IS-MPC closed on "
+                             "the disturbance observer), reference (open loop), measured, blend "
+                             f"(default {AgentParams().mpc_state})")
 
 
 def wbc_params_for(mpc_state: str) -> WbcParams:
@@ -219,6 +252,9 @@ class Agent:
         self.wbc = WholeBodyController(robot, wbc_params or wbc_params_for(self.p.mpc_state))
         self._mpc_params = mpc_params or MpcParams()
         self._observer_params = observer_params or ObserverParams()
+        self._measured_fz: tuple[np.ndarray, Callable | None] | None = None
+        self._lip_force_filter = LowPassFilter(self.p.lip_force_cutoff_hz, CONTROL_PERIOD_S, 2)
+        self.lip_profile_updates = 0            # eta profiles given to the IS-MPC ('measured')
         self.set_vertical_hand_force(self.p.vertical_hand_force_n)
         self.generator_used = ''
         self._data = robot.model.createData()
@@ -294,6 +330,7 @@ class Agent:
         self.p = dataclasses.replace(self.p, mpc_state=mpc_state)
         self.wbc.p = wbc_params_for(mpc_state)
         self._relaxed_mpc = self._relaxed_generator()
+        self._lip_etas = None                       # the next tick gives both MPCs the measured profile
 
     def _relaxed_generator(self) -> IsMpc | None:
         """The IS-MPC with the soft stability constraint that a closed loop falls back on when no start is feasible
@@ -325,6 +362,56 @@ class Agent:
         self.dcm = DcmGenerator(self.eta, CONTROL_PERIOD_S, self.p.dcm_preview_s, self.gait.double_support_s,
                                 (0.5 * mp.zmp_box_x_m, 0.5 * mp.zmp_box_y_m))
         self.observer = DisturbanceObserver(self._observer_params, self.eta, CONTROL_PERIOD_S)
+        self._lip_etas: np.ndarray | None = None     # the eta profile the MPCs predict with ('measured')
+
+    def set_measured_vertical_force(self, per_hand_z_n: np.ndarray,
+                                    change_n: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+        """The measured vertical force of the object on each hand now ((2,) N, negative: hanging; the role's filtered
+        wrist forces), low-passed once more (``lip_force_cutoff_hz``: the load, not the gait-frequency exchange of
+        the admittance), and ``change_n(times_s)``, where the agent knows it, how their sum will change from now
+        (N, 0 at now): the f_z of the time-varying LIP (``lip_force = 'measured'``)."""
+        self._measured_fz = (self._lip_force_filter.update(np.asarray(per_hand_z_n, dtype=float).reshape(2)),
+                             change_n)
+
+    @property
+    def measured_vertical_force_n(self) -> np.ndarray | None:
+        """The measured vertical force per hand ((2,) N) as :meth:`set_measured_vertical_force` low-passed it, or
+        None before the first."""
+        return None if self._measured_fz is None else self._measured_fz[0]
+
+    def _update_lip(self, t_s: float) -> None:
+        """``lip_force = 'measured'``: eta_k on the prediction grid from the measured f_z (and its known change),
+        given to both IS-MPCs when it moved by more than ``lip_eta_tolerance`` from the profile in use."""
+        if self.p.lip_force != 'measured' or self._measured_fz is None:
+            return
+        per_hand, change = self._measured_fz
+        n = self.mpc.grid_samples
+        fz = np.full(n, float(per_hand.sum()))
+        if change is not None:
+            fz = fz + np.asarray(change(t_s + CONTROL_PERIOD_S * np.arange(n)), dtype=float)
+        # at most half the robot's weight pushing up (a model that stays a pendulum)
+        fz = np.minimum(fz, 0.5 * self.robot.mass_kg * GRAVITY_MPS2)
+        etas = np.asarray(pendulum_frequency(self.robot.mass_kg, self.robot.com_height_m, fz))
+        if np.ptp(etas) <= self.p.lip_eta_tolerance * etas[0]:
+            etas = np.full(n, etas[0])
+        held = self._lip_etas
+        if held is not None and np.max(np.abs(etas - held)) <= self.p.lip_eta_tolerance * held[0]:
+            return
+        self._lip_etas = etas
+        self.lip_profile_updates += 1
+        for mpc in (self.mpc, self._relaxed_mpc):
+            if mpc is not None:
+                mpc.set_eta_profile(etas)
+
+    def _lip_hand_forces(self, hand_forces_world: np.ndarray | None) -> np.ndarray | None:
+        """The hand forces whose moment the LIP's w feeds forward: the known ones, with ``lip_force = 'measured'``
+        their vertical parts measured."""
+        if (self.p.lip_force != 'measured' or not self.p.lip_load_moment or self._measured_fz is None
+                or hand_forces_world is None):
+            return hand_forces_world
+        f = np.array(hand_forces_world, dtype=float).reshape(2, 3)
+        f[:, 2] = self._measured_fz[0]
+        return f
 
     def ankle_zmp_offset_m(self, force_z_n: float) -> float:
         """Middle of the CoP range along a sole (from its centre, + ahead) that both the WBC's CoP box and the ankle
@@ -380,7 +467,8 @@ class Agent:
         else:
             plan = self._update_plan(t, planner_args)
             reference = self._mpc_state.copy()
-            start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, hand_forces_world)
+            self._update_lip(t)
+            start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, self._lip_hand_forces(hand_forces_world))
             gen = self._generate_com(t, start, plan, w_hat, reference)
             start, w_hat = gen.start, gen.w_xy      # where the closed loop could start from (feasibility_blend)
             plan = self.plan                    # the MPC may have moved the next footsteps
@@ -489,6 +577,8 @@ class Agent:
             if self.observer.state is None and self.p.load_feedforward and hand_forces_world is not None:
                 self.observer.reset(self.load_disturbance(hand_forces_world, plan.steps[0].theta))
             w_hat = self.observer.update(com[:2], vcom[:2], self._observer_zmp(m, st[2]))
+            if not self.p.observer_w_in_mpc:
+                w_hat = np.zeros(2)
             est = self.observer.state
             st[0], st[1] = est[0], est[1]
         elif self.p.load_feedforward and hand_forces_world is not None:
@@ -565,7 +655,8 @@ class Agent:
             c, cv, ca = gen.com_xy, gen.com_velocity_xy, gen.com_acceleration_xy
             return ComReference(np.array([c[0], c[1], z_com]), np.array([cv[0], cv[1], 0.0]),
                                 np.array([ca[0], ca[1], 0.0]), gen.zmp_xy)
-        a2 = self.eta**2 * (start[0] - 0.5 * (start[2] + gen.zmp_xy)) + (np.zeros(2) if w_hat is None else w_hat)
+        w = np.zeros(2) if w_hat is None else w_hat
+        a2 = self.mpc.eta_now**2 * (start[0] - 0.5 * (start[2] + gen.zmp_xy)) + w
         return ComReference(np.array([start[0][0], start[0][1], z_com]), np.array([start[1][0], start[1][1], 0.0]),
                             np.array([a2[0], a2[1], 0.0]), gen.zmp_xy)
 

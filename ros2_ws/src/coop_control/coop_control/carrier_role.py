@@ -10,6 +10,7 @@ supplies the footstep planner (:meth:`CarrierRole.plan_footsteps`): the leader's
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -23,7 +24,7 @@ from coop_control.grasp_guard import GraspGuard, GraspGuardParams
 from coop_control.local_frame import LocalFrame, local_frame
 from coop_control.params import Params, require_non_negative, require_positive
 from coop_control.robot_model import RobotModel
-from coop_control.rotations import yaw_of_matrix
+from coop_control.rotations import mean_yaw, yaw_of_matrix
 from coop_control.sensors import InputGate, InputGateParams, SensorData, q_from_sensors
 
 # what a tick reports of itself (the values of coop_msgs/GaitState's STATUS_* constants)
@@ -47,6 +48,7 @@ class RoleParams(Params):
     weigh_from_s: float = 0.25
     resume_after_s: float = 0.3            # stepping resumes once inputs and solvers are good again this long
     let_go_com_weight: float = 1000.0      # WBC CoM weight while standing after letting go (Agent.stop_walking)
+    wbc_measured_load: bool = False        # lip_force 'measured': the WBC's known load is the measured one too
 
     def validate(self) -> None:
         require_positive(self, 'force_cutoff_hz')
@@ -125,8 +127,8 @@ class CarrierRole:
         m, d, q = self.robot.model, self._data, self.robot.q_standing
         pin.framesForwardKinematics(m, d, q)
         soles = [d.oMf[s].translation for s in self._sole_ids]
-        frame = local_frame(soles[0][:2], soles[1][:2], 0.5 * (yaw_of_matrix(d.oMf[self._sole_ids[0]].rotation)
-                                                                  + yaw_of_matrix(d.oMf[self._sole_ids[1]].rotation)))
+        frame = local_frame(soles[0][:2], soles[1][:2], mean_yaw(yaw_of_matrix(d.oMf[self._sole_ids[0]].rotation),
+                                                                 yaw_of_matrix(d.oMf[self._sole_ids[1]].rotation)))
         ground = 0.5 * (soles[0][2] + soles[1][2])
         return np.array([frame.to_local(d.oMf[h].translation - [0, 0, ground]) for h in self._hand_ids])
 
@@ -156,6 +158,18 @@ class CarrierRole:
             h.f_ref_world3 = self.nominal_hand_force_world[k].copy()
         self.agent.set_vertical_hand_force(float(fz.sum()))
 
+    def _wbc_load(self) -> np.ndarray:
+        """The load the WBC carries as a known force: the nominal one; with the measured f_z model
+        (:attr:`coop_control.agent.AgentParams.lip_force`) and ``wbc_measured_load``, its vertical part the measured
+        force as the agent low-passed it for its LIP (``AgentParams.lip_force_cutoff_hz``)."""
+        slow = self.agent.measured_vertical_force_n
+        if (self.agent.p.lip_force != 'measured' or not self.params.wbc_measured_load or self.grasp_guard.released
+                or slow is None):
+            return self.nominal_hand_force_world
+        out = self.nominal_hand_force_world.copy()
+        out[:, 2] = np.minimum(slow, 0.0)
+        return out
+
     def _stop_stepping(self, com_weight: float | None = None) -> None:
         """If walking: the step in the air lands, then the robot stands (Agent.stop_walking)."""
         if self._walking:
@@ -174,7 +188,7 @@ class CarrierRole:
     def _frame_from_agent(self, t_s: float) -> LocalFrame:
         left, right = self.agent.footsteps_now(t_s)
         plan = self.agent.plan
-        support_yaw = plan.steps[0].theta if plan is not None else 0.5 * (left.theta + right.theta)
+        support_yaw = plan.steps[0].theta if plan is not None else mean_yaw(left.theta, right.theta)
         return local_frame(left.position, right.position, support_yaw)
 
     def _frame_origin_velocity(self, frame: LocalFrame, t_s: float) -> np.ndarray:
@@ -189,6 +203,10 @@ class CarrierRole:
     def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
         """The role's new plan (None: keep the agent's) and the time it took (ms)."""
         raise NotImplementedError
+
+    vertical_force_change: Callable[[np.ndarray], np.ndarray] | None = None
+    """``change(times_s)``: how this role knows the vertical force on its hands will change from now (N; None: it
+    does not know), for the time-varying LIP (:attr:`coop_control.agent.AgentParams.lip_force`)."""
 
     def report(self) -> tuple[np.ndarray, float, np.ndarray]:
         """What the gait state reports of the planner: Delta p (xy), Delta theta and the hand error (xy)."""
@@ -212,12 +230,15 @@ class CarrierRole:
     def _tick(self, sensors: SensorData) -> RoleOutput:
         t = float(sensors.t_s)
         forces = self.force_filter.update(self.hand_forces_world(sensors))
+        self.agent.set_measured_vertical_force(forces[:, 2], self.vertical_force_change)
         stale = self.gate.stale(t)
         # the guard judges trusted, continuous force readings only: not on held values, nor while the force filter
         # settles after a gap (a returning stream shows the force that built up meanwhile, for about 0.1 s)
         trusted = not stale and t - self._good_since_s >= self.params.resume_after_s
         was_released = self.grasp_guard.released
-        if t >= self.params.settle_s and trusted and self.grasp_guard.update(t, forces, self.nominal_hand_force_world):
+        yaw = self.frame.yaw if self.frame is not None else 0.0
+        if t >= self.params.settle_s and trusted and self.grasp_guard.update(t, forces, self.nominal_hand_force_world,
+                                                                               yaw):
             if not was_released:
                 self._let_go()
         released = self.grasp_guard.released
@@ -267,7 +288,7 @@ class CarrierRole:
         # the WBC carries the nominal load as a known force; feeding the measured force back through the
         # stiff grasp is an algebraic loop that destabilises both robots
         out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities,
-                              hand_forces_world=self.nominal_hand_force_world)
+                              hand_forces_world=self._wbc_load())
         if out.mpc_ok and out.command.ok:
             self.consecutive_failures = 0
         else:

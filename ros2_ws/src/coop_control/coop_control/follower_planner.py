@@ -392,9 +392,11 @@ def _violates(positions: np.ndarray, circles: np.ndarray, tol: float) -> bool:
 
 
 def extend_in_place(plan: FootstepPlan, planned_steps: int) -> FootstepPlan:
-    """Pad a plan to ``planned_steps + 1`` steps by stepping in place (alternate feet at their last spots)."""
+    """Pad a plan to ``planned_steps + 1`` steps by stepping in place (alternate feet at their last spots: the
+    plan's own, else the previous support's)."""
     steps = list(plan.steps)
-    last: dict[Foot, Footstep] = {s.foot: s for s in steps}
+    last: dict[Foot, Footstep] = {plan.previous.foot: plan.previous}
+    last.update({s.foot: s for s in steps})
     while len(steps) < planned_steps + 1:
         prev = steps[-1]
         foot = prev.foot.other

@@ -34,7 +34,7 @@ import scipy.sparse as sp
 
 from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import FootstepPlan, GaitParams
-from coop_control.lip import ExtendedLip
+from coop_control.lip import ExtendedLip, TimeVaryingStability, time_varying_stability
 from coop_control.params import ParameterError, Params, require_non_negative, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle
 
@@ -206,14 +206,7 @@ class IsMpc:
         self._n = n
         self._half_box = np.array([params.zmp_box_x_m, params.zmp_box_y_m]) / 2.0
         self._tail_n = max(1, math.ceil(params.tail_time_constants / (eta * delta)))
-        # stability row: sum_{i=0..C} q_i z_i; tail: c = sum_j tail_w_j mb_{C+j}, j = 0..tail_n
-        q_h = _stability_weights(eta, delta, n)
-        self._q0 = float(q_h[0])
-        self._q = q_h[1:].copy()
-        tail = _stability_weights(eta, delta, n + self._tail_n)[n:]
-        tail[0] -= q_h[n]
-        tail[-1] += math.exp(-eta * delta * (n + self._tail_n))   # mb held after the grid
-        self._tail_w = tail
+        self._set_constant_eta(self.eta)
         # cost (scaled by delta^2): sum (z_{i+1} - z_i)^2 + alpha delta^2 (z_i - mb_i)^2, z_0 given
         self._w_c = params.zmp_centre_weight * delta**2
         main = np.full(n, 2.0)
@@ -226,10 +219,11 @@ class IsMpc:
         if ns:
             h1 = sp.block_diag([h1, sp.csc_matrix([[2.0 * params.stability_slack_weight]])], format='csc')
         self._h1 = h1
-        self._a1 = sp.csc_matrix(np.concatenate([self._q, np.ones(ns)]).reshape(1, -1))
+        self._a1 = self._stability_matrix()
         self._c1 = sp.hstack([sp.identity(n), sp.csc_matrix((n, ns))], format='csc')
         self._h2 = sp.block_diag([h1, h1], format='csc')
         self._a2 = sp.block_diag([self._a1, self._a1], format='csc')
+        self._stale_rows: set = set()       # QPs whose stability row changed since their last solve
         cols = np.arange(n)
         self._c2_indices = np.concatenate([np.stack([cols, cols + n], 1).ravel()] * 2)   # rows of each column
         per_axis = np.concatenate([np.full(n, 2), np.zeros(ns, dtype=int)])             # a slack column is empty
@@ -244,6 +238,82 @@ class IsMpc:
         self._coupled_qp = None
         self._plan_arrays: _PlanArrays | None = None
         self.reset()
+
+    # ------------------------------------------------------------------ prediction model (eta along the grid)
+    def _set_constant_eta(self, eta: float) -> None:
+        """The stability row and tail of a constant eta (the paper's model): ``sum_{i=0..C} q_i z_i`` and
+        ``c = sum_j tail_w_j mb_{C+j}``, j = 0..tail_n, in closed form (:func:`_stability_weights`)."""
+        delta, n = CONTROL_PERIOD_S, self.params.horizon_samples
+        q_h = _stability_weights(eta, delta, n)
+        self._q0 = float(q_h[0])
+        self._q = q_h[1:].copy()
+        tail = _stability_weights(eta, delta, n + self._tail_n)[n:]
+        tail[0] -= q_h[n]
+        tail[-1] += math.exp(-eta * delta * (n + self._tail_n))   # mb held after the grid
+        self._tail_w = tail
+        self._eta_now = float(eta)
+        self._lip_now = self.lip if eta == self.eta else ExtendedLip(eta, delta)
+        self._varying: TimeVaryingStability | None = None
+        self._eta_profile_key: tuple | None = (float(eta),)
+
+    def _stability_matrix(self) -> sp.csc_matrix:
+        return sp.csc_matrix(np.concatenate([self._q, np.ones(self._ns)]).reshape(1, -1))
+
+    @property
+    def grid_samples(self) -> int:
+        """Samples of the prediction grid (the horizon C and the tail): the length of an eta profile."""
+        return self._n + self._tail_n
+
+    @property
+    def eta_now(self) -> float:
+        """eta over the first sample of the prediction model (1/s): the one the next state is integrated with."""
+        return self._eta_now
+
+    def set_eta_profile(self, etas: float | np.ndarray | None) -> None:
+        """The prediction model's eta on each sample of the grid (:attr:`grid_samples` values, or one for all;
+        None: the constructed eta). A constant profile is the paper's LIP (the closed-form stability row and tail,
+        bit for bit the MPC built with that eta); a varying one is the time-varying LIP of
+        :func:`coop_control.lip.time_varying_stability`, for the stability constraint and the tail alike, eta held at
+        its last value beyond the grid. The QPs' stability rows are updated in place (no rebuild; each QP at its
+        next solve); an unchanged profile changes nothing."""
+        if etas is None:
+            etas = self.eta
+        e = np.asarray(etas, dtype=float).reshape(-1)
+        if e.size == 1:
+            e = np.full(self.grid_samples, float(e[0]))
+        if e.size != self.grid_samples:
+            raise ParameterError('etas', f'need {self.grid_samples} values (horizon and tail), got {e.size}')
+        if not (np.all(e > 0) and np.all(np.isfinite(e))):
+            raise ParameterError('etas', 'must be positive and finite')
+        constant = bool(np.all(e == e[0]))
+        key = (float(e[0]),) if constant else tuple(e.tolist())
+        if key == self._eta_profile_key:
+            return
+        if constant:
+            self._set_constant_eta(float(e[0]))
+        else:
+            n = self._n
+            tv = time_varying_stability(e, CONTROL_PERIOD_S)
+            q_h = np.zeros(n + 1)
+            q_h[:-1] += tv.left[:n]
+            q_h[1:] += tv.right[:n]
+            self._q0 = float(q_h[0])
+            self._q = q_h[1:]
+            tail = np.zeros(self._tail_n + 1)
+            tail[:-1] += tv.left[n:]
+            tail[1:] += tv.right[n:]
+            tail[-1] += tv.held
+            self._tail_w = tail
+            self._eta_now = float(e[0])
+            self._lip_now = ExtendedLip(self._eta_now, CONTROL_PERIOD_S)
+            self._varying = tv
+            self._eta_profile_key = key
+        # the rows' values in place (one entry per column: CSC data in column order), each QP told before its solve
+        n, ns = self._n, self._ns
+        self._a1.data[:n] = self._q
+        self._a2.data[:n] = self._q
+        self._a2.data[n + ns:2 * n + ns] = self._q
+        self._stale_rows = {0, 1, 'coupled'}
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -272,8 +342,11 @@ class IsMpc:
             qp = self._new_qp(self._n + self._ns, 1, self._n)
             qp.init(self._h1, g, self._a1, b, self._c1, lo, hi)
             self._split_qp[axis] = qp
+        elif axis in self._stale_rows:
+            qp.update(A=self._a1, g=g, b=b, l=lo, u=hi)
         else:
             qp.update(g=g, b=b, l=lo, u=hi)
+        self._stale_rows.discard(axis)
         qp.solve(warm, None, None)
         return qp.results
 
@@ -285,8 +358,11 @@ class IsMpc:
             qp = self._new_qp(2 * (n + self._ns), 2, 2 * n)
             qp.init(self._h2, g, self._a2, b, rows, lo, hi)
             self._coupled_qp = qp
+        elif 'coupled' in self._stale_rows:
+            qp.update(g=g, b=b, A=self._a2, C=rows, l=lo, u=hi)
         else:
             qp.update(g=g, b=b, C=rows, l=lo, u=hi)
+        self._stale_rows.discard('coupled')
         qp.solve(warm, None, None)
         return qp.results
 
@@ -302,7 +378,7 @@ class IsMpc:
 
     def _step(self, t0: float, t_s: float, state: MpcState, plan: FootstepPlan,
               disturbance_xy: np.ndarray | None) -> MpcResult:
-        n, eta = self._n, self.eta
+        n, eta = self._n, self._eta_now
         com = np.asarray(state.com_xy, dtype=float)
         vel = np.asarray(state.com_velocity_xy, dtype=float)
         z0 = np.asarray(state.zmp_xy, dtype=float)
@@ -318,7 +394,11 @@ class IsMpc:
         yaw_h = yaws[1:n + 1]
         tail_c = self._tail_w @ centres[n:]
         # stability: sum_{i>=1} q_i z_i = x_u - c + c_w - q_0 z_0
-        rhs = com + vel / eta - tail_c + w / eta**2 - self._q0 * z0
+        tv = self._varying
+        if tv is None:
+            rhs = com + vel / eta - tail_c + w / eta**2 - self._q0 * z0
+        else:       # the time-varying DCM and disturbance gain (coop_control.lip.TimeVaryingStability)
+            rhs = com + tv.dcm_velocity_gain * vel - tail_c + tv.disturbance_gain * w - self._q0 * z0
         split = float(np.ptp(yaw_h)) <= self.params.yaw_tolerance_rad
         shifted = None
         if self._prev_z is not None:
@@ -455,9 +535,9 @@ class IsMpc:
                 solve_ms: float, build_ms: float, t0: float) -> MpcResult:
         delta = CONTROL_PERIOD_S
         u = (z_world[0] - state3[2]) / delta
-        nxt = self.lip.step(state3, u, w)
+        nxt = self._lip_now.step(state3, u, w)
         self._last_state = nxt
-        acc = self.eta**2 * (nxt[0] - nxt[2]) + w
+        acc = self._eta_now**2 * (nxt[0] - nxt[2]) + w
         if not ok:
             build_ms = (time.perf_counter() - t0) * 1e3 - solve_ms
         return MpcResult(zmp_velocity=u, com=nxt[0].copy(), com_velocity=nxt[1].copy(), com_acceleration=acc,

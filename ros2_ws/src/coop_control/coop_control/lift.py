@@ -25,9 +25,10 @@ class LiftParams(Params):
     kp_n_per_m: float = 150.0
     ki_n_per_m_s: float = 150.0
     max_force_n: float = 20.0          # bound on the extra load of each hand
+    acceleration_window_s: float = 0.25   # the profile's acceleration (predicted load change) over this window
 
     def validate(self) -> None:
-        require_positive(self, 'kp_n_per_m', 'ki_n_per_m_s', 'max_force_n')
+        require_positive(self, 'kp_n_per_m', 'ki_n_per_m_s', 'max_force_n', 'acceleration_window_s')
 
 
 class LiftController:
@@ -43,6 +44,22 @@ class LiftController:
         """The profile's height offset at ``t_s`` (m), kept as :attr:`offset_m`."""
         self.offset_m = float(self.profile(t_s))
         return self.offset_m
+
+    def inertial_force_change_n(self, t_s: float, times_s: np.ndarray, carried_mass_kg: float) -> np.ndarray:
+        """How the vertical force of the lifted share ``carried_mass_kg`` on the hands changes from ``t_s`` to
+        ``times_s`` (N, negative: more hanging): ``-m (z''(t) - z''(t_s))`` with the profile's acceleration taken
+        as a central second difference over :attr:`LiftParams.acceleration_window_s` (a piecewise-linear profile's
+        corners spread over that window, as the arms' PI cannot follow a corner at once either)."""
+        times = np.asarray(times_s, dtype=float).reshape(-1)
+        if self.profile is None or times.size == 0:
+            return np.zeros(times.size)
+        h = self.params.acceleration_window_s
+        # the profile sampled every h / 5 (one call per sample), linear in between
+        grid = np.arange(min(t_s, times.min()) - h, max(t_s, times.max()) + 1.5 * h, 0.2 * h)
+        z = np.array([self.profile(float(t)) for t in grid])
+        at = np.concatenate([[t_s], times])
+        acc = (np.interp(at - h, grid, z) - 2.0 * np.interp(at, grid, z) + np.interp(at + h, grid, z)) / h**2
+        return -carried_mass_kg * (acc[1:] - acc[0])
 
     def extra_load_n(self, target_z_m: np.ndarray, measured_z_m: np.ndarray) -> np.ndarray:
         """(2,) downward force (N) to add to each hand's expected load, from one control period of the PI."""

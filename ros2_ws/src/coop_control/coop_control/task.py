@@ -3,8 +3,9 @@
 The velocity profile is piecewise constant: rows ``(t_s, vx, vy, yaw_rate)``, the object's twist from
 ``t_s`` on, expressed in the object's own frame like a ``cmd_vel`` Twist: ``yaw' = yaw_rate``,
 ``p' = R(yaw) (vx, vy)``. The lift profile, rows ``(t_s, dz_m)``, is the object's height offset, linear
-between its points. The leader's own file (:class:`LeaderParams`) holds its task, its stance distance
-and the obstacles of its own map, as the follower's holds its gains and map.
+between its points. The leader's own file (:class:`LeaderParams`) holds its task, its stance distance,
+the obstacles of its own map and how it paces the task by its follower (``feel``,
+:mod:`coop_control.follower_feel`), as the follower's holds its gains and map.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from coop_control.follower_feel import FollowerFeelParams
 from coop_control.obstacles import Obstacle
 from coop_control.params import ParameterError, Params, require_positive
 
@@ -115,12 +117,13 @@ class Task(Params):
 class LeaderParams(Params):
     """The leader's own parameter file: its task, its stance centre in the object frame at t = 0 (where the
     world placed it: ``stance_distance_m`` ahead of the object centre, ``stance_lateral_m`` to the object's left),
-    and the obstacles of its own footstep map."""
+    the obstacles of its own footstep map, and how it paces the task by what it feels of its follower."""
 
     stance_distance_m: float
     task: Task = Task()
     obstacles: tuple[Obstacle, ...] = ()
     stance_lateral_m: float = 0.0
+    feel: FollowerFeelParams = FollowerFeelParams()
 
     def validate(self) -> None:
         require_positive(self, 'stance_distance_m')

@@ -19,6 +19,7 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from coop_control.agent import add_mpc_state_argument
     from coop_ros.agent_node import add_control_timer_argument, add_timing_argument
 
     p = argparse.ArgumentParser(
@@ -30,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--namespace', default='follower', help='ROS namespace (default follower)')
     add_timing_argument(p)
     add_control_timer_argument(p)
+    add_mpc_state_argument(p)
     return p
 
 
@@ -52,9 +54,12 @@ def main(argv=None) -> int:
     rclpy.init()
     robot = load_robot(args.robot)
     role = config.role(robot)
+    if args.mpc_state:
+        role.agent.set_mpc_state(args.mpc_state)
     node = AgentNode('follower', args.namespace, role, robot.joint_names, NodeTiming(args.timing),
                      control_timer=args.control_timer)
-    node.get_logger().info(f'follower ready ({robot.name}, {len(config.obstacles)} obstacles in its own map)')
+    node.get_logger().info(f'follower ready ({robot.name}, {len(config.obstacles)} obstacles in its own map, '
+                           f'IS-MPC from the {role.agent.p.mpc_state} state)')
     return spin_agent(node)
 
 

@@ -21,6 +21,7 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from coop_control.agent import add_mpc_state_argument
     from coop_ros.agent_node import add_control_timer_argument, add_timing_argument
 
     p = argparse.ArgumentParser(
@@ -32,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--robot', default='g1', help='robot model (default g1)')
     add_timing_argument(p)
     add_control_timer_argument(p)
+    add_mpc_state_argument(p)
     return p
 
 
@@ -61,7 +63,9 @@ def main(argv=None) -> int:
     velocity = (lambda t: latest['twist']) if args.task_topic else task.velocity_at
     lift = task.lift_at if task.lift_profile and not args.task_topic else None
     role = LeaderRole(robot, velocity, params.stance_in_object_xy, lift=lift,
-                      obstacles=params.obstacles)
+                      obstacles=params.obstacles, feel=params.feel)
+    if args.mpc_state:
+        role.agent.set_mpc_state(args.mpc_state)
     node = AgentNode('leader', 'leader', role, robot.joint_names, NodeTiming(args.timing),
                      control_timer=args.control_timer)
     if args.task_topic:

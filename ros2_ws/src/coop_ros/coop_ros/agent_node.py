@@ -16,7 +16,9 @@ tick on the held inputs one period after the last tick; a bundle older than the 
 never used).
 
 ``fault`` (``std_msgs/String``, ``"<kind> <agent>"``) carries the sim's fault events that stop this agent
-(``leader_crash``): on one naming this agent the process stops at once, as a crashed computer would.
+(``leader_crash``, ``follower_crash``): on one naming this agent the process stops at once, as a crashed computer
+would. A ``follower_blocked`` event (``"follower_blocked <agent> <until_s>"``) tells the role its way is blocked from
+the event's receipt until that sim time (:meth:`coop_control.follower_role.FollowerRole.block`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from std_msgs.msg import String
 
 from coop_control.carrier_role import RoleOutput
 from coop_control.constants import CONTROL_PERIOD_S
+from coop_control.follower_role import parse_block
 from coop_control.sensors import SensorData
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import GaitState, JointCommand, SensorBundle
@@ -146,9 +149,16 @@ class AgentNode(Node):
         self._idle_from = time.perf_counter()
 
     def _on_fault(self, msg: String) -> None:
-        """A fault event naming this agent: it stops abruptly (SIGKILL, no clean shutdown, no last command)."""
+        """A fault event naming this agent: it stops abruptly (SIGKILL, no clean shutdown, no last command); a
+        block is passed to the role."""
+        me = self.get_namespace().strip('/')
+        block = parse_block(msg.data)
+        if block is not None:
+            if block[0] == me and hasattr(self.role, 'block'):
+                self.role.block(ns_to_s(self.get_clock().now().nanoseconds), block[1])
+            return
         kind, _, agent = msg.data.partition(' ')
-        if agent == self.get_namespace().strip('/'):
+        if agent == me:
             self.get_logger().error(f'{kind}: this agent stops now')
             os.kill(os.getpid(), signal.SIGKILL)
 

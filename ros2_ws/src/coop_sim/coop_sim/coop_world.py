@@ -292,7 +292,8 @@ class HumanHands:
     Where the human wants each handle follows the scenario's velocity profile (the exact reference
     pose), or an input twist once :meth:`CoopWorld.set_human_twist` was called. Each hand is a
     spring-damper between that target and the handle, plus half of one carrier's share of the object's
-    weight; the wrists add a rotational spring keeping the object level. Forces are applied at the handle points
+    weight (times :attr:`load_share`, 1 unless a ``human_load`` fault lets part of it go); the wrists add a
+    rotational spring keeping the object level. Forces are applied at the handle points
     (``qfrc_applied``), the targets are drawn as mocap spheres. A hand dragged further than
     ``release_m`` lets go (the grasp is lost).
     """
@@ -316,6 +317,7 @@ class HumanHands:
         self._pose_t = 0.0
         self.twist = None
         self.released = False
+        self.load_share = 1.0               # the part of its share of the weight the human carries (human_load)
         self.max_stretch_m = 0.0
         self.world.data.qfrc_applied[:] = 0.0
         self.apply(forces=False)
@@ -348,7 +350,8 @@ class HumanHands:
         ang, lin = self._vel6[:3], self._vel6[3:]
         sp = self.spec
         # its share of the object's weight (one carrier's), on each of its two hands
-        weight_share = 0.5 * float(m.body_mass[w.object_body]) * GRAVITY_MPS2 / len(w.scenario.carrier_names)
+        weight_share = (0.5 * self.load_share * float(m.body_mass[w.object_body]) * GRAVITY_MPS2
+                        / len(w.scenario.carrier_names))
         for k, g in enumerate(self.points):
             target = centre + R @ g
             target_v = v_centre + np.cross(omega, R @ g)

@@ -6,9 +6,9 @@ run completes (nobody fell, the grasp kept) and no hand let go. The sweep raises
 steps from ``start_kg`` until a trial fails (or ``max_kg``). Every tick the world's servo torques and joint
 positions are compared with the robot's limits: a joint is *at its effort limit* when its torque is within
 ``EFFORT_AT_LIMIT`` of the limit, *at its position limit* within ``POSITION_MARGIN_RAD``; the joint that ends
-a failed trial is the one most often at a limit over the ``FINAL_WINDOW_S`` before the last ``FALLING_S`` of the
-run (a fall is detected when the pelvis is already low: the joints it sweeps through on the way down are not
-what started it).
+a failed trial is the one most often at a limit over the ``FINAL_WINDOW_S`` before the first hand let go, or else
+before the last ``FALLING_S`` of the run (a fall is detected when the pelvis is already low: the joints it sweeps
+through on the way down are not what started it).
 """
 
 from __future__ import annotations
@@ -76,7 +76,9 @@ def trial(scenario_name: str, mass_kg: float, mode: str, duration_s: float | Non
 
     log = LimitLog()
     m = run_inprocess(scenario, duration_s, on_tick=log, configure=configure)
-    end_s = (log.t[-1] if log.t else 0.0) - FALLING_S
+    # the carry ends where a guard let go, else before the fall (or the run's end)
+    released_s = min(m['hands_opened_s'].values(), default=None)
+    end_s = released_s if released_s is not None else (log.t[-1] if log.t else 0.0) - FALLING_S
     final = log.fractions(since_s=end_s - FINAL_WINDOW_S, until_s=end_s)
     opened = ', '.join(f'{agent} at {t:.2f} s' for agent, t in m['hands_opened_s'].items())
     return {'mass_kg': float(mass_kg), 'survived': bool(m['completed']) and not opened,

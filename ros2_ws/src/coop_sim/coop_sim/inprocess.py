@@ -39,7 +39,7 @@ def build_roles(world: CoopWorld, follower_params: pathlib.Path | None = None) -
         params = leader_params(scenario, robot)
         roles['leader'] = LeaderRole(robot, params.task.velocity_at, params.stance_in_object_xy,
                                      lift=params.task.lift_at if params.task.lift_profile else None,
-                                     obstacles=params.obstacles)
+                                     obstacles=params.obstacles, feel=params.feel)
     for name in world.followers:
         config = load_follower_config(follower_params) if follower_params is not None else follower_config(scenario,
                                                                                                            name)
@@ -66,6 +66,8 @@ class InProcessTransport:
     def fault(self, event: FaultEvent) -> None:
         if event.crashes is not None:
             self.roles.pop(event.crashes, None)        # a crashed agent ticks no more
+        if event.blocks is not None and event.blocks in self.roles:
+            self.roles[event.blocks].block(event.t_s, event.until_s)   # as its node does on its fault topic
 
     def _tick(self, agent: str, role: CarrierRole, t_s: float, sensors: SensorData | None) -> RoleOutput | None:
         """As the node: a dropped sensor stream ticks on the clock once the input is stale."""
@@ -117,10 +119,14 @@ class InProcessTransport:
 
 def inprocess_loop(scenario: Scenario, duration_s: float | None = None, follower_params: pathlib.Path | None = None,
                    progress_s: float = 0.0, on_tick: Callable[[CoopWorld, dict], None] | None = None,
-                   configure: Callable[[dict[str, CarrierRole]], None] | None = None) -> EpisodeLoop:
-    """The episode loop of ``scenario`` over the in-process transport, ready to :meth:`~EpisodeLoop.run`."""
+                   configure: Callable[[dict[str, CarrierRole]], None] | None = None,
+                   mpc_state: str | None = None) -> EpisodeLoop:
+    """The episode loop of ``scenario`` over the in-process transport, ready to :meth:`~EpisodeLoop.run`;
+    ``mpc_state``: every robot agent's :attr:`~coop_control.agent.AgentParams.mpc_state` (None: their default)."""
     world = CoopWorld(scenario)
     roles = build_roles(world, follower_params)
+    for role in roles.values() if mpc_state else ():
+        role.agent.set_mpc_state(mpc_state)
     if configure is not None:
         configure(roles)
     transport = InProcessTransport(roles)
@@ -131,12 +137,13 @@ def inprocess_loop(scenario: Scenario, duration_s: float | None = None, follower
 def run_inprocess(scenario: Scenario, duration_s: float | None = None, out: pathlib.Path | None = None,
                   follower_params: pathlib.Path | None = None, progress_s: float = 0.0,
                   on_tick: Callable[[CoopWorld, dict], None] | None = None,
-                  configure: Callable[[dict[str, CarrierRole]], None] | None = None) -> dict:
+                  configure: Callable[[dict[str, CarrierRole]], None] | None = None,
+                  mpc_state: str | None = None) -> dict:
     """Run ``scenario`` to its end (or a fall, or a lost grasp); returns the metrics (and saves them to ``out``).
 
     The follower is the one the launcher starts: ``follower_params``, or the file written from the scenario
     (:func:`coop_sim.agent_files.follower_params`). ``configure(roles)`` may change the role objects before the
     first tick; ``on_tick(world, outputs)`` sees every tick's :class:`~coop_control.carrier_role.RoleOutput` per agent.
     """
-    loop = inprocess_loop(scenario, duration_s, follower_params, progress_s, on_tick, configure)
+    loop = inprocess_loop(scenario, duration_s, follower_params, progress_s, on_tick, configure, mpc_state)
     return loop.run(out)

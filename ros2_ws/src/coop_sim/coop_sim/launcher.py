@@ -6,10 +6,10 @@ Each follower runs in its own namespace (``/follower``, or ``/follower_1``, ... 
 parameter file (:mod:`coop_sim.agent_files`); the sim writes ``metrics.json``
 and ``timeseries.npz`` into the output directory, the recorder ``run.mcap`` with the 3D scene (and, asked for,
 the live view), ``processes.json`` holds each command line. A
-``leader_crash`` fault stops the leader's own process (the sim tells it on ``/leader/fault``); the
-launcher reports it. With ``hosts`` each process runs on a host of its own (:mod:`coop_sim.hosts`: a network
-namespace on the run's bridge, DDS over UDP on its subnet); with link faults in the scenario the agents run
-their control timer (``--control-timer``, :mod:`coop_sim.network`).
+``leader_crash`` or ``follower_crash`` fault stops that agent's own process (the sim tells it on
+``/<agent>/fault``); the launcher reports it. With ``hosts`` each process runs on a host of its own
+(:mod:`coop_sim.hosts`: a network namespace on the run's bridge, DDS over UDP on its subnet); with link faults in
+the scenario the agents run their control timer (``--control-timer``, :mod:`coop_sim.network`).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import time
 
 from coop_control.robot_model import load_robot
 from coop_sim.agent_files import LEADER_PARAMS_FILE, params_file, write_follower_params, write_leader_params
-from coop_sim.faults import CRASH_KINDS
+from coop_sim.faults import crashed_agent
 from coop_sim.live_view import DEFAULT_HOST
 from coop_sim.network import has_link_faults
 from coop_sim.scenario import SCENARIO_ATTACHMENT, Scenario
@@ -63,6 +63,7 @@ class LaunchOptions:
     live_host: str = DEFAULT_HOST
     timing: bool = False                  # every node saves the parts of its ticks to out/<name>_timing.npz
     hosts: bool = False                   # each process on a host of its own (coop_sim.hosts: netns, veth, bridge)
+    mpc_state: str | None = None          # every robot agent's AgentParams.mpc_state (None: the agents' default)
 
 
 def process_env(domain_id: int | None) -> dict[str, str]:
@@ -108,7 +109,7 @@ def record_command(scenario: Scenario, out: pathlib.Path, options: LaunchOptions
 
 def crash_faults(scenario: Scenario) -> dict[str, str]:
     """Agent -> the scenario's fault kind that stops its process."""
-    return {CRASH_KINDS[f.kind]: f.kind for f in scenario.faults if f.kind in CRASH_KINDS}
+    return {crashed_agent(f): f.kind for f in scenario.faults if crashed_agent(f) is not None}
 
 
 class ScenarioProcesses:
@@ -200,6 +201,7 @@ class ScenarioProcesses:
                 sim_cmd += ['--wait-for-subscriber', 'record']
             # over impaired links (coop_sim.network) every agent ticks each period, on held inputs when none came
             timer = ['--control-timer'] if has_link_faults(scenario) else []
+            timer += ['--mpc-state', options.mpc_state] if options.mpc_state else []
             if scenario.leader.kind == 'robot':
                 leader_file = write_leader_params(scenario, load_robot('g1'), out / LEADER_PARAMS_FILE)
                 self.start('leader', [executable('coop_leader', 'leader_node'), '--params', str(leader_file)]

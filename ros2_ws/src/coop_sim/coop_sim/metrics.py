@@ -7,6 +7,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 from scipy.signal import savgol_filter
+from scipy.spatial import ConvexHull
 
 from coop_control.constants import GRAVITY_MPS2
 from coop_control.obstacles import Obstacle
@@ -33,6 +34,18 @@ def object_path_rmse_m(times_s: np.ndarray, object_xy: np.ndarray, scenario: Ref
     """RMS planar distance between the object and the path integrated from the commanded profile."""
     ref = scenario.reference_path(times_s)[:, :2]
     return float(np.sqrt(np.mean(np.sum((object_xy - ref) ** 2, axis=1))))
+
+
+def landing_steps_m(landed: np.ndarray, from_s: float, until_s: float) -> np.ndarray:
+    """How far each foot landing within [from_s, until_s) lies from the same foot's previous landing (m; inf for a
+    foot's first). ``landed``: rows (x, y, yaw, foot, t), as ``timeseries.npz`` ``landed_<agent>`` holds them."""
+    landed = np.asarray(landed, dtype=float).reshape(-1, 5)
+    out = []
+    for k, row in enumerate(landed):
+        if from_s <= row[4] < until_s:
+            before = landed[:k][landed[:k, 3] == row[3]]
+            out.append(float(np.hypot(*(row[:2] - before[-1, :2]))) if len(before) else np.inf)
+    return np.array(out)
 
 
 def rigid_point_reference_velocity(scenario: Reference, t_s: float, point_in_object: np.ndarray) -> np.ndarray:
@@ -245,6 +258,13 @@ def _point_in_convex(p: np.ndarray, poly: np.ndarray) -> bool:
         a, b = poly[i], poly[(i + 1) % len(poly)]
         signs.append((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]))
     return all(s >= 0 for s in signs) or all(s <= 0 for s in signs)
+
+
+def support_margin_m(point_xy: np.ndarray, corners_xy: np.ndarray) -> float:
+    """Signed distance (m) from ``point_xy`` to the edge of the convex hull of ``corners_xy``: positive inside
+    (the distance to the nearest edge), negative outside (minus the largest distance beyond an edge's line)."""
+    hull = ConvexHull(np.asarray(corners_xy, dtype=float))
+    return float(-np.max(hull.equations[:, :2] @ np.asarray(point_xy, dtype=float) + hull.equations[:, 2]))
 
 
 def min_obstacle_clearance_m(

@@ -58,7 +58,9 @@ def carrier_layout(carriers: int, kind: str) -> list[dict]:
     the leader turns about its own feet, as in the paper: that end moves as the leader's stiff hands do, and a pivot
     there adds a sidestep of about 1.3 m x the object's yaw to what its hands ask (measured, Monte Carlo seed 0 run
     11, a lateral segment on the stretcher that yawed the object by 0.18 rad: with the pivot this follower fell at
-    17.0 s, without it the run completed)."""
+    17.0 s, without it the run completed).
+
+    Every follower's hands take the team's share of the pair's horizontal admittance (:func:`team_admittance`)."""
     from coop_sim.objects import OBJECTS
 
     if carriers not in (3, 4):
@@ -68,8 +70,10 @@ def carrier_layout(carriers: int, kind: str) -> list[dict]:
     far_end = {'pivot_regular_grasp': True, 'pivot_beyond_grasp_m': 0.5 * geometry.length_m,
                'pivot_window_steps': PIVOT_WINDOW_STEPS}
 
+    admittance = team_admittance(carriers - 1)
+
     def follower(side: str, at_m: float, planner: dict | None = None) -> dict:
-        entry = {'role': 'follower', 'grasp': {key: side, 'at': at_m}}
+        entry = {'role': 'follower', 'grasp': {key: side, 'at': at_m}, 'admittance': dict(admittance)}
         return {**entry, 'planner': dict(planner)} if planner else entry
 
     back = [follower('back', CARRIER_OFFSET_M, far_end), follower('back', -CARRIER_OFFSET_M, far_end)]
@@ -77,6 +81,29 @@ def carrier_layout(carriers: int, kind: str) -> list[dict]:
         return [{'role': 'leader', 'grasp': {key: 'front'}}, *back]
     return [{'role': 'leader', 'grasp': {key: 'front', 'at': -CARRIER_OFFSET_M}}, follower('front', CARRIER_OFFSET_M),
             *back]
+
+
+def team_admittance(followers: int) -> dict:
+    """A follower's admittance (the scenario's ``admittance`` keys) in a team of ``followers``: the paper's
+    follower damping and stiffness on x and y of F divided by ``followers`` (z and the masses unchanged).
+
+    The followers hold the object in parallel, so the leader's stiff hands push and pull against the sum of their
+    horizontal admittances (Sect. IV, ``C r' + K (r - r_bar) = f``): with the paper's gains on each, N - 1 followers
+    take N - 1 times the force to move as one follower of the pair, each feels only its share of the leader's
+    pull, and their hands (hence their steps, Sect. V) answer a change of the leader's pace that much later. Divided
+    by N - 1, the team presents the pair's admittance to the leader: each follower's hands move as the pair's
+    follower's would. Measured, in process (Monte Carlo seed 0 run 7, four carriers on a 28.5 kg stretcher, a
+    0.118 m/s curve): with the paper's gains on each follower the leader fell behind its task (0.03 m/s against
+    0.118 at 7 s, the object 0.17 m behind) while the followers kept up 0.08-0.10 m/s and then pushed 18-20 N into
+    each of its hands; it fell at 8.6 s; with the team's share the run completes."""
+    from coop_control.admittance import FOLLOWER_ADMITTANCE
+
+    if followers < 1:
+        raise ValueError(f'a team has at least one follower, got {followers}')
+    a = FOLLOWER_ADMITTANCE
+    horizontal = np.array([1.0 / followers, 1.0 / followers, 1.0])
+    return {'mass': list(a.mass_kg), 'damping': (np.array(a.damping_nspm) * horizontal).tolist(),
+            'stiffness': (np.array(a.stiffness_npm) * horizontal).tolist()}
 
 
 def heaviest_share(carriers: list[dict]) -> float:

@@ -18,6 +18,7 @@ from typing import Any, Self
 import numpy as np
 
 from coop_control.admittance import FOLLOWER_ADMITTANCE, AdmittanceParams
+from coop_control.follower_feel import FollowerFeelParams
 from coop_control.follower_planner import FollowerPlannerParams
 from coop_control.obstacles import Obstacle
 from coop_control.params import (
@@ -47,13 +48,16 @@ GRASPS = ('side_by_side', 'one_handle')
 LEADER_KINDS = ('robot', 'human')
 AGENTS = ('leader', 'follower')         # the two carriers' names; with more followers 'follower' names them all
 ROLES = ('leader', 'follower')
-FAULT_KINDS = ('push', 'wrench_nan', 'sensor_dropout', 'leader_crash', 'object_mass', 'link_delay', 'link_loss',
-               'partition')
+FAULT_KINDS = ('push', 'wrench_nan', 'sensor_dropout', 'leader_crash', 'follower_crash', 'follower_blocked',
+               'object_mass', 'human_load', 'link_delay', 'link_loss', 'partition')
 FAULT_KEYS = {'push': ('agent', 'force', 'duration'), 'wrench_nan': ('agent', 'duration'),
-              'sensor_dropout': ('agent', 'duration'), 'leader_crash': (), 'object_mass': ('mass',),
+              'sensor_dropout': ('agent', 'duration'), 'leader_crash': (), 'follower_crash': ('agent',),
+              'follower_blocked': ('agent', 'duration'), 'object_mass': ('mass',), 'human_load': ('share',),
               'link_delay': ('agent', 'duration', 'latency', 'jitter', 'direction'),
               'link_loss': ('agent', 'duration', 'loss', 'direction'), 'partition': ('agent', 'duration')}
 LINK_KINDS = ('link_delay', 'link_loss', 'partition')     # the agent's network link (coop_sim.network)
+FOLLOWER_KINDS = ('follower_crash', 'follower_blocked')   # faults of a follower robot (its ``agent``)
+INSTANT_KINDS = ('leader_crash', 'follower_crash', 'object_mass', 'human_load')   # in effect from their time on
 LINK_DIRECTIONS = ('both', 'sensors', 'commands')         # sensors: sim -> agent; commands: agent -> sim
 
 
@@ -114,14 +118,19 @@ class FaultSpec(Params):
     """A fault the sim injects at ``t_s``: ``push`` (force on the agent's torso, world frame, for
     ``duration_s``), ``wrench_nan`` (the agent's wrist wrenches become NaN), ``sensor_dropout`` (the agent's
     sensors are not published), ``leader_crash`` (the leader process is killed; its servos hold the last
-    command), ``object_mass`` (the object's mass becomes ``mass_kg``). On the agent's network link
+    command), ``follower_crash`` (the same for the follower ``agent``), ``follower_blocked`` (the follower
+    ``agent``'s way is blocked for ``duration_s``: its own footstep planner steps in place, as a healthy follower does
+    that meets an obstacle only it knows of or has its feet held; its hands stay compliant), ``object_mass`` (the
+    object's mass becomes ``mass_kg``), ``human_load`` (a human leader carries ``share`` of its share of the weight
+    from then on, 0..1: it lets the rest go). On the agent's network link
     (:mod:`coop_sim.network`), for ``duration_s``, in ``direction`` (``both``, ``sensors``: sim -> agent,
     ``commands``: agent -> sim): ``link_delay`` (each message ``latency_s`` later, plus a uniform draw in
     +-``jitter_s``), ``link_loss`` (each message lost with probability ``loss``, 0..1) and ``partition`` (every
     message both ways lost)."""
 
     KEYS = {'t': 't_s', 'kind': 'kind', 'agent': 'agent', 'duration': 'duration_s', 'force': 'force_n',
-            'mass': 'mass_kg', 'latency': 'latency_s', 'jitter': 'jitter_s', 'loss': 'loss', 'direction': 'direction'}
+            'mass': 'mass_kg', 'share': 'share', 'latency': 'latency_s', 'jitter': 'jitter_s', 'loss': 'loss',
+            'direction': 'direction'}
 
     kind: str
     t_s: float
@@ -129,6 +138,7 @@ class FaultSpec(Params):
     duration_s: float = 0.0
     force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mass_kg: float = 0.0
+    share: float = 1.0
     latency_s: float = 0.0
     jitter_s: float = 0.0
     loss: float = 0.0
@@ -161,6 +171,8 @@ class FaultSpec(Params):
             if self.jitter_s > self.latency_s:
                 raise ParameterError('jitter', f'at most the latency ({self.latency_s} s): a message cannot arrive '
                                                f'before it was sent, got {self.jitter_s}')
+        if 'share' in needs and not 0.0 <= self.share <= 1.0:
+            raise ParameterError('share', f'expected a fraction in 0..1, got {self.share}')
         if 'loss' in needs and not 0.0 <= self.loss <= 1.0:
             raise ParameterError('loss', f'expected a probability in 0..1, got {self.loss}')
         require_choice(self, 'direction', LINK_DIRECTIONS)
@@ -175,7 +187,7 @@ class FaultSpec(Params):
 
     def active(self, t_s: float) -> bool:
         """Within [t, t + duration) (instantaneous kinds: from t on)."""
-        if self.kind in ('leader_crash', 'object_mass'):
+        if self.kind in INSTANT_KINDS:
             return self.started(t_s)
         return self.started(t_s) and t_s + 1e-9 < self.t_s + self.duration_s
 
@@ -203,20 +215,24 @@ class HumanHandsSpec(Params):
 
 @dataclasses.dataclass(frozen=True)
 class LeaderSpec(Task):
-    """The leader of the scenario: a robot or a human (``human``: its hands), and its task."""
+    """The leader of the scenario: a robot or a human (``human``: its hands), its task, and (a robot) how it paces
+    the task by what it feels of the follower (``feel``, :class:`coop_control.follower_feel.FollowerFeelParams`)."""
 
     KEYS = {'kind': 'kind', 'velocity_profile': 'velocity_profile', 'lift_profile': 'lift_profile',
-            'human': 'human'}
+            'human': 'human', 'feel': 'feel'}
     REQUIRED = ('velocity_profile',)
 
     kind: str = 'robot'
     human: HumanHandsSpec = HumanHandsSpec()
+    feel: FollowerFeelParams = FollowerFeelParams()
 
     def validate(self) -> None:
         super().validate()
         require_choice(self, 'kind', LEADER_KINDS)
         if self.kind != 'human' and self.human != HumanHandsSpec():
             raise ParameterError('human', 'only meaningful with leader.kind: human')
+        if self.kind != 'robot' and self.feel != FollowerFeelParams():
+            raise ParameterError('feel', 'only meaningful with leader.kind: robot')
 
     @property
     def task(self) -> Task:
@@ -338,6 +354,11 @@ class Scenario(Params):
         for i, f in enumerate(self.faults):
             if f.kind == 'leader_crash' and self.leader.kind != 'robot':
                 raise ParameterError(f'faults[{i}].kind', 'leader_crash needs a leader robot')
+            if f.kind == 'human_load' and self.leader.kind != 'human':
+                raise ParameterError(f'faults[{i}].kind', 'human_load needs a human leader (leader.kind: human)')
+            if f.kind in FOLLOWER_KINDS and f.agent not in self.follower_names:
+                raise ParameterError(f'faults[{i}].agent', f'{f.kind} acts on a follower: expected one of '
+                                                           f'{", ".join(self.follower_names)}, got {f.agent!r}')
             if 'agent' in FAULT_KEYS[f.kind] and f.agent not in robots:
                 if f.agent == 'leader':
                     raise ParameterError(f'faults[{i}].agent', 'this scenario has no leader robot')
@@ -451,7 +472,7 @@ class Scenario(Params):
         """The leader's own parameter file: the scenario's task, its stance centre in the object frame at t = 0
         (ahead of the object's centre, and to its side), its own map."""
         obstacles = tuple(Obstacle(**o) for o in self.planner_map('leader'))
-        return LeaderParams(stance_distance_m, self.leader.task, obstacles, stance_lateral_m)
+        return LeaderParams(stance_distance_m, self.leader.task, obstacles, stance_lateral_m, self.leader.feel)
 
 
 def parse_scenario(data: Any, source: str = '<mapping>') -> Scenario:

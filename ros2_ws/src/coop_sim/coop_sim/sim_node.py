@@ -112,7 +112,8 @@ class RosTransport:
     Lockstep: publishes tick k's sensors and waits for every agent's command stamped t_k (a crashed agent is
     not waited for, nor, for ``DROPOUT_GRACE_S``, one whose sensors are dropped); ``--realtime`` paces the
     ticks with a :class:`WallPacer`; ``--free-run`` waits for nothing after the first tick. A fault event that
-    stops an agent is published on that agent's ``fault`` topic (its node stops on it).
+    stops an agent is published on that agent's ``fault`` topic (its node stops on it), as is a follower's block
+    (its node tells its role).
     """
 
     def __init__(self, args: argparse.Namespace, world):
@@ -315,6 +316,8 @@ class RosTransport:
         if event.crashes is not None:
             self.crashed.add(event.crashes)
             self.pubs[event.crashes]['fault'].publish(String(data=event.text()))
+        if event.blocks is not None:
+            self.pubs[event.blocks]['fault'].publish(String(data=event.text()))
 
     def _spin_until(self, wall_s: float) -> None:
         while (now := time.monotonic()) < wall_s and not self.stop:
