@@ -225,9 +225,12 @@ class IsMpc:
         self._a2 = sp.block_diag([self._a1, self._a1], format='csc')
         self._stale_rows: set = set()       # QPs whose stability row changed since their last solve
         cols = np.arange(n)
-        self._c2_indices = np.concatenate([np.stack([cols, cols + n], 1).ravel()] * 2)   # rows of each column
-        per_axis = np.concatenate([np.full(n, 2), np.zeros(ns, dtype=int)])             # a slack column is empty
-        self._c2_indptr = np.concatenate([[0], np.cumsum(np.concatenate([per_axis, per_axis]))])
+        c2_indices = np.concatenate([np.stack([cols, cols + n], 1).ravel()] * 2)   # rows of each column
+        per_axis = np.concatenate([np.full(n, 2), np.zeros(ns, dtype=int)])       # a slack column is empty
+        c2_indptr = np.concatenate([[0], np.cumsum(np.concatenate([per_axis, per_axis]))])
+        # the coupled QP's rotated box rows: a fixed sparsity, the values (cos, -sin | sin, cos per sample) written
+        # in place every tick (CSC data in column order: x columns first, then y columns)
+        self._c2 = sp.csc_matrix((np.zeros(4 * n), c2_indices, c2_indptr), shape=(2 * n, 2 * (n + ns)))
         self._grid = delta * np.arange(n + self._tail_n + 1)
         # footstep adaptation (dense, one more variable per axis): the parts of its H and C that do not change
         self._adapted_h = np.zeros((n + 1, n + 1))
@@ -434,8 +437,11 @@ class IsMpc:
             z_world = sol @ rot.T
         else:
             cos, sin = np.cos(yaw_h), np.sin(yaw_h)
-            data = np.concatenate([np.stack([cos, -sin], 1).ravel(), np.stack([sin, cos], 1).ravel()])
-            rows = sp.csc_matrix((data, self._c2_indices, self._c2_indptr), shape=(2 * n, 2 * (n + self._ns)))
+            rows = self._c2
+            rows.data[0:2 * n:2] = cos
+            np.negative(sin, out=rows.data[1:2 * n:2])
+            rows.data[2 * n::2] = sin
+            rows.data[2 * n + 1::2] = cos
             mb_bx = cos * mb[:, 0] + sin * mb[:, 1]
             mb_by = -sin * mb[:, 0] + cos * mb[:, 1]
             lo = np.concatenate([mb_bx - half[0], mb_by - half[1]])
