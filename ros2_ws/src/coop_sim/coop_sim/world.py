@@ -31,7 +31,7 @@ import numpy as np
 from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.obstacles import Obstacle
 from coop_control.robot_model import RobotModel
-from coop_control.rotations import cross3, matrix_from_quat_xyzw
+from coop_control.rotations import matrix_from_quat_xyzw
 from coop_control.sensors import SensorData, q_from_sensors
 from coop_control.wbc import ServoCommand
 from coop_control.zmp import wrench_in_frame
@@ -151,6 +151,7 @@ class World:
         self.last_commands: dict[str, ServoCommand] = {}
         self._state_cache: dict[str, tuple[tuple[float, int], RobotState]] = {}
         self._feet_cache: dict[str, tuple[tuple[float, int], np.ndarray]] = {}
+        self._contact_force = np.zeros(6)          # mj_contactForce's output (contact frame), reused
         self._subtree_cache: dict[str, tuple[tuple[float, int], None]] = {}
         self._version = 0            # bumped whenever the state changes without the time changing
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, 'floor')
@@ -290,20 +291,34 @@ class World:
         return self._once_per_state(self._feet_cache, name, self._contact_wrenches)
 
     def _contact_wrenches(self, name: str) -> np.ndarray:
+        # plain floats per contact: a handful of contacts per sole, where numpy's per-call cost dominates
         r, d = self.robots[name], self.data
-        wrench, f6 = np.zeros((2, 6)), np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for k in range(2):
-                if r.foot_geoms[k] not in (c.geom1, c.geom2):
-                    continue
-                mujoco.mj_contactForce(self.model, d, i, f6)
-                frame = c.frame.reshape(3, 3)           # rows: normal (geom1 -> geom2), tangents
-                sign = 1.0 if c.geom2 == r.foot_geoms[k] else -1.0     # the force acts on geom2
-                force, torque = sign * frame.T @ f6[:3], sign * frame.T @ f6[3:]
-                wrench[k, :3] += force
-                wrench[k, 3:] += cross3(c.pos, force) + torque
-        return wrench
+        wrench = [[0.0] * 6, [0.0] * 6]
+        if d.ncon:
+            contacts, f6 = d.contact, self._contact_force
+            feet = r.foot_geoms
+            frames, points = contacts.frame, contacts.pos
+            for i, (g1, g2) in enumerate(contacts.geom.tolist()):
+                for k in range(2):
+                    if feet[k] != g1 and feet[k] != g2:
+                        continue
+                    mujoco.mj_contactForce(self.model, d, i, f6)
+                    sign = 1.0 if g2 == feet[k] else -1.0     # the force acts on geom2
+                    fn, ft1, ft2, tn, tt1, tt2 = (sign * x for x in f6.tolist())
+                    # frame rows: normal (geom1 -> geom2), tangents; world = frame^T (contact-frame vector)
+                    a0, a1, a2, b0, b1, b2, c0, c1, c2 = frames[i].tolist()
+                    fx = a0 * fn + b0 * ft1 + c0 * ft2
+                    fy = a1 * fn + b1 * ft1 + c1 * ft2
+                    fz = a2 * fn + b2 * ft1 + c2 * ft2
+                    px, py, pz = points[i].tolist()
+                    w = wrench[k]
+                    w[0] += fx
+                    w[1] += fy
+                    w[2] += fz
+                    w[3] += (py * fz - pz * fy) + (a0 * tn + b0 * tt1 + c0 * tt2)     # p x f + frame^T t
+                    w[4] += (pz * fx - px * fz) + (a1 * tn + b1 * tt1 + c1 * tt2)
+                    w[5] += (px * fy - py * fx) + (a2 * tn + b2 * tt1 + c2 * tt2)
+        return np.array(wrench)
 
     def state(self, name: str) -> RobotState:
         """The robot's sensor readout now (computed once per physics state; treat it as read-only)."""
