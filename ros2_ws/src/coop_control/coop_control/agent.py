@@ -447,14 +447,16 @@ class Agent:
     # ----------------------------------------------------------------- tick
     def tick(self, sensors: Any, planner_args: tuple = (), hand_targets_world: np.ndarray | None = None,
              hand_velocities_world: np.ndarray | None = None,
-             hand_forces_world: np.ndarray | None = None) -> TickOutput:
+             hand_forces_world: np.ndarray | None = None,
+             measured_qv: tuple[np.ndarray, np.ndarray] | None = None) -> TickOutput:
         """One control period. ``sensors`` has the :class:`~coop_control.sensors.SensorData` fields;
         ``hand_forces_world`` (2, 3), the measured force of a carried object on each hand, enters the WBC
-        dynamics as a known load."""
+        dynamics as a known load; ``measured_qv``: ``q_from_sensors(sensors)`` where the caller has it already
+        (read only)."""
         t0 = time.perf_counter()
         t = float(sensors.t_s)
         last_tick_s, self._last_tick_s = self._last_tick_s, t
-        q, v = q_from_sensors(sensors)
+        q, v = q_from_sensors(sensors) if measured_qv is None else measured_qv
         m = self._measure(q, v, sensors)
         self._init_from_first_tick(q, m)
         self._stop_if_requested(t)

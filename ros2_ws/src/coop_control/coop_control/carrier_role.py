@@ -122,6 +122,7 @@ class CarrierRole:
         self.measured_load_n: np.ndarray | None = None   # (2,) vertical force per hand used as f_bar once weighed
         self.measured_hands_local: np.ndarray | None = None   # (2, 3) the hands in F above the ground, last tick
         self._last_frame: SensorData | None = None
+        self._measured_qv: tuple[np.ndarray, np.ndarray] | None = None   # (q, v) of the tick's sensors
 
     def _standing_hands_local(self) -> np.ndarray:
         m, d, q = self.robot.model, self._data, self.robot.q_standing
@@ -138,7 +139,8 @@ class CarrierRole:
         The sensor reports the force its parent (the wrist) exerts on the hand; at the hand
         f_object = -R f_sensor - m_hand g (the hand's own weight is compensated).
         """
-        q, _ = q_from_sensors(sensors)
+        q, v = q_from_sensors(sensors)
+        self._measured_qv = (q, v)           # this tick's (q, v), handed to the agent's tick
         m, d = self.robot.model, self._data
         pin.framesForwardKinematics(m, d, q)
         out = np.empty((2, 3))
@@ -248,7 +250,7 @@ class CarrierRole:
             self._stop_stepping()
         first = self.frame is None
         if first:
-            self.agent.tick(sensors)            # measure the feet once (standing command, discarded)
+            self.agent.tick(sensors, measured_qv=self._measured_qv)   # measure the feet once (command discarded)
         frame = self._frame_from_agent(t)
         self.frame_velocity_mps = self._frame_origin_velocity(frame, t)
         self.frame, self._frame_t_s = frame, t
@@ -288,7 +290,7 @@ class CarrierRole:
         # the WBC carries the nominal load as a known force; feeding the measured force back through the
         # stiff grasp is an algebraic loop that destabilises both robots
         out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities,
-                              hand_forces_world=self._wbc_load())
+                              hand_forces_world=self._wbc_load(), measured_qv=self._measured_qv)
         if out.mpc_ok and out.command.ok:
             self.consecutive_failures = 0
         else:
