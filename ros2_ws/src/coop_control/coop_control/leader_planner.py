@@ -20,6 +20,7 @@ and :func:`feasible_twist_scale` (the task's slow-down to what the feet can foll
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, shif
 from coop_control.obstacles import planner_circles
 from coop_control.params import ParameterError, Params
 from coop_control.rotations import rotation_2d, wrap_angle
-from coop_control.step_limits import StepLimits, clip_step, fixed_prefix
+from coop_control.step_limits import StepLimits, clip_step_xy, fixed_prefix
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,9 +78,12 @@ def feasible_twist_scale(velocity_xy_yaw_world: np.ndarray, heading_rad: float, 
 
 def stance_centre(step: Footstep, step_width_m: float) -> np.ndarray:
     """The virtual centre a footstep belongs to: ``p - R(theta) (0, +-ell/2)``."""
-    return step.position - rotation_2d(step.theta) @ np.array([0.0, step.foot.lateral_sign * 0.5 * step_width_m])
+    return np.array(_stance_centre_xy(step, step_width_m))
 
 
+def _stance_centre_xy(step: Footstep, step_width_m: float) -> tuple[float, float]:
+    offset = step.foot.lateral_sign * 0.5 * step_width_m
+    return step.x + math.sin(step.theta) * offset, step.y - math.cos(step.theta) * offset
 
 
 def push_out_of_circles(prev: Footstep, target_xy: np.ndarray, foot: Foot, step_width_m: float,
@@ -87,20 +91,24 @@ def push_out_of_circles(prev: Footstep, target_xy: np.ndarray, foot: Foot, step_
     """``target_xy`` moved radially out of every circle ``(x, y, R)`` it lies in, then clipped into the
     kinematic region (repeated: a clip can move it back in; what remains inside after that is the closest
     admissible step, the caller's plan then walks around on the next steps)."""
-    pos = clip_step(prev, target_xy, foot, step_width_m, step_region_m)
+    x, y = clip_step_xy(prev, float(target_xy[0]), float(target_xy[1]), foot, step_width_m, step_region_m)
+    circle_list = circles.tolist() if isinstance(circles, np.ndarray) else circles
     for _ in range(iterations):
         moved = False
-        for cx, cy, radius in circles:
-            d = pos - (cx, cy)
-            dist = float(np.hypot(*d))
+        for cx, cy, radius in circle_list:
+            dx, dy = x - cx, y - cy
+            dist = math.hypot(dx, dy)
             if dist < radius:
-                direction = d / dist if dist > 1e-9 else rotation_2d(prev.theta) @ (0.0, foot.lateral_sign)
-                pos = np.array([cx, cy]) + radius * direction
+                if dist > 1e-9:
+                    ux, uy = dx / dist, dy / dist
+                else:       # on the centre: out along the step's lateral direction, R(theta_prev) (0, +-1)
+                    ux, uy = -math.sin(prev.theta) * foot.lateral_sign, math.cos(prev.theta) * foot.lateral_sign
+                x, y = cx + radius * ux, cy + radius * uy
                 moved = True
         if not moved:
             break
-        pos = clip_step(prev, pos, foot, step_width_m, step_region_m)
-    return pos
+        x, y = clip_step_xy(prev, x, y, foot, step_width_m, step_region_m)
+    return np.array([x, y])
 
 
 class LeaderFootstepPlanner:
@@ -111,28 +119,35 @@ class LeaderFootstepPlanner:
         self.gait = gait
         self.obstacles = tuple(obstacles)     # coop_control.obstacles.Obstacle: the leader's own map
         self._circles = planner_circles(self.obstacles, params.limits.obstacle_margin_m)
+        self._circles_list = self._circles.tolist()      # (x, y, R) rows as floats, for the per-step loop
 
     def plan(self, t_s: float, current: FootstepPlan, velocity_xy_yaw_world: np.ndarray) -> FootstepPlan:
         """Replan the future steps for the commanded stance-centre velocity ``(vx, vy, yaw_rate)`` (world)."""
         gait, lim = self.gait, self.params.limits
-        vel = np.asarray(velocity_xy_yaw_world, dtype=float).reshape(3)
+        vx, vy, yaw_rate = np.asarray(velocity_xy_yaw_world, dtype=float).reshape(3).tolist()
         shifted = shift_plan(current, t_s)
         keep = fixed_prefix(shifted, t_s, gait.double_support_s, lim.freeze_swing_fraction)
         steps = list(shifted.steps[:keep])
-        t_step = gait.step_duration_s
-        omega_step = float(np.clip(vel[2] * t_step, -lim.max_step_rotation_rad, lim.max_step_rotation_rad))
+        t_step, width = gait.step_duration_s, gait.step_width_m
+        omega_step = min(max(yaw_rate * t_step, -lim.max_step_rotation_rad), lim.max_step_rotation_rad)
         last = steps[-1]
-        centre = stance_centre(last, gait.step_width_m)
+        cx, cy = _stance_centre_xy(last, width)
         horizon_yaw = 0.0    # integrated yaw of the commanded twist since now
         for _ in range(gait.planned_steps + 1 - keep):
             foot = last.foot.other
             theta = wrap_angle(last.theta + omega_step)
-            centre = centre + rotation_2d(horizon_yaw + 0.5 * vel[2] * t_step) @ vel[:2] * t_step
-            horizon_yaw += vel[2] * t_step
-            target = centre + rotation_2d(theta) @ np.array([0.0, foot.lateral_sign * 0.5 * gait.step_width_m])
-            pos = push_out_of_circles(last, target, foot, gait.step_width_m, lim.step_region_m, self._circles)
-            step = Footstep(float(pos[0]), float(pos[1]), theta, foot, last.t_end_s, t_step)
-            centre = stance_centre(step, gait.step_width_m)     # clipped steps do not accumulate a lead
+            heading = horizon_yaw + 0.5 * yaw_rate * t_step        # c += R(heading) v T_step
+            c, s = math.cos(heading), math.sin(heading)
+            cx, cy = cx + (c * vx - s * vy) * t_step, cy + (s * vx + c * vy) * t_step
+            horizon_yaw += yaw_rate * t_step
+            offset = foot.lateral_sign * 0.5 * width                # target = c + R(theta) (0, +-ell/2)
+            target = (cx - math.sin(theta) * offset, cy + math.cos(theta) * offset)
+            if self._circles_list:
+                x, y = push_out_of_circles(last, target, foot, width, lim.step_region_m, self._circles_list).tolist()
+            else:
+                x, y = clip_step_xy(last, target[0], target[1], foot, width, lim.step_region_m)
+            step = Footstep(x, y, theta, foot, last.t_end_s, t_step)
+            cx, cy = _stance_centre_xy(step, width)     # clipped steps do not accumulate a lead
             steps.append(step)
             last = step
         return FootstepPlan(tuple(steps), shifted.previous)

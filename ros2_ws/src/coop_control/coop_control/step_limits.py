@@ -9,12 +9,12 @@ keeps the current support, and ``steps[1]`` as well once the swing towards it ha
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from coop_control.footstep import Foot, Footstep, FootstepPlan
 from coop_control.params import ParameterError, Params, require_non_negative, require_positive
-from coop_control.rotations import rotation_2d
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,9 +50,17 @@ def fixed_prefix(plan: FootstepPlan, t_s: float, double_support_s: float, freeze
 def clip_step(prev: Footstep, target_xy: np.ndarray, foot: Foot, step_width_m: float,
               step_region_m: tuple[float, float]) -> np.ndarray:
     """Clip ``target_xy`` into the rectangle ``(0, +-ell) +- d_a / 2`` aligned with ``prev``."""
-    rot = rotation_2d(prev.theta)
-    nominal = np.array([0.0, foot.lateral_sign * step_width_m])
-    half = 0.5 * np.asarray(step_region_m)
-    local = rot.T @ (np.asarray(target_xy, dtype=float) - prev.position)
-    local = nominal + np.clip(local - nominal, -half, half)
-    return prev.position + rot @ local
+    return np.array(clip_step_xy(prev, float(target_xy[0]), float(target_xy[1]), foot, step_width_m, step_region_m))
+
+
+def clip_step_xy(prev: Footstep, x: float, y: float, foot: Foot, step_width_m: float,
+                 step_region_m: tuple[float, float]) -> tuple[float, float]:
+    """:func:`clip_step` of the point ``(x, y)`` in plain floats (the planners call it per step and obstacle)."""
+    c, s = math.cos(prev.theta), math.sin(prev.theta)
+    dx, dy = x - prev.x, y - prev.y
+    local_x, local_y = c * dx + s * dy, -s * dx + c * dy            # R(theta_prev)^T (p - p_prev)
+    nominal_y = foot.lateral_sign * step_width_m
+    half_x, half_y = 0.5 * step_region_m[0], 0.5 * step_region_m[1]
+    local_x = min(max(local_x, -half_x), half_x)
+    local_y = nominal_y + min(max(local_y - nominal_y, -half_y), half_y)
+    return prev.x + c * local_x - s * local_y, prev.y + s * local_x + c * local_y
