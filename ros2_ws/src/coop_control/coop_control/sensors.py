@@ -10,7 +10,9 @@ agent stops stepping and holds balance.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
@@ -88,20 +90,25 @@ class InputGate:
         self._last_good_wrench = np.zeros((2, 6))
         self._last_good_t = dict.fromkeys(self.CHANNELS, -np.inf)
 
-    def _wrench_ok(self, w: np.ndarray) -> bool:
+    def _wrench_ok(self, w: list[float]) -> bool:
+        """A wrench (force, torque: 6 floats) finite and within the plausibility limits."""
         p = self.params
-        return (bool(np.all(np.isfinite(w)))
-                and float(np.linalg.norm(w[:3])) <= p.max_wrist_force_n
-                and float(np.linalg.norm(w[3:])) <= p.max_wrist_torque_nm)
+        if not all(math.isfinite(x) for x in w):
+            return False
+        fx, fy, fz, tx, ty, tz = w
+        return (math.sqrt(fx * fx + fy * fy + fz * fz) <= p.max_wrist_force_n
+                and math.sqrt(tx * tx + ty * ty + tz * tz) <= p.max_wrist_torque_nm)
 
     def _state_ok(self, f: SensorData) -> bool:
         p = self.params
-        arrays = [np.asarray(getattr(f, k), dtype=float) for k in self.STATE_FIELDS]
-        if not all(a.size and np.all(np.isfinite(a)) for a in arrays):
+        arrays = [np.asarray(getattr(f, k), dtype=float).ravel() for k in self.STATE_FIELDS]
+        if not all(a.size for a in arrays) or not np.isfinite(np.concatenate(arrays)).all():
             return False
-        return (float(np.max(np.abs(f.joint_velocities), initial=0.0)) <= p.max_joint_velocity_rps
-                and float(np.linalg.norm(f.base_linear_velocity_mps)) <= p.max_base_speed_mps
-                and 0.9 < float(np.linalg.norm(f.base_quat_xyzw)) < 1.1)
+        vx, vy, vz = arrays[4].tolist()
+        qx, qy, qz, qw = arrays[3].tolist()
+        return (float(np.abs(arrays[1]).max()) <= p.max_joint_velocity_rps
+                and math.sqrt(vx * vx + vy * vy + vz * vz) <= p.max_base_speed_mps
+                and 0.9 < math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw) < 1.1)
 
     def _reject(self, channel: str) -> None:
         self.rejected += 1
@@ -109,7 +116,7 @@ class InputGate:
 
     def filter(self, frame: SensorData) -> SensorData | None:
         """The frame with bad channels replaced by the last good value; None while no good state exists yet."""
-        out = dataclasses.replace(frame)
+        out = copy.copy(frame)          # the same fields (the channels replaced below are new arrays)
         if self._state_ok(frame):
             self._last_good_state = {k: np.asarray(getattr(frame, k), dtype=float) for k in self.STATE_FIELDS}
             self._last_good_t['state'] = frame.t_s
@@ -121,8 +128,9 @@ class InputGate:
                 setattr(out, k, v)
         force = np.array(frame.wrist_force_n, dtype=float).reshape(2, 3)
         torque = np.array(frame.wrist_torque_nm, dtype=float).reshape(2, 3)
+        forces, torques = force.tolist(), torque.tolist()
         for k, channel in enumerate(('wrench_left', 'wrench_right')):
-            w = np.concatenate([force[k], torque[k]])
+            w = forces[k] + torques[k]
             if self._wrench_ok(w):
                 self._last_good_wrench[k] = w
                 self._last_good_t[channel] = frame.t_s
