@@ -25,10 +25,13 @@ class LocalFrame:
     def __post_init__(self) -> None:
         object.__setattr__(self, 'origin_xy', np.asarray(self.origin_xy, dtype=float).reshape(2).copy())
         object.__setattr__(self, 'yaw', float(self.yaw))
+        # R_F and the 3D origin, made once (the frame is immutable and used several times a tick)
+        object.__setattr__(self, '_rotation3', rotation_z(self.yaw))
+        object.__setattr__(self, '_origin3', np.array([self.origin_xy[0], self.origin_xy[1], 0.0]))
 
     @property
     def origin3(self) -> np.ndarray:
-        return np.array([self.origin_xy[0], self.origin_xy[1], 0.0])
+        return self._origin3.copy()
 
     def rotation2(self) -> np.ndarray:
         """R_F restricted to the ground plane (2x2)."""
@@ -36,25 +39,25 @@ class LocalFrame:
 
     def rotation3(self) -> np.ndarray:
         """R_F (3x3, rotation about z by ``yaw``)."""
-        return rotation_z(self.yaw)
+        return self._rotation3.copy()
 
     def to_local(self, p_world3: np.ndarray) -> np.ndarray:
         """Point, world -> F: ``R_F^T (p - o)``. Accepts (3,) or (n, 3)."""
         p = np.asarray(p_world3, dtype=float)
-        return (p - self.origin3) @ self.rotation3()
+        return (p - self._origin3) @ self._rotation3
 
     def to_world(self, r_local3: np.ndarray) -> np.ndarray:
         """Point, F -> world: ``o + R_F r``. Accepts (3,) or (n, 3)."""
         r = np.asarray(r_local3, dtype=float)
-        return r @ self.rotation3().T + self.origin3
+        return r @ self._rotation3.T + self._origin3
 
     def vector_to_local(self, v3: np.ndarray) -> np.ndarray:
         """Free vector (force, velocity), world -> F: ``R_F^T v``."""
-        return np.asarray(v3, dtype=float) @ self.rotation3()
+        return np.asarray(v3, dtype=float) @ self._rotation3
 
     def vector_to_world(self, v3: np.ndarray) -> np.ndarray:
         """Free vector, F -> world: ``R_F v``."""
-        return np.asarray(v3, dtype=float) @ self.rotation3().T
+        return np.asarray(v3, dtype=float) @ self._rotation3.T
 
     def point_xy_to_local(self, p_world_xy: np.ndarray) -> np.ndarray:
         """Ground point, world -> F (2D)."""
