@@ -86,6 +86,10 @@ class HandAdmittance:
         mats = [zoh_matrices(m, c, k, self.timestep_s) for m, c, k in zip(self._m, self._c, self._k, strict=True)]
         self.a_d = np.stack([m[0] for m in mats])      # (3, 2, 2) per axis
         self.b_d = np.stack([m[1] for m in mats])      # (3, 2)
+        # per axis as floats for :meth:`step`: (a00, a01, a10, a11, b0, b1, bound, c, k, m)
+        self._axes = [tuple(float(x) for x in (a[0, 0], a[0, 1], a[1, 0], a[1, 1], b[0], b[1], bound, c, k, m))
+                      for a, b, bound, c, k, m in zip(self.a_d, self.b_d, self._bound, self._c, self._k, self._m,
+                                                      strict=True)]
         self.r_ref = np.asarray(r_ref_local3, dtype=float).reshape(3).copy()
         self.clamped = np.zeros(3, dtype=bool)
         self.reset()
@@ -106,17 +110,28 @@ class HandAdmittance:
         """Advance one period with the measured (filtered) hand force; returns copies of (r, r_dot) in F."""
         f_ref = self.f_ref_world3 if f_ref_world3 is None else np.asarray(f_ref_world3, dtype=float)
         u = frame.vector_to_local(np.asarray(force_world3, dtype=float) - f_ref)    # R_F^T (f - f_bar)
-        e = self.r - self.r_ref
-        e_new = self.a_d[:, 0, 0] * e + self.a_d[:, 0, 1] * self.r_dot + self.b_d[:, 0] * u
-        v_new = self.a_d[:, 1, 0] * e + self.a_d[:, 1, 1] * self.r_dot + self.b_d[:, 1] * u
-        over = np.abs(e_new) > self._bound
-        e_new = np.clip(e_new, -self._bound, self._bound)
-        v_new = np.where(over & (v_new * e_new > 0.0), 0.0, v_new)
-        self.clamped = over
-        self.r = self.r_ref + e_new
-        self.r_dot = v_new
-        self.r_ddot = (u - self._c * v_new - self._k * e_new) / self._m
-        self.r_ddot = np.where(over & (self.r_ddot * e_new > 0.0), 0.0, self.r_ddot)
+        # the zero-order-hold step per axis in plain floats (3-vectors: numpy's per-call cost dominates)
+        r, r_dot, r_ddot, clamped = [], [], [], []
+        for (a00, a01, a10, a11, b0, b1, bound, c, k, m), ui, ri, ref, vi in zip(
+                self._axes, u.tolist(), self.r.tolist(), self.r_ref.tolist(), self.r_dot.tolist(), strict=True):
+            e = ri - ref
+            e_new = a00 * e + a01 * vi + b0 * ui
+            v_new = a10 * e + a11 * vi + b1 * ui
+            over = abs(e_new) > bound
+            e_new = min(max(e_new, -bound), bound)
+            if over and v_new * e_new > 0.0:
+                v_new = 0.0
+            acc = (ui - c * v_new - k * e_new) / m
+            if over and acc * e_new > 0.0:
+                acc = 0.0
+            r.append(ref + e_new)
+            r_dot.append(v_new)
+            r_ddot.append(acc)
+            clamped.append(over)
+        self.clamped = np.array(clamped)
+        self.r = np.array(r)
+        self.r_dot = np.array(r_dot)
+        self.r_ddot = np.array(r_ddot)
         return self.r.copy(), self.r_dot.copy()
 
     def steady_state_displacement(self, force_world3: np.ndarray, frame: LocalFrame,
