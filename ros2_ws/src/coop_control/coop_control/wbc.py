@@ -23,6 +23,7 @@ admittance to this controller. The servo references are taken at mid-period of
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -336,12 +337,29 @@ class WholeBodyController:
             l[nj + self.N_CONE * k] = self.p.min_normal_force_n if targets.contact[k] else 0.0
 
     def _cost(self, state: WbcState, targets: WbcTargets) -> None:
-        """The tasks in order, then the regularisation of qdd and wrenches."""
-        H, nv, p = self.H, self.nv, self.p
+        """The tasks, then the regularisation of qdd and wrenches. The tasks in Jacobian form are stacked, rows
+        ``sqrt(w_i) J_i`` and ``sqrt(w_i) a_i`` in task order, so that ``sum_i w_i J_i^T J_i`` is one product
+        ``J_s^T J_s`` (and ``sum_i w_i J_i^T a_i`` one more); the posture task adds its own on the diagonal."""
+        H, g, nv, p = self.H, self.g, self.nv, self.p
+        rows, rhs = [], []
         for task in self.tasks:
-            task.add_to_cost(H, self.g, state, targets)
-        H[np.arange(nv), np.arange(nv)] += p.w_qdd_reg
-        H[np.arange(nv, self.n), np.arange(nv, self.n)] += p.w_wrench_reg
+            if isinstance(task, PostureTask):
+                task.add_to_cost(H, g, state, targets)
+                continue
+            out = task.terms(state, targets)
+            if out is None:
+                continue
+            J, a = out
+            root_w = math.sqrt(task.weight)
+            rows.append(root_w * J)
+            rhs.append(root_w * a)
+        if rows:
+            J_s = np.concatenate(rows)
+            H[:nv, :nv] += J_s.T @ J_s
+            g[:nv] -= J_s.T @ np.concatenate(rhs)
+        diag = np.einsum('ii->i', H)        # a view of H's diagonal
+        diag[:nv] += p.w_qdd_reg
+        diag[nv:] += p.w_wrench_reg
 
     def _solve_qp(self) -> tuple[np.ndarray, bool]:
         """ProxSuite solve, warm-started; on failure a cold retry, then one without torque limits (the torques are
