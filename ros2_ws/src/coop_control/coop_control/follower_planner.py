@@ -154,6 +154,10 @@ class HandErrorPid:
         self.kp, self.kd, self.ki = (np.asarray(g, dtype=float) for g in (kp, kd, ki))
         self.integral_limit_m = np.asarray(integral_limit_m, dtype=float)
         self.derivative_cutoff_hz = float(derivative_cutoff_hz)
+        # the gains per axis as floats, and the bound of the integral (|ki int e| <= limit; none where ki = 0)
+        self._kp, self._kd, self._ki = (np.broadcast_to(g, (2,)).tolist() for g in (self.kp, self.kd, self.ki))
+        limits = np.broadcast_to(self.integral_limit_m, (2,)).tolist()
+        self._integral_bound = [lim / ki if ki > 0 else math.inf for lim, ki in zip(limits, self._ki, strict=True)]
         self.reset()
 
     @classmethod
@@ -164,20 +168,22 @@ class HandErrorPid:
         self.integral = np.zeros(2)       # int e dt (m s)
         self.derivative = np.zeros(2)     # filtered de/dt (m/s)
         self.output = np.zeros(2)         # Delta p (m)
-        self._last_error: np.ndarray | None = None
+        self._last_error: list[float] | None = None
 
     def update(self, error_xy: np.ndarray, timestep_s: float) -> np.ndarray:
-        e = np.asarray(error_xy, dtype=float)[:2]
+        # per axis in plain floats (2-vectors: numpy's per-call cost dominates)
+        e = np.asarray(error_xy, dtype=float)[:2].tolist()
         dt = max(float(timestep_s), 1e-6)
-        if self._last_error is not None:
-            a = math.exp(-2.0 * math.pi * self.derivative_cutoff_hz * dt)
-            self.derivative = a * self.derivative + (1.0 - a) * (e - self._last_error) / dt
-        self._last_error = e.copy()
-        self.integral = self.integral + e * dt
-        with np.errstate(divide='ignore', invalid='ignore'):
-            bound = np.where(self.ki > 0, self.integral_limit_m / np.where(self.ki > 0, self.ki, 1.0), np.inf)
-        self.integral = np.clip(self.integral, -bound, bound)
-        self.output = self.kp * e + self.kd * self.derivative + self.ki * self.integral
+        derivative, integral, output = self.derivative.tolist(), self.integral.tolist(), [0.0, 0.0]
+        a = math.exp(-2.0 * math.pi * self.derivative_cutoff_hz * dt) if self._last_error is not None else 0.0
+        for k in range(2):
+            if self._last_error is not None:
+                derivative[k] = a * derivative[k] + (1.0 - a) * (e[k] - self._last_error[k]) / dt
+            bound = self._integral_bound[k]
+            integral[k] = min(max(integral[k] + e[k] * dt, -bound), bound)
+            output[k] = self._kp[k] * e[k] + self._kd[k] * derivative[k] + self._ki[k] * integral[k]
+        self._last_error = e
+        self.derivative, self.integral, self.output = np.array(derivative), np.array(integral), np.array(output)
         return self.output.copy()
 
 
@@ -243,7 +249,7 @@ class FollowerFootstepPlanner:
         try:
             r_l, r_r = (np.asarray(v, dtype=float)[:2] for v in (r_left_local, r_right_local))
             b_l, b_r = (np.asarray(v, dtype=float)[:2] for v in (r_ref_left_local, r_ref_right_local))
-            if not all(np.all(np.isfinite(v)) for v in (r_l, r_r, b_l, b_r)):
+            if not all(math.isfinite(x) for v in (r_l, r_r, b_l, b_r) for x in v.tolist()):
                 raise ValueError('non-finite hand position')
             self.hand_error = 0.5 * ((r_l - b_l) + (r_r - b_r))
             self.delta_p = self.pid.update(self.hand_error, timestep_s)
@@ -284,20 +290,30 @@ class FollowerFootstepPlanner:
         s0 = shifted.steps[0]
         theta1 = wrap_angle(s0.theta + self.delta_theta) if keep == 1 else shifted.steps[1].theta
         feet = [s0.foot.other if j % 2 == 0 else s0.foot for j in range(n)]      # foot of p_1..p_F
-        lateral = np.array([[0.0, f.lateral_sign * gait.step_width_m] for f in feet])
-        rots = [rotation_2d(s0.theta)] + [rotation_2d(theta1)] * (n - 1)
-        half = 0.5 * np.asarray(lim.step_region_m)
-        nominal_local = (self.delta_p + self.pivot_shift_m)[None, :] + lateral   # Delta p (+ pivot) +- (0, ell)
-        u = lateral + np.clip(nominal_local - lateral, -half, half)           # closed-form optimum
-        positions = np.zeros((n, 2))
-        prev = s0.position
+        lateral = [f.lateral_sign * gait.step_width_m for f in feet]          # (0, +-ell) of each step
+        half_x, half_y = 0.5 * lim.step_region_m[0], 0.5 * lim.step_region_m[1]
+        shift_x, shift_y = (self.delta_p + self.pivot_shift_m).tolist()       # Delta p (+ pivot)
+        # the closed-form optimum in plain floats: u_j = (0, +-ell) + clip(Delta p, -d_a/2, d_a/2),
+        # p_j = p_{j-1} + R_j u_j
+        cos_sin = [(math.cos(s0.theta), math.sin(s0.theta))] + [(math.cos(theta1), math.sin(theta1))] * (n - 1)
+        positions_list = []
+        prev_x, prev_y = s0.x, s0.y
         for j in range(n):
-            positions[j] = shifted.steps[1].position if (j == 0 and keep == 2) else prev + rots[j] @ u[j]
-            prev = positions[j]
+            if j == 0 and keep == 2:
+                prev_x, prev_y = shifted.steps[1].x, shifted.steps[1].y
+            else:
+                c, sn = cos_sin[j]
+                ux = min(max(shift_x, -half_x), half_x)
+                uy = lateral[j] + min(max((shift_y + lateral[j]) - lateral[j], -half_y), half_y)
+                prev_x, prev_y = prev_x + (c * ux - sn * uy), prev_y + (sn * ux + c * uy)
+            positions_list.append((prev_x, prev_y))
+        positions = np.array(positions_list)
         circles = self._circles()
         status = 'closed_form'
         self.last_used_nlp = False
         if circles.size and _violates(positions, circles, 1e-6):
+            rots = [rotation_2d(s0.theta)] + [rotation_2d(theta1)] * (n - 1)
+            nominal_local = (self.delta_p + self.pivot_shift_m)[None, :] + np.array([[0.0, y] for y in lateral])
             targets = np.stack([rots[j] @ nominal_local[j] for j in range(n)])
             guess = self._warm_start(shifted, positions, circles)
             solved = self._solve_nlp(s0, rots, targets, circles, guess, keep, shifted)
