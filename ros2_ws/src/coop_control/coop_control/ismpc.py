@@ -130,27 +130,38 @@ class MpcResult:
 
 
 class _PlanArrays:
-    """The footstep plan as arrays (step starts, positions, yaws, and the supports each step leaves)."""
+    """The footstep plan as arrays (step starts, positions, yaws, and the supports each step leaves); ``rows`` has
+    one row per step, ``(prev x, prev y, x - prev x, y - prev y, prev yaw, yaw - prev yaw wrapped)``, for the
+    moving box's one gather per tick."""
 
     def __init__(self, plan: FootstepPlan):
         steps = plan.steps
         self.plan = plan
-        self.starts = np.array([s.t_start_s for s in steps])
-        self.pos = np.array([[s.x, s.y] for s in steps])
-        self.yaw = np.array([s.theta for s in steps])
+        table = np.array([(s.t_start_s, s.x, s.y, s.theta) for s in steps])
+        self.starts = table[:, 0]
+        self.pos = table[:, 1:3]
+        self.yaw = table[:, 3]
         self.prev_pos = np.vstack([plan.previous.position[None, :], self.pos[:-1]])
         prev_yaw = np.concatenate([[plan.previous.theta], self.yaw[:-1]])
         self.prev_yaw = prev_yaw
-        self.dyaw = np.array([wrap_angle(a - b) for a, b in zip(self.yaw, prev_yaw, strict=True)])
+        self.dyaw = np.array([wrap_angle(a - b) for a, b in zip(self.yaw.tolist(), prev_yaw.tolist(), strict=True)])
+        self.rows = np.column_stack([self.prev_pos, self.pos - self.prev_pos, prev_yaw, self.dyaw])
+
+
+def _step_index(arrays: _PlanArrays, times_s: np.ndarray) -> np.ndarray:
+    """The step whose support (or double support towards it) each time lies in (held on the last one)."""
+    j = np.searchsorted(arrays.starts, times_s, side='right') - 1
+    np.clip(j, 0, len(arrays.starts) - 1, out=j)
+    return j
 
 
 def _moving_box(arrays: _PlanArrays, times_s: np.ndarray, double_support_s: float) -> tuple[np.ndarray, np.ndarray]:
-    j = np.searchsorted(arrays.starts, times_s, side='right') - 1
-    np.clip(j, 0, len(arrays.starts) - 1, out=j)
-    phase = np.clip((times_s - arrays.starts[j]) / double_support_s, 0.0, 1.0)
-    prev = arrays.prev_pos[j]
-    centres = prev + phase[:, None] * (arrays.pos[j] - prev)
-    yaws = arrays.prev_yaw[j] + phase * arrays.dyaw[j]
+    j = _step_index(arrays, times_s)
+    phase = (times_s - arrays.starts[j]) / double_support_s
+    np.minimum(np.maximum(phase, 0.0, out=phase), 1.0, out=phase)       # the sliding fraction, clipped to [0, 1]
+    rows = arrays.rows[j]
+    centres = rows[:, 0:2] + phase[:, None] * rows[:, 2:4]
+    yaws = rows[:, 4] + phase * rows[:, 5]
     return centres, yaws
 
 
@@ -169,8 +180,7 @@ def moving_box(plan: FootstepPlan, t_s: float, samples: int, timestep_s: float,
 def _adaptation_share(arrays: _PlanArrays, times_s: np.ndarray, double_support_s: float) -> np.ndarray:
     """How much of a shift of ``steps[1:]`` the moving-box centre takes at each time: 0 on the current support,
     the sliding fraction in the double support towards ``steps[1]``, 1 from then on."""
-    j = np.searchsorted(arrays.starts, times_s, side='right') - 1
-    np.clip(j, 0, len(arrays.starts) - 1, out=j)
+    j = _step_index(arrays, times_s)
     phase = np.clip((times_s - arrays.starts[j]) / double_support_s, 0.0, 1.0)
     return np.where(j == 0, 0.0, np.where(j == 1, phase, 1.0))
 
@@ -391,8 +401,10 @@ class IsMpc:
         if self._plan_arrays is None or self._plan_arrays.plan is not plan:
             self._plan_arrays = _PlanArrays(plan)
         centres, yaws = _moving_box(self._plan_arrays, t_s + self._grid, self.gait.double_support_s)
-        if self.params.zmp_offset_x_m:
-            centres = centres + self.params.zmp_offset_x_m * np.stack([np.cos(yaws), np.sin(yaws)], 1)
+        offset = self.params.zmp_offset_x_m
+        if offset:                          # the box centre moved along each box's x axis
+            centres[:, 0] += offset * np.cos(yaws)
+            centres[:, 1] += offset * np.sin(yaws)
         mb = centres[1:n + 1]
         yaw_h = yaws[1:n + 1]
         tail_c = self._tail_w @ centres[n:]
