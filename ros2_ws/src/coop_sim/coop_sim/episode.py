@@ -81,8 +81,9 @@ class Episode:
         self.mpc_state: dict[str, str] = {}
         # ground truth of whole-body tracking per record: the sole contact ZMP and the true w of eq. (1)
         self.zmp_contact: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
-        self.true_w: dict[str, list[np.ndarray]] = {a: [] for a in world.agents}
-        self._last_dynamics: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}   # t, CoM velocity, L
+        # what eq. (1) needs of each record beyond the CoM and the ZMP: (t, CoM z velocity, L (3), the hands' total
+        # wrench (6)); the true w (:attr:`true_w`) is computed from them when asked, over all records at once
+        self._dynamics: dict[str, list[tuple[float, float, np.ndarray, np.ndarray]]] = {a: [] for a in world.agents}
         robot = world.robot_model
         # the nominal pendulum of eq. (2): one carrier's share of the object's weight on each robot's hands
         share_kg = world.scenario.object.mass_kg / len(world.scenario.carrier_names)
@@ -179,21 +180,40 @@ class Episode:
             self.frame_qpos.append(d.qpos.copy())
 
     def _record_dynamics(self, agent: str) -> None:
-        """The contact ZMP and the true w (eq. 1; z_c'' and L_dot by a difference over the last control period)."""
+        """The contact ZMP, and what the true w of eq. (1) needs of this record (:meth:`true_w_rows`)."""
         w = self.world
         zmp = contact_zmp_xy(w.foot_contact_wrenches(agent))
         velocity, momentum = w.com_velocity_mps(agent), w.angular_momentum(agent)
-        hands = w.hand_wrenches(agent).sum(axis=0)
-        true_w = np.full(2, np.nan)
-        last = self._last_dynamics.get(agent)
-        if last is not None and w.time_s > last[0]:
-            dt = w.time_s - last[0]
-            true_w = lip_disturbance_xy(self.world.robot_model.mass_kg, self.eta_nominal, self.com[agent][-1],
-                                        (velocity[2] - last[1][2]) / dt, (momentum - last[2]) / dt,
-                                        hands[:3], hands[3:], zmp)[0]
-        self._last_dynamics[agent] = (w.time_s, velocity, momentum)
+        self._dynamics[agent].append((w.time_s, float(velocity[2]), momentum, w.hand_wrenches(agent).sum(axis=0)))
         self.zmp_contact[agent].append(zmp)
-        self.true_w[agent].append(true_w)
+
+    def true_w_rows(self, agent: str, first: int = 0) -> np.ndarray:
+        """(n, 2) the true w (eq. 1) of ``agent`` at its records ``first`` on: z_c'' and L_dot by a difference over
+        the control period before each record (NaN at the first record, and where the time did not advance)."""
+        rows = self._dynamics[agent][max(first - 1, 0):]
+        out = np.full((len(self._dynamics[agent]) - first, 2), np.nan)
+        if len(rows) < 2:
+            return out
+        t = np.array([r[0] for r in rows])
+        velocity_z = np.array([r[1] for r in rows])
+        momentum = np.array([r[2] for r in rows])
+        hands = np.array([r[3] for r in rows])
+        com = np.array(self.com[agent][max(first - 1, 0):len(self._dynamics[agent])])
+        zmp = np.array(self.zmp_contact[agent][max(first - 1, 0):len(self._dynamics[agent])])
+        advanced = t[1:] > t[:-1]
+        dt = np.where(advanced, t[1:] - t[:-1], 1.0)
+        acc_z = (velocity_z[1:] - velocity_z[:-1]) / dt
+        momentum_rate = (momentum[1:] - momentum[:-1]) / dt[:, None]
+        true_w = lip_disturbance_xy(self.world.robot_model.mass_kg, self.eta_nominal, com[1:], acc_z, momentum_rate,
+                                    hands[1:, :3], hands[1:, 3:], zmp[1:])
+        true_w[~advanced] = np.nan
+        out[len(out) - len(true_w):] = true_w
+        return out
+
+    @property
+    def true_w(self) -> dict[str, np.ndarray]:
+        """Every agent's true w (eq. 1) at every record, (n, 2) (:meth:`true_w_rows`)."""
+        return {a: self.true_w_rows(a) for a in self.world.agents}
 
     def object_obstacle_clearance_now(self, distmax_m: float = 1.0) -> float:
         """Smallest distance (m) between the object's collision geoms and the obstacles' (negative: penetration),

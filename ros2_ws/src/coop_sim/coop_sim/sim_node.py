@@ -266,14 +266,18 @@ class RosTransport:
 
         if self.episode is None:
             return
-        for agent, rows in self.episode.true_w.items():
+        for agent in self.world.agents:
             pub = self.pubs[agent]['true_disturbance']
-            if not rows or not pub.get_subscription_count() or not np.all(np.isfinite(rows[-1])):
+            records = len(self.episode.zmp_contact[agent])
+            if not records or not pub.get_subscription_count():
+                continue
+            latest = self.episode.true_w_rows(agent, records - 1)[-1]
+            if not np.all(np.isfinite(latest)):
                 continue
             msg = Vector3Stamped()
             msg.header.stamp = stamp
             msg.header.frame_id = 'world'
-            msg.vector.x, msg.vector.y = (float(v) for v in rows[-1])
+            msg.vector.x, msg.vector.y = (float(v) for v in latest)
             pub.publish(msg)
 
     def run_topics(self) -> list[str]:
