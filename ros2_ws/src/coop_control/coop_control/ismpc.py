@@ -241,6 +241,13 @@ class IsMpc:
         # the coupled QP's rotated box rows: a fixed sparsity, the values (cos, -sin | sin, cos per sample) written
         # in place every tick (CSC data in column order: x columns first, then y columns)
         self._c2 = sp.csc_matrix((np.zeros(4 * n), c2_indices, c2_indptr), shape=(2 * n, 2 * (n + ns)))
+        # the coupled QP's vectors, rewritten every tick (ProxSuite copies what it is given)
+        self._coupled_mb = np.empty(2 * n)                  # box centres in the box frames, x rows then y rows
+        self._coupled_half = np.repeat(self._half_box, n)   # the box's half sizes on the same rows
+        self._coupled_g = np.zeros(2 * (n + ns))
+        self._coupled_warm = np.zeros(2 * (n + ns))
+        self._split_g = np.zeros(n + ns)                    # and the split QPs' (one axis at a time)
+        self._split_warm = np.zeros(n + ns)
         self._grid = delta * np.arange(n + self._tail_n + 1)
         # footstep adaptation (dense, one more variable per axis): the parts of its H and C that do not change
         self._adapted_h = np.zeros((n + 1, n + 1))
@@ -402,9 +409,11 @@ class IsMpc:
             self._plan_arrays = _PlanArrays(plan)
         centres, yaws = _moving_box(self._plan_arrays, t_s + self._grid, self.gait.double_support_s)
         offset = self.params.zmp_offset_x_m
+        cos_sin = None                      # cos, sin of the box yaws on the grid, where the offset needed them
         if offset:                          # the box centre moved along each box's x axis
-            centres[:, 0] += offset * np.cos(yaws)
-            centres[:, 1] += offset * np.sin(yaws)
+            cos_sin = np.cos(yaws), np.sin(yaws)
+            centres[:, 0] += offset * cos_sin[0]
+            centres[:, 1] += offset * cos_sin[1]
         mb = centres[1:n + 1]
         yaw_h = yaws[1:n + 1]
         tail_c = self._tail_w @ centres[n:]
@@ -414,7 +423,7 @@ class IsMpc:
             rhs = com + vel / eta - tail_c + w / eta**2 - self._q0 * z0
         else:       # the time-varying DCM and disturbance gain (coop_control.lip.TimeVaryingStability)
             rhs = com + tv.dcm_velocity_gain * vel - tail_c + tv.disturbance_gain * w - self._q0 * z0
-        split = float(np.ptp(yaw_h)) <= self.params.yaw_tolerance_rad
+        split = float(yaw_h.max() - yaw_h.min()) <= self.params.yaw_tolerance_rad
         shifted = None
         if self._prev_z is not None:
             shifted = np.vstack([self._prev_z[1:], self._prev_z[-1:]])
@@ -429,15 +438,18 @@ class IsMpc:
             build_ms = (time.perf_counter() - t0) * 1e3
             t1 = time.perf_counter()
             status = 'solved'
-            slack = np.zeros(self._ns)
             adapt = self._adaptation(t_s, plan)
             if adapt is not None:
                 return self._step_adapted(t0, state, com, vel, z0, w, rot, mb, mb_b, z0_b, rhs_b, yaw_h, adapt, plan)
+            g, warm_a = self._split_g, self._split_warm      # slack entries stay zero
             for a in range(2):
-                g = np.concatenate([-2.0 * self._w_c * mb_b[:, a], slack])
+                np.multiply(-2.0 * self._w_c, mb_b[:, a], out=g[:n])
                 g[0] -= 2.0 * z0_b[a]
                 lo, hi = mb_b[:, a] - half[a], mb_b[:, a] + half[a]
-                warm = None if shifted is None else np.concatenate([np.clip(shifted @ rot[:, a], lo, hi), slack])
+                warm = None
+                if shifted is not None:
+                    np.minimum(np.maximum(shifted @ rot[:, a], lo), hi, out=warm_a[:n])
+                    warm = warm_a
                 res = self._solve_axis(a, g, rhs_b[a:a + 1], lo, hi, warm)
                 if res.info.status != _SOLVED:
                     status = f'axis {a}: {res.info.status.name}'
@@ -448,26 +460,30 @@ class IsMpc:
                 return self._fallback(t0, solve_ms, state, disturbance_xy, status, build_ms)
             z_world = sol @ rot.T
         else:
-            cos, sin = np.cos(yaw_h), np.sin(yaw_h)
+            cos, sin = (cos_sin[0][1:n + 1], cos_sin[1][1:n + 1]) if cos_sin else (np.cos(yaw_h), np.sin(yaw_h))
             rows = self._c2
             rows.data[0:2 * n:2] = cos
             np.negative(sin, out=rows.data[1:2 * n:2])
             rows.data[2 * n::2] = sin
             rows.data[2 * n + 1::2] = cos
-            mb_bx = cos * mb[:, 0] + sin * mb[:, 1]
-            mb_by = -sin * mb[:, 0] + cos * mb[:, 1]
-            lo = np.concatenate([mb_bx - half[0], mb_by - half[1]])
-            hi = np.concatenate([mb_bx + half[0], mb_by + half[1]])
-            slack = np.zeros(self._ns)
-            g = -2.0 * self._w_c * np.concatenate([mb[:, 0], slack, mb[:, 1], slack])
+            # the box centres in the box frames (x rows, then y rows) and the bounds around them
+            mb_b = self._coupled_mb
+            mb_b[:n] = cos * mb[:, 0] + sin * mb[:, 1]
+            mb_b[n:] = -sin * mb[:, 0] + cos * mb[:, 1]
+            lo, hi = mb_b - self._coupled_half, mb_b + self._coupled_half
             m = n + self._ns
+            g = self._coupled_g                 # slack entries stay zero
+            np.multiply(-2.0 * self._w_c, mb[:, 0], out=g[:n])
+            np.multiply(-2.0 * self._w_c, mb[:, 1], out=g[m:m + n])
             g[0] -= 2.0 * z0[0]
             g[m] -= 2.0 * z0[1]
             warm = None
             if shifted is not None:     # shifted previous plan, projected into the current boxes
-                bx = np.clip(cos * shifted[:, 0] + sin * shifted[:, 1], lo[:n], hi[:n])
-                by = np.clip(-sin * shifted[:, 0] + cos * shifted[:, 1], lo[n:], hi[n:])
-                warm = np.concatenate([cos * bx - sin * by, slack, sin * bx + cos * by, slack])
+                bx = np.minimum(np.maximum(cos * shifted[:, 0] + sin * shifted[:, 1], lo[:n]), hi[:n])
+                by = np.minimum(np.maximum(-sin * shifted[:, 0] + cos * shifted[:, 1], lo[n:]), hi[n:])
+                warm = self._coupled_warm       # slack entries stay zero
+                warm[:n] = cos * bx - sin * by
+                warm[m:m + n] = sin * bx + cos * by
             build_ms = (time.perf_counter() - t0) * 1e3
             t1 = time.perf_counter()
             res = self._solve_coupled(g, rhs, rows, lo, hi, warm)
