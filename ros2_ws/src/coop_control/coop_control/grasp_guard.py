@@ -31,11 +31,11 @@ s3's bar while carrying).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from coop_control.params import Params, require_non_negative, require_positive
-from coop_control.rotations import rotation_2d
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,19 +93,24 @@ class GraspGuard:
     def abnormal(self, hand_forces_world: np.ndarray, rest_forces_world: np.ndarray,
                  frame_yaw_rad: float = 0.0) -> bool:
         """Whether these forces show one of the three signs of a partner going down (module docstring)."""
+        # in plain floats (two 3-vectors: numpy's per-call cost dominates)
         p = self.params
-        rest = np.asarray(rest_forces_world, dtype=float)
-        dev = np.asarray(hand_forces_world, dtype=float) - rest
-        shared_z = 0.5 * float(dev[0, 2] + dev[1, 2])
-        pull = dev.copy()
-        pull[:, 2] -= shared_z
-        if float(np.max(np.linalg.norm(pull, axis=1))) > p.release_force_n:
+        (rlx, rly, rlz), (rrx, rry, rrz) = np.asarray(rest_forces_world, dtype=float).reshape(2, 3).tolist()
+        (flx, fly, flz), (frx, fry, frz) = np.asarray(hand_forces_world, dtype=float).reshape(2, 3).tolist()
+        dlx, dly, dlz, drx, dry, drz = flx - rlx, fly - rly, flz - rlz, frx - rrx, fry - rry, frz - rrz
+        shared_z = 0.5 * (dlz + drz)
+        pull_l = math.sqrt(dlx * dlx + dly * dly + (dlz - shared_z) ** 2)
+        pull_r = math.sqrt(drx * drx + dry * dry + (drz - shared_z) ** 2)
+        if max(pull_l, pull_r) > p.release_force_n:
             return True
-        rest_z = 0.5 * float(rest[0, 2] + rest[1, 2])
+        rest_z = 0.5 * (rlz + rrz)
         if rest_z < 0.0 and shared_z < p.release_load_fraction * rest_z:
             return True
         if not self.watches_roll:
             return False
-        roll = abs(float(dev[0, 2] - dev[1, 2]))
-        drag = abs(float(rotation_2d(frame_yaw_rad) @ self.hands_axis_local @ (dev[0, :2] + dev[1, :2])))
+        roll = abs(dlz - drz)
+        c, s = math.cos(frame_yaw_rad), math.sin(frame_yaw_rad)
+        ax, ay = self.hands_axis_local.tolist()
+        axis_x, axis_y = c * ax - s * ay, s * ax + c * ay          # the hands' axis in the world
+        drag = abs(axis_x * (dlx + drx) + axis_y * (dly + dry))
         return roll > p.release_roll_force_n and drag > p.release_roll_drag_n
