@@ -102,6 +102,7 @@ class CarrierRole:
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]
         # the wrist sensor carries the hand link alone (its own body in the simulator and on the robot)
         self._hand_mass_kg = [robot.link_mass_kg(f) for f in robot.hand_frames]
+        self._hand_weight_n = [np.array([0.0, 0.0, m * GRAVITY_MPS2]) for m in self._hand_mass_kg]   # (0, 0, m g)
         self.force_filter = LowPassFilter(self.params.force_cutoff_hz, dt, (2, 3))
         r_ref = self._standing_hands_local()
         self.hands = [HandAdmittance(admittance, dt, r_ref[k]) for k in range(2)]
@@ -144,10 +145,10 @@ class CarrierRole:
         m, d = self.robot.model, self._data
         pin.framesForwardKinematics(m, d, q)
         out = np.empty((2, 3))
-        self._measured_hands_world = np.array([d.oMf[h].translation for h in self._hand_ids])
-        for k, h in enumerate(self._hand_ids):
-            out[k] = -d.oMf[h].rotation @ sensors.wrist_force_n[k] + np.array([0.0, 0.0, self._hand_mass_kg[k]
-                                                                                 * GRAVITY_MPS2])
+        hands = [d.oMf[h] for h in self._hand_ids]
+        self._measured_hands_world = np.array([hand.translation for hand in hands])
+        for k, hand in enumerate(hands):
+            out[k] = -hand.rotation @ sensors.wrist_force_n[k] + self._hand_weight_n[k]
         return out
 
     def use_measured_load(self, force_z_per_hand_n: np.ndarray) -> None:
@@ -254,8 +255,7 @@ class CarrierRole:
         frame = self._frame_from_agent(t)
         self.frame_velocity_mps = self._frame_origin_velocity(frame, t)
         self.frame, self._frame_t_s = frame, t
-        self.measured_hands_local = np.array([frame.to_local(p - [0.0, 0.0, self.agent._ground_z])
-                                              for p in self._measured_hands_world])
+        self.measured_hands_local = frame.to_local(self._measured_hands_world - (0.0, 0.0, self.agent._ground_z))
         if first:
             # the hands' rest positions r_bar are where they hold the object now (any grasp: side by side on a
             # table, one above the other on a bar's handle), measured in F like everything the robot knows
@@ -285,8 +285,8 @@ class CarrierRole:
         hand_pos = np.array([h.r for h in self.hands])
         hand_vel = np.array([h.r_dot for h in self.hands])
         ground = self.agent._ground_z
-        targets = np.array([frame.to_world(r) + [0, 0, ground] for r in hand_pos])
-        velocities = np.array([frame.vector_to_world(v) + self.frame_velocity_mps for v in hand_vel])
+        targets = frame.to_world(hand_pos) + (0.0, 0.0, ground)
+        velocities = frame.vector_to_world(hand_vel) + self.frame_velocity_mps
         # the WBC carries the nominal load as a known force; feeding the measured force back through the
         # stiff grasp is an algebraic loop that destabilises both robots
         out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities,
