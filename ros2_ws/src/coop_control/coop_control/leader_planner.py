@@ -27,7 +27,7 @@ import numpy as np
 from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, shift_plan
 from coop_control.obstacles import planner_circles
 from coop_control.params import ParameterError, Params
-from coop_control.rotations import rotation_2d, wrap_angle
+from coop_control.rotations import wrap_angle
 from coop_control.step_limits import StepLimits, clip_step_xy, fixed_prefix
 
 
@@ -55,10 +55,12 @@ def rigid_point_velocity(object_xy: np.ndarray, object_yaw: float, twist_object:
     ``twist_object = (vx, vy, omega)`` is expressed in the object frame (like a ``cmd_vel``):
     ``v_point = R(yaw) (vx, vy) + omega x (p - p_object)``.
     """
-    tw = np.asarray(twist_object, dtype=float)
-    lever = np.asarray(point_xy, dtype=float)[:2] - np.asarray(object_xy, dtype=float)[:2]
-    v = rotation_2d(object_yaw) @ tw[:2] + tw[2] * np.array([-lever[1], lever[0]])
-    return np.array([v[0], v[1], tw[2]])
+    vx, vy, omega = np.asarray(twist_object, dtype=float).reshape(3).tolist()      # plain floats: 3 values
+    px, py = np.asarray(point_xy, dtype=float)[:2].tolist()
+    ox, oy = np.asarray(object_xy, dtype=float)[:2].tolist()
+    lever_x, lever_y = px - ox, py - oy
+    c, s = math.cos(object_yaw), math.sin(object_yaw)
+    return np.array([(c * vx - s * vy) + omega * -lever_y, (s * vx + c * vy) + omega * lever_x, omega])
 
 
 def feasible_twist_scale(velocity_xy_yaw_world: np.ndarray, heading_rad: float, gait: GaitParams,
@@ -66,11 +68,12 @@ def feasible_twist_scale(velocity_xy_yaw_world: np.ndarray, heading_rad: float, 
     """Largest factor in (0, 1] by which a commanded stance-centre velocity ``(vx, vy, yaw_rate)`` (world) must
     be scaled so that one step per ``T_step`` can follow it: ``|v_i| T_step <= fraction * d_a,i / 2`` along and
     across ``heading_rad``, and ``|yaw_rate| T_step <= fraction * max_step_rotation_rad``."""
-    v = np.asarray(velocity_xy_yaw_world, dtype=float).reshape(3)
-    local = rotation_2d(heading_rad).T @ v[:2]
+    vx, vy, yaw_rate = np.asarray(velocity_xy_yaw_world, dtype=float).reshape(3).tolist()
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    local = (c * vx + s * vy, -s * vx + c * vy)                 # R(heading)^T v
     t_step, frac, step = gait.step_duration_s, params.feasible_speed_fraction, params.limits
     limits = [frac * 0.5 * d / t_step for d in step.step_region_m] + [frac * step.max_step_rotation_rad / t_step]
-    needed = [abs(local[0]), abs(local[1]), abs(v[2])]
+    needed = [abs(local[0]), abs(local[1]), abs(yaw_rate)]
     return float(min([1.0] + [lim / n for lim, n in zip(limits, needed, strict=True) if n > lim]))
 
 

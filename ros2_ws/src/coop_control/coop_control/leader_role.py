@@ -33,7 +33,6 @@ from coop_control.lift import LiftController
 from coop_control.local_frame import LocalFrame
 from coop_control.obstacles import Obstacle
 from coop_control.robot_model import RobotModel
-from coop_control.rotations import rotation_2d
 from coop_control.sensors import SensorData
 
 
@@ -88,8 +87,10 @@ class LeaderRole(CarrierRole):
 
     def _stance_centre_xy(self) -> np.ndarray:
         """Where the leader's stance centre belongs: carried rigidly with its belief of the object pose."""
-        x, y, yaw = self._object_pose
-        return np.array([x, y]) + rotation_2d(yaw) @ self.stance_in_object_xy
+        x, y, yaw = self._object_pose.tolist()
+        sx, sy = self.stance_in_object_xy.tolist()
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([x + (c * sx - s * sy), y + (s * sx + c * sy)])
 
     def plan_footsteps(self, t_s: float, frame: LocalFrame) -> tuple[FootstepPlan | None, float]:
         t0 = time.perf_counter()
