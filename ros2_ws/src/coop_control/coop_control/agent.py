@@ -494,7 +494,7 @@ class Agent:
         model, d = self.robot.model, self._data
         pin.forwardKinematics(model, d, q, v)
         pin.updateFramePlacements(model, d)
-        com = pin.centerOfMass(model, d, q, v, False).copy()
+        com = pin.centerOfMass(model, d, pin.VELOCITY, False).copy()     # on the kinematics just computed
         vcom = d.vcom[0].copy()
         soles = [d.oMf[f] for f in self._sole_ids]
         pos = np.array([s.translation for s in soles])
