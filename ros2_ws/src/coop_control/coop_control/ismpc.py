@@ -135,17 +135,17 @@ class _PlanArrays:
     moving box's one gather per tick."""
 
     def __init__(self, plan: FootstepPlan):
-        steps = plan.steps
         self.plan = plan
-        table = np.array([(s.t_start_s, s.x, s.y, s.theta) for s in steps])
-        self.starts = table[:, 0]
-        self.pos = table[:, 1:3]
-        self.yaw = table[:, 3]
-        self.prev_pos = np.vstack([plan.previous.position[None, :], self.pos[:-1]])
-        prev_yaw = np.concatenate([[plan.previous.theta], self.yaw[:-1]])
-        self.prev_yaw = prev_yaw
-        self.dyaw = np.array([wrap_angle(a - b) for a, b in zip(self.yaw.tolist(), prev_yaw.tolist(), strict=True)])
-        self.rows = np.column_stack([self.prev_pos, self.pos - self.prev_pos, prev_yaw, self.dyaw])
+        # rows: plan.previous, then the steps (t_start, x, y, theta)
+        table = np.array([(s.t_start_s, s.x, s.y, s.theta) for s in (plan.previous, *plan.steps)])
+        self.starts = table[1:, 0]
+        self.pos = table[1:, 1:3]
+        self.yaw = table[1:, 3]
+        self.prev_pos = table[:-1, 1:3]
+        self.prev_yaw = table[:-1, 3]
+        yaws = table[:, 3].tolist()
+        self.dyaw = np.array([wrap_angle(a - b) for a, b in zip(yaws[1:], yaws[:-1], strict=True)])
+        self.rows = np.column_stack([self.prev_pos, self.pos - self.prev_pos, self.prev_yaw, self.dyaw])
 
 
 def _step_index(arrays: _PlanArrays, times_s: np.ndarray) -> np.ndarray:
