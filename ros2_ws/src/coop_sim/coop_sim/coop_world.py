@@ -253,13 +253,11 @@ class CoopWorld(World):
         obj_pos = d.xpos[self.object_body]
         obj_rot = d.xmat[self.object_body].reshape(3, 3)
         by_agent = dict.fromkeys(self.agents, 0.0)
-        held = [(a, eq, hand) for a, _, eq, hand in self._welds if a not in self.hands_opened_s]
-        if held:       # every held hand's distance to its grasp point (the weld's anchor on the object), at once
-            eqs, hands = [eq for _, eq, _ in held], [hand for _, _, hand in held]
-            targets = obj_pos + m.eq_data[eqs, 3:6] @ obj_rot.T
-            errors = np.linalg.norm(d.xpos[hands] - targets, axis=1).tolist()
-            for (a, _, _), error in zip(held, errors, strict=True):
-                by_agent[a] = max(by_agent[a], error)
+        for a, _, eq, hand in self._welds:
+            if a in self.hands_opened_s:
+                continue
+            target = obj_pos + obj_rot @ m.eq_data[eq, 3:6]
+            by_agent[a] = max(by_agent[a], float(np.linalg.norm(d.xpos[hand] - target)))
         worst = max(by_agent.values(), default=0.0)
         lost = self.grasp_lost
         if self.human is not None and self.human.released:
