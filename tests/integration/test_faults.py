@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from coop_control.agent import AgentParams, wbc_params_for
 from coop_control.follower_feel import FollowerFeelParams
 from coop_sim.inprocess import inprocess_loop, run_inprocess
 from coop_sim.metrics import landing_steps_m
@@ -27,7 +28,7 @@ def _scenario(*faults: dict, leader: str = 'human', duration: float = 4.0):
     })
 
 
-def _run(scenario, configure=None) -> tuple[dict, np.ndarray]:
+def _run(scenario, configure=None, mpc_state: str | None = None) -> tuple[dict, np.ndarray]:
     rows = []
 
     def on_tick(world, outputs):
@@ -36,7 +37,7 @@ def _run(scenario, configure=None) -> tuple[dict, np.ndarray]:
                      o.rejected_inputs if o is not None else -1, o.solver_failures if o is not None else -1,
                      o.support_foot if o is not None else -1))
 
-    metrics = run_inprocess(scenario, configure=configure, on_tick=on_tick)
+    metrics = run_inprocess(scenario, configure=configure, on_tick=on_tick, mpc_state=mpc_state)
     return metrics, np.array(rows, dtype=float)
 
 
@@ -135,7 +136,7 @@ def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up
     assert (support[t > crash_t + 2.0] == 2).all()        # both feet down within 2 s of the crash, ever after
 
 
-def test_a_hold_stops_at_the_walking_weight_letting_go_stands_stiffer():
+def test_a_hold_stops_at_the_walking_weight_letting_go_stands_at_least_as_stiff():
     roles, weights = {}, []
 
     def on_tick(world, outputs):
@@ -147,17 +148,24 @@ def test_a_hold_stops_at_the_walking_weight_letting_go_stands_stiffer():
     m = run_inprocess(scenario, configure=roles.update, on_tick=on_tick)
     assert m['completed'], m['end_reason']
     w = np.array(weights, dtype=float)
-    assert w[:, 1].any() and (w[:, 2] == 100.0).all()           # a NaN hold stops and resumes at the default weight
+    walking_weight = wbc_params_for(AgentParams().mpc_state).w_com
+    assert w[:, 1].any() and (w[:, 2] == walking_weight).all()   # a NaN hold stops and resumes at the walking weight
     assert roles['follower'].params.let_go_com_weight == 1000.0
 
 
-def test_without_the_stiffer_weight_after_letting_go_the_follower_falls_after_a_crash_at_2_6_s():
+@pytest.mark.parametrize('let_go_com_weight, falls', [(None, False), (100.0, True)])
+def test_open_loop_after_letting_go_the_follower_falls_after_a_crash_at_2_6_s_without_the_stiffer_weight(
+        let_go_com_weight, falls):
+    """The open loop walks at w_com 100, too soft to stop a sway it lets go in; the closed loop's lip-tracking
+    weight is stiffer than the let-go weight (the crash tests above run in it)."""
     def configure(roles):
         role = roles['follower']
-        role.params = dataclasses.replace(role.params, let_go_com_weight=role.agent.wbc.p.w_com)
+        if let_go_com_weight is not None:
+            role.params = dataclasses.replace(role.params, let_go_com_weight=let_go_com_weight)
 
-    m, _ = _run(_scenario({'t': 2.6, 'kind': 'leader_crash'}, leader='robot', duration=6.6), configure=configure)
-    assert m['fallen']['follower']     # the sway it stopped in carries its CoM over the right foot (issue note)
+    m, _ = _run(_scenario({'t': 2.6, 'kind': 'leader_crash'}, leader='robot', duration=6.6), configure=configure,
+                mpc_state='reference')
+    assert m['fallen']['follower'] == falls     # the sway it stopped in carries its CoM over the right foot
 
 
 def test_follower_fault_entries_name_a_follower_and_errors_name_the_key():

@@ -351,3 +351,62 @@ def test_a_time_varying_profile_meets_its_own_stability_condition_and_tends_to_t
                                atol=1e-6)
     with pytest.raises(ParameterError, match='etas'):
         mpc.set_eta_profile(np.full(3, ETA))
+
+
+def _boxes_reach(q: np.ndarray, centres: np.ndarray, yaws: np.ndarray, half: np.ndarray, rhs: np.ndarray) -> bool:
+    """Whether some ZMP plan inside the rotated boxes meets sum_i q_i z_i = rhs: a linear program (HiGHS)."""
+    from scipy.optimize import linprog
+
+    n = len(q)
+    a_eq = np.zeros((2, 2 * n))
+    a_eq[0, :n], a_eq[1, n:] = q, q
+    rows, lo, hi = [], [], []
+    for i, (c, yaw) in enumerate(zip(centres, yaws, strict=True)):
+        for axis, u in enumerate(rotation_2d(float(yaw)).T):       # R^T z: the box frame's x, then y
+            row = np.zeros(2 * n)
+            row[i], row[n + i] = u
+            rows.append(row)
+            lo.append(u @ c - half[axis])
+            hi.append(u @ c + half[axis])
+    rows = np.array(rows)
+    res = linprog(np.zeros(2 * n), A_ub=np.vstack([rows, -rows]), b_ub=np.concatenate([hi, -np.array(lo)]),
+                  A_eq=a_eq, b_eq=rhs, bounds=(None, None), method='highs')
+    return res.status == 0
+
+
+@pytest.mark.parametrize('yaw_rate_radps', [0.0, 0.4])
+def test_the_reach_test_skips_only_plans_the_boxes_cannot_meet(yaw_rate_radps):
+    """The stability sums the boxes can reach (IsMpc._stability_unreachable) against a linear program over the same
+    boxes, for right-hand sides spread around the reachable set: never a reachable one skipped, and away from the
+    boundary every unreachable one caught without the QP."""
+    steps, prev0 = walking_steps(yaw_rate_radps=yaw_rate_radps)
+    mpc = IsMpc(MpcParams(), GAIT, ETA)
+    state = walked_state(steps, prev0, 2.15)
+    res = mpc.step(2.15, state, plan_at(steps, prev0, 2.15), np.zeros(2))
+    assert res.ok and res.coupled == (yaw_rate_radps > 0)
+    centres, yaws, q = res.box_centres, res.box_yaws, mpc._q
+    middle = q @ centres
+    rng = np.random.default_rng(0)
+    skipped = 0
+    for _ in range(200):
+        rhs = middle + rng.normal(scale=np.abs(q).sum() * HALF_BOX, size=2)
+        unreachable = mpc._stability_unreachable(rhs, centres, yaws)
+        reachable = _boxes_reach(q, centres, yaws, mpc._half_box, rhs)
+        assert not (unreachable and reachable), rhs
+        near_edge = any(_boxes_reach(q, centres, yaws, mpc._half_box, rhs + d) != reachable
+                        for d in 1e-4 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]]))
+        if not reachable and not near_edge:
+            assert unreachable, rhs
+        skipped += unreachable
+    assert 40 < skipped < 160            # both kinds of right-hand side were drawn
+
+
+def test_an_unreachable_stability_constraint_is_reported_without_solving_the_qp():
+    steps, prev0 = walking_steps()
+    plan = plan_at(steps, prev0, 1.5)
+    mpc = IsMpc(MpcParams(), GAIT, ETA)
+    first = mpc.step(1.5, MpcState(np.array([0.0, 0.0]), np.zeros(2), np.array([0.0, 0.1])), plan, np.zeros(2))
+    solves = mpc._split_qp[0].results.info.iter + mpc._split_qp[1].results.info.iter
+    res = mpc.step(1.51, MpcState(np.array([1.0, 0.0]), np.array([2.0, 0.0]), first.zmp), plan, np.zeros(2))
+    assert not res.ok and 'out of reach' in res.status
+    assert mpc._split_qp[0].results.info.iter + mpc._split_qp[1].results.info.iter == solves   # the QPs untouched

@@ -337,8 +337,11 @@ class Agent:
         (``relaxed_stability_weight``); None in the open loop, which never uses it."""
         if not self._closed_loop or self.p.relaxed_stability_weight <= 0:
             return None
+        sole_cop_m = self.wbc.p.cop_margin * np.asarray(self.robot.foot_box_size_m[:2])
         params = dataclasses.replace(self.mpc.params, stability_slack_weight=self.p.relaxed_stability_weight,
-                                     footstep_adaptation_m=(0.0, 0.0))
+                                     footstep_adaptation_m=(0.0, 0.0), zmp_offset_x_m=0.0,
+                                     zmp_box_x_m=max(self.mpc.params.zmp_box_x_m, float(sole_cop_m[0])),
+                                     zmp_box_y_m=max(self.mpc.params.zmp_box_y_m, float(sole_cop_m[1])))
         return IsMpc(params, self.gait, self.eta)
 
     def set_mpc_params(self, params: MpcParams) -> None:
@@ -431,7 +434,8 @@ class Agent:
     def stop_walking(self, com_weight: float | None = None) -> None:
         """Stop at the next double support (the step in the air lands as planned) and stand there.
 
-        ``com_weight``: the WBC's CoM task weight while standing, until walking starts again (None: unchanged).
+        ``com_weight``: the WBC's CoM task weight while standing, until walking starts again (None or not above the
+        walking weight: unchanged; the closed loops' :meth:`WbcParams.lip_tracking` weight already stands stiff).
         A stop in the middle of a disturbance lands with the lateral sway still moving the CoM; at the walking
         weight the QP realises only a small part of the CoM acceleration its PD asks for, and the CoM can drift
         over one foot.
@@ -468,8 +472,12 @@ class Agent:
             plan = self._update_plan(t, planner_args)
             reference = self._mpc_state.copy()
             self._update_lip(t)
-            start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, self._lip_hand_forces(hand_forces_world))
-            gen = self._generate_com(t, start, plan, w_hat, reference)
+            lip_forces = self._lip_hand_forces(hand_forces_world)
+            start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, lip_forces)
+            w_known = None
+            if self.p.load_feedforward and lip_forces is not None:
+                w_known = self.load_disturbance(lip_forces, plan.steps[0].theta)
+            gen = self._generate_com(t, start, plan, w_hat, reference, w_known)
             start, w_hat = gen.start, gen.w_xy      # where the closed loop could start from (feasibility_blend)
             plan = self.plan                    # the MPC may have moved the next footsteps
             mpc_ms, mpc_ok, footstep_shift = gen.mpc_ms, gen.mpc_ok, gen.footstep_shift_xy
@@ -528,7 +536,7 @@ class Agent:
             self._stop_requested = False
             if self._stop_com_weight is not None and self._walking_com_weight is None:
                 self._walking_com_weight = self.wbc.p.w_com
-                self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self._stop_com_weight)
+                self.wbc.p = dataclasses.replace(self.wbc.p, w_com=max(self._stop_com_weight, self.wbc.p.w_com))
             self._swing_key = None
 
     def _standing_reference(self, t_s: float, m: Measurement, hand_forces_world: np.ndarray | None,
@@ -601,10 +609,13 @@ class Agent:
         return self.p.mpc_state != 'reference'
 
     def _generate_com(self, t_s: float, start: np.ndarray, plan: FootstepPlan, w_hat: np.ndarray | None,
-                      reference: np.ndarray) -> GeneratorOutput:
+                      reference: np.ndarray, w_known: np.ndarray | None = None) -> GeneratorOutput:
         """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
         ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state. In the closed
-        loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``), then with
+        loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``), then from
+        ``reference`` against the known load's disturbance ``w_known`` alone (the open loop's plan: a measured
+        disturbance no ZMP in the boxes can counter, such as a partner pulling a robot whose feet are held, is left
+        to the whole-body QP and the hands' compliance rather than planned into a CoM that runs away), then with
         the soft stability constraint."""
         tm = time.perf_counter()
         res = None
@@ -622,6 +633,9 @@ class Agent:
                     res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
                     if res.ok:
                         break
+                if not res.ok and w_known is not None:
+                    start, w_hat = reference, w_known
+                    res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
                 if not res.ok and self._relaxed_mpc is not None:
                     relaxed_res = self._mpc_step(self._relaxed_mpc, t_s, start, plan, w_hat)
                     if relaxed_res.ok:

@@ -47,7 +47,7 @@ class RoleParams(Params):
     weigh_object: bool = True
     weigh_from_s: float = 0.25
     resume_after_s: float = 0.3            # stepping resumes once inputs and solvers are good again this long
-    let_go_com_weight: float = 1000.0      # WBC CoM weight while standing after letting go (Agent.stop_walking)
+    let_go_com_weight: float = 1000.0      # WBC CoM weight at least, standing after letting go (Agent.stop_walking)
     wbc_measured_load: bool = False        # lip_force 'measured': the WBC's known load is the measured one too
 
     def validate(self) -> None:

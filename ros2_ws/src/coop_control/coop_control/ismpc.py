@@ -39,6 +39,7 @@ from coop_control.params import ParameterError, Params, require_non_negative, re
 from coop_control.rotations import rotation_2d, wrap_angle
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_REACH_TOLERANCE_M = 1e-6   # stability sums beyond the reachable set by more than this skip the QP (eps_abs 1e-8)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -366,6 +367,23 @@ class IsMpc:
         qp.solve(warm, None, None)
         return qp.results
 
+    def _stability_unreachable(self, rhs: np.ndarray, centres: np.ndarray, yaws: np.ndarray) -> bool:
+        """Whether no ZMP plan inside the moving boxes meets the stability constraint sum_i q_i z_i = rhs, decided
+        without the QP: the reachable sums form the zonotope sum_i q_i (c_i + R_i [-d, d]), and rhs lies outside
+        it when, along some direction u, u . (rhs - sum_i q_i c_i) exceeds the support sum_i |q_i| h_i(u); the
+        edge normals of the boxes are the directions tried (exact for these boxes up to ``yaw`` rounding, and a
+        direction that is not a facet normal only weakens the test, never makes it wrong). A proved infeasible
+        QP would cost ProxSuite tens of iterations to detect (30-60 ms here)."""
+        q = self._q
+        offset = rhs - q @ centres
+        cos, sin = np.cos(yaws), np.sin(yaws)
+        normals = np.concatenate([np.stack([cos, sin], 1), np.stack([-sin, cos], 1)])
+        normals = np.unique(np.round(normals, 9), axis=0)
+        along_x = np.abs(normals @ np.stack([cos, sin]))          # |u . R_i e_x| per normal and sample
+        along_y = np.abs(normals @ np.stack([-sin, cos]))
+        support = (self._half_box[0] * along_x + self._half_box[1] * along_y) @ np.abs(q)
+        return bool(np.any(np.abs(normals @ offset) > support + _REACH_TOLERANCE_M))
+
     # ------------------------------------------------------------------ tick
     def step(self, t_s: float, state: MpcState, plan: FootstepPlan,
              disturbance_xy: np.ndarray | None = None) -> MpcResult:
@@ -400,6 +418,10 @@ class IsMpc:
         else:       # the time-varying DCM and disturbance gain (coop_control.lip.TimeVaryingStability)
             rhs = com + tv.dcm_velocity_gain * vel - tail_c + tv.disturbance_gain * w - self._q0 * z0
         split = float(np.ptp(yaw_h)) <= self.params.yaw_tolerance_rad
+        fixed_boxes = self._ns == 0 and not any(self.params.footstep_adaptation_m)
+        if fixed_boxes and self._stability_unreachable(rhs, mb, yaw_h):
+            return self._fallback(t0, 0.0, state, disturbance_xy, 'infeasible: stability constraint out of reach',
+                                  (time.perf_counter() - t0) * 1e3)
         shifted = None
         if self._prev_z is not None:
             shifted = np.vstack([self._prev_z[1:], self._prev_z[-1:]])
