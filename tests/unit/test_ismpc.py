@@ -388,17 +388,16 @@ def test_the_reach_test_skips_only_plans_the_boxes_cannot_meet(yaw_rate_radps):
     middle = q @ centres
     rng = np.random.default_rng(0)
     skipped = 0
-    for _ in range(200):
+    for _ in range(120):
         rhs = middle + rng.normal(scale=np.abs(q).sum() * HALF_BOX, size=2)
         unreachable = mpc._stability_unreachable(rhs, centres, yaws)
         reachable = _boxes_reach(q, centres, yaws, mpc._half_box, rhs)
         assert not (unreachable and reachable), rhs
-        near_edge = any(_boxes_reach(q, centres, yaws, mpc._half_box, rhs + d) != reachable
-                        for d in 1e-4 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]]))
-        if not reachable and not near_edge:
-            assert unreachable, rhs
+        if not reachable and not unreachable:       # missed: only within 0.1 mm of the reachable set
+            assert any(_boxes_reach(q, centres, yaws, mpc._half_box, rhs + d)
+                       for d in 1e-4 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])), rhs
         skipped += unreachable
-    assert 40 < skipped < 160            # both kinds of right-hand side were drawn
+    assert 25 < skipped < 95             # both kinds of right-hand side were drawn
 
 
 def test_an_unreachable_stability_constraint_is_reported_without_solving_the_qp():

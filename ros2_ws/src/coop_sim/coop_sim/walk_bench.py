@@ -51,7 +51,8 @@ class Push:
 def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duration_scale: float = 1.0,
         progress: bool = True, com_generator: str = 'auto', mpc_state: str | None = None,
         push: Push | None = None, wbc_params: WbcParams | None = None) -> dict:
-    """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting).
+    """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting). ``hand_mass_kg``: a
+    weight hung at each wrist, which the agent is given as its known hand load (as a carrier's wrist sensors give it).
 
     Whole-body tracking (:func:`coop_sim.metrics.tracking_metrics`): the world's ground-truth CoM against the CoM
     acceleration the agent commanded, and the agent's ZMP reference against the ZMP of the sole contact forces of
@@ -68,6 +69,7 @@ torso push during the walk (the run stops early at a fall). ``wbc_params``: the 
                               mpc_state=mpc_state), wbc_params=wbc_params)
     for side in (0, 1):
         world.set_wrist_wrench('r0', side, np.array([0.0, 0.0, hand_force]))
+    hand_forces = np.array([[0.0, 0.0, hand_force]] * 2) if hand_mass_kg else None   # known, as a carrier's wrists
     torso = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, f'r0/{robot.torso_frame}')
     segments = [(d * duration_scale, vx, vy, wz) for d, vx, vy, wz in PATTERNS[pattern]]
     walking = pattern != 'stand'
@@ -93,7 +95,7 @@ torso push during the walk (the run stops early at a fall). ``wbc_params``: the 
             on = push.t_s <= t + 1e-9 < push.t_s + push.duration_s
             world.data.xfrc_applied[torso, :3] = push.force_n if on else 0.0
         com_true = world.com_m('r0')
-        out = agent.tick(s, planner_args=(np.array([vx, vy, wz]),))
+        out = agent.tick(s, planner_args=(np.array([vx, vy, wz]),), hand_forces_world=hand_forces)
         world.apply_command('r0', out.command)
         world.step()
         trace['com_true'].append(com_true)
