@@ -28,6 +28,7 @@ from coop_control.admittance import FOLLOWER_ADMITTANCE
 from coop_control.follower_feel import FollowerFeelParams
 from coop_sim.inprocess import run_inprocess
 from coop_sim.scenario import FaultSpec, Scenario, load_scenario
+from coop_sim.scenario_report import format_cell
 
 RECOVERED_FOR_S = 2.0          # the task back at full pace this long after a block: recovered
 LAG_DAMPING_FACTOR = 10.0      # the lagging follower's hand damping against the paper's
@@ -204,18 +205,6 @@ def record_profiles(path: pathlib.Path, traces: pathlib.Path | None = None, log:
     np.savez_compressed(path, **arrays)
 
 
-def _fmt(v) -> str:
-    if v is None:
-        return '-'
-    if isinstance(v, bool):
-        return 'yes' if v else 'no'
-    if isinstance(v, float):
-        return f'{v:.4g}'
-    if isinstance(v, list):
-        return ','.join(v) or 'none'
-    return str(v)
-
-
 TABLE_KEYS = ('case', 'feel', 'end_reason', 'fallen', 'grasp_kept', 'peak_hand_force_n', 'peak_pull_n',
               'path_error_after_fault_rms_m', 'recovery_s', 'task_behind_s', 'object_path_rmse_m',
               'follower_velocity_rmse_mps')
@@ -224,8 +213,9 @@ TABLE_KEYS = ('case', 'feel', 'end_reason', 'fallen', 'grasp_kept', 'peak_hand_f
 def table(rows: list[dict]) -> str:
     """The rows as a Markdown table."""
     lines = ['| ' + ' | '.join(TABLE_KEYS) + ' |', '|' + '---|' * len(TABLE_KEYS)]
-    lines += ['| ' + ' | '.join(_fmt(r.get(k)) if k != 'feel' else ('on' if r['feel'] else 'off')
-                                for k in TABLE_KEYS) + ' |' for r in rows]
+    lines += ['| ' + ' | '.join(('on' if r['feel'] else 'off') if k == 'feel'
+                                else format_cell(r.get(k), 4, significant=True) for k in TABLE_KEYS) + ' |'
+              for r in rows]
     return '\n'.join(lines)
 
 

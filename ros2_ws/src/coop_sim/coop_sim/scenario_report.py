@@ -22,13 +22,17 @@ from coop_sim.video import RUN_VIDEO
 FIGURES = ('velocity.png', 'footsteps.png', 'snapshots.png')
 
 
-def _fmt(value, digits: int = 3) -> str:
+def format_cell(value, digits: int = 3, significant: bool = False) -> str:
+    """A value as a Markdown table cell: '-' for None, yes/no, floats to ``digits`` decimals (``significant``: that
+    many significant digits), lists comma-joined ('none' when empty)."""
     if value is None:
         return '-'
     if isinstance(value, bool):
         return 'yes' if value else 'no'
     if isinstance(value, float):
-        return f'{value:.{digits}f}'
+        return f'{value:.{digits}g}' if significant else f'{value:.{digits}f}'
+    if isinstance(value, list):
+        return ','.join(str(v) for v in value) or 'none'
     return str(value)
 
 
@@ -65,11 +69,12 @@ def report_md(rows: list[dict], mode: str) -> str:
         if r.get('video'):
             links.append(f'[video]({r["scenario"]}/{r["video"]})')
         figs = ' '.join(links) or '-'
-        lines.append(f'| {r["scenario"]} | {_fmt(r["completed"])} | {r["end_reason"]} | {_fmt(r["sim_time_s"], 1)} '
-                     f'| {r["falls"]} | {_fmt(r["grasp_kept"])} | {_fmt(r["object_path_rmse_m"])} '
-                     f'| {_fmt(r["follower_velocity_rmse_mps"])} | {_fmt(r["min_obstacle_clearance_m"])} '
-                     f'| {_fmt(r["object_obstacle_clearance_m"])} | {_fmt(r["realtime_factor"], 2)} '
-                     f'| {_fmt(r["wall_s"], 0)} | {figs} |')
+        lines.append(f'| {r["scenario"]} | {format_cell(r["completed"])} | {r["end_reason"]} '
+                     f'| {format_cell(r["sim_time_s"], 1)} '
+                     f'| {r["falls"]} | {format_cell(r["grasp_kept"])} | {format_cell(r["object_path_rmse_m"])} '
+                     f'| {format_cell(r["follower_velocity_rmse_mps"])} | {format_cell(r["min_obstacle_clearance_m"])} '
+                     f'| {format_cell(r["object_obstacle_clearance_m"])} | {format_cell(r["realtime_factor"], 2)} '
+                     f'| {format_cell(r["wall_s"], 0)} | {figs} |')
     lines += ['', 'foot clearance: smallest distance from a landed foot box to an obstacle footprint; object '
               'clearance: smallest distance between the object and the obstacles (MuJoCo geoms) over the run; '
               'vel RMSE over gait-cycle windows (metrics.json has the 1 s window value as well).', '']
@@ -117,8 +122,9 @@ def run_all(names: Sequence[str], out: pathlib.Path, runner: pathlib.Path, mode:
         metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else None
         row = row_of(name, metrics, wall, out, note)
         rows.append(row)
-        print(f'[{k}/{len(names)}] {name}: {row["end_reason"]} at {_fmt(row["sim_time_s"], 1)} s, path RMSE '
-              f'{_fmt(row["object_path_rmse_m"])} m, RTF {_fmt(row["realtime_factor"], 2)}, {wall:.0f} s wall',
+        print(f'[{k}/{len(names)}] {name}: {row["end_reason"]} at {format_cell(row["sim_time_s"], 1)} s, path RMSE '
+              f'{format_cell(row["object_path_rmse_m"])} m, RTF {format_cell(row["realtime_factor"], 2)}, '
+              f'{wall:.0f} s wall',
               file=sys.stderr, flush=True)
         (out / 'report.md').write_text(report_md(rows, mode))
         (out / 'summary.json').write_text(json.dumps(rows, indent=1))
