@@ -55,10 +55,10 @@ LIP_FORCES = ('nominal', 'measured')
 class AgentParams(Params):
     """Agent-level settings.
 
-    ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the default, the paper's robust IS-MPC [13]:
+    ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]:
     the disturbance observer's CoM position and velocity, estimated from the measured CoM and the ZMP of the sole
     force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the WBC weights of
-    :func:`wbc_params_for`), ``'reference'`` (its own previous output, open loop, with the nominal
+    :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open loop, with the nominal
     load's disturbance fed forward), ``'measured'`` (the measured CoM
     position and velocity) or ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state
     each tick). The ZMP the MPC starts from is its own previous one (the input is the ZMP velocity). In the
@@ -100,7 +100,7 @@ class AgentParams(Params):
     hands_follow_body: bool = True          # default hand targets: standing offset carried with the CoM/yaw ref
     com_generator: str = 'auto'             # 'ismpc', 'dcm' (ZMP on the moving-box centre), 'auto' (dcm if MPC fails)
     dcm_preview_s: float = 2.5              # horizon of the DCM generator's reference
-    mpc_state: str = 'observer'             # the MPC's start state: one of MPC_STATES (class docstring)
+    mpc_state: str = 'reference'            # the MPC's start state: one of MPC_STATES (class docstring)
     load_feedforward: bool = True           # the known object load enters the MPC as a disturbance (eq. 1)
     posture_from_start: bool = True         # posture task reference: the joint angles of the first tick
     load_feedforward_ramp_s: float = 0.5    # standing from t = 0: the CoM leans back against the load this gradually
