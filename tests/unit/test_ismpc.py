@@ -377,8 +377,8 @@ def _boxes_reach(q: np.ndarray, centres: np.ndarray, yaws: np.ndarray, half: np.
 @pytest.mark.parametrize('yaw_rate_radps', [0.0, 0.4])
 def test_the_reach_test_skips_only_plans_the_boxes_cannot_meet(yaw_rate_radps):
     """The stability sums the boxes can reach (IsMpc._stability_unreachable) against a linear program over the same
-    boxes, for right-hand sides spread around the reachable set: never a reachable one skipped, and away from the
-    boundary every unreachable one caught without the QP."""
+    boxes, for right-hand sides spread around the reachable set: never a reachable one skipped; with the box yaw
+    constant over the horizon every unreachable one away from the boundary caught without the QP, turning most."""
     steps, prev0 = walking_steps(yaw_rate_radps=yaw_rate_radps)
     mpc = IsMpc(MpcParams(), GAIT, ETA)
     state = walked_state(steps, prev0, 2.15)
@@ -387,17 +387,19 @@ def test_the_reach_test_skips_only_plans_the_boxes_cannot_meet(yaw_rate_radps):
     centres, yaws, q = res.box_centres, res.box_yaws, mpc._q
     middle = q @ centres
     rng = np.random.default_rng(0)
-    skipped = 0
+    caught = missed = 0
     for _ in range(120):
         rhs = middle + rng.normal(scale=np.abs(q).sum() * HALF_BOX, size=2)
-        unreachable = mpc._stability_unreachable(rhs, centres, yaws)
+        unreachable = mpc._stability_unreachable(rhs, centres, np.cos(yaws), np.sin(yaws), not res.coupled)
         reachable = _boxes_reach(q, centres, yaws, mpc._half_box, rhs)
         assert not (unreachable and reachable), rhs
-        if not reachable and not unreachable:       # missed: only within 0.1 mm of the reachable set
-            assert any(_boxes_reach(q, centres, yaws, mpc._half_box, rhs + d)
-                       for d in 1e-4 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])), rhs
-        skipped += unreachable
-    assert 25 < skipped < 95             # both kinds of right-hand side were drawn
+        caught += unreachable
+        if not reachable and not unreachable:
+            near_edge = any(_boxes_reach(q, centres, yaws, mpc._half_box, rhs + d)
+                            for d in 1e-4 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]]))
+            missed += not near_edge
+    assert 25 < caught < 95                       # both kinds of right-hand side were drawn
+    assert missed == 0 if yaw_rate_radps == 0.0 else missed < 0.2 * caught
 
 
 def test_an_unreachable_stability_constraint_is_reported_without_solving_the_qp():

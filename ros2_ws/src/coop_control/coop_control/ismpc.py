@@ -268,6 +268,7 @@ class IsMpc:
         q_h = _stability_weights(eta, delta, n)
         self._q0 = float(q_h[0])
         self._q = q_h[1:].copy()
+        self._abs_q = np.abs(self._q)
         tail = _stability_weights(eta, delta, n + self._tail_n)[n:]
         tail[0] -= q_h[n]
         tail[-1] += math.exp(-eta * delta * (n + self._tail_n))   # mb held after the grid
@@ -320,6 +321,7 @@ class IsMpc:
             q_h[1:] += tv.right[:n]
             self._q0 = float(q_h[0])
             self._q = q_h[1:]
+            self._abs_q = np.abs(self._q)
             tail = np.zeros(self._tail_n + 1)
             tail[:-1] += tv.left[n:]
             tail[1:] += tv.right[n:]
@@ -387,23 +389,28 @@ class IsMpc:
         qp.solve(warm, None, None)
         return qp.results
 
-    def _stability_unreachable(self, rhs: np.ndarray, centres: np.ndarray, yaws: np.ndarray) -> bool:
-        """Whether no ZMP plan inside the moving boxes meets the stability constraint sum_i q_i z_i = rhs, decided
-        without the QP: the reachable sums form the zonotope sum_i q_i (c_i + R_i [-d, d]), and rhs lies outside
-        it when, along some direction u, u . (rhs - sum_i q_i c_i) exceeds the support sum_i |q_i| h_i(u); the
-        edge normals of the boxes are the directions tried (exact for these boxes up to ``yaw`` rounding, and a
-        direction that is not a facet normal only weakens the test, never makes it wrong). A proved infeasible
-        QP would cost ProxSuite tens of iterations to detect (30-60 ms here)."""
-        q = self._q
-        offset = rhs - q @ centres
-        cos, sin = np.cos(yaws), np.sin(yaws)
-        distinct = np.unique(np.round(yaws, 9))                     # the footsteps' few yaws
-        cu, su = np.cos(distinct), np.sin(distinct)
-        normals = np.concatenate([np.stack([cu, su], 1), np.stack([-su, cu], 1)])
-        along_x = np.abs(normals @ np.stack([cos, sin]))          # |u . R_i e_x| per normal and sample
-        along_y = np.abs(normals @ np.stack([-sin, cos]))
-        support = (self._half_box[0] * along_x + self._half_box[1] * along_y) @ np.abs(q)
-        return bool(np.any(np.abs(normals @ offset) > support + _REACH_TOLERANCE_M))
+    def _stability_unreachable(self, rhs: np.ndarray, centres: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+                               constant_yaw: bool) -> bool:
+        """Whether no ZMP plan inside the moving boxes (centres, yaws given by ``cos``, ``sin``) meets the stability
+        constraint sum_i q_i z_i = rhs, decided without the QP: the reachable sums form the zonotope
+        sum_i q_i (c_i + R_i [-d, d]), and rhs lies outside it when, along some direction u,
+        |u . (rhs - sum_i q_i c_i)| exceeds the support sum_i |q_i| (d_x |u . R_i e_x| + d_y |u . R_i e_y|). The
+        directions tried are the box axes of the first sample (``constant_yaw``: the zonotope's facet normals, an
+        exact test) or of the first, middle and last samples (a necessary condition: it never calls a reachable sum
+        unreachable). A proved infeasible QP costs ProxSuite tens of iterations (30-60 ms here); this test 20-60 us."""
+        offset = rhs - self._q @ centres
+        hx, hy = self._half_box
+        aq = self._abs_q
+        n = len(aq)
+        for k in ((0,) if constant_yaw else (0, n // 2, n - 1)):
+            ck, sk = float(cos[k]), float(sin[k])
+            along = float(np.abs(cos * ck + sin * sk) @ aq)     # sum |q_i| |cos(yaw_i - yaw_k)|
+            across = float(np.abs(sin * ck - cos * sk) @ aq)    # sum |q_i| |sin(yaw_i - yaw_k)|
+            if abs(ck * offset[0] + sk * offset[1]) > hx * along + hy * across + _REACH_TOLERANCE_M:
+                return True                                     # beyond reach along the box's x axis
+            if abs(-sk * offset[0] + ck * offset[1]) > hx * across + hy * along + _REACH_TOLERANCE_M:
+                return True                                     # along its y axis
+        return False
 
     # ------------------------------------------------------------------ tick
     def step(self, t_s: float, state: MpcState, plan: FootstepPlan,
@@ -444,7 +451,9 @@ class IsMpc:
             rhs = com + tv.dcm_velocity_gain * vel - tail_c + tv.disturbance_gain * w - self._q0 * z0
         split = float(yaw_h.max() - yaw_h.min()) <= self.params.yaw_tolerance_rad
         fixed_boxes = self._ns == 0 and not any(self.params.footstep_adaptation_m)
-        if fixed_boxes and self._stability_unreachable(rhs, mb, yaw_h):
+        if cos_sin is None:
+            cos_sin = np.cos(yaws), np.sin(yaws)
+        if fixed_boxes and self._stability_unreachable(rhs, mb, cos_sin[0][1:n + 1], cos_sin[1][1:n + 1], split):
             return self._fallback(t0, 0.0, state, disturbance_xy, 'infeasible: stability constraint out of reach',
                                   (time.perf_counter() - t0) * 1e3)
         shifted = None
@@ -483,7 +492,7 @@ class IsMpc:
                 return self._fallback(t0, solve_ms, state, disturbance_xy, status, build_ms)
             z_world = sol @ rot.T
         else:
-            cos, sin = (cos_sin[0][1:n + 1], cos_sin[1][1:n + 1]) if cos_sin else (np.cos(yaw_h), np.sin(yaw_h))
+            cos, sin = cos_sin[0][1:n + 1], cos_sin[1][1:n + 1]
             rows = self._c2
             rows.data[0:2 * n:2] = cos
             np.negative(sin, out=rows.data[1:2 * n:2])
