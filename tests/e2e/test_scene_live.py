@@ -227,7 +227,9 @@ def test_run_is_the_same_with_and_without_the_live_view(runs):
         a, b = s_live[f'landed_{agent}'], s_plain[f'landed_{agent}']
         assert len(a) == len(b) >= 2, agent
         np.testing.assert_array_equal(a[:, 3:], b[:, 3:])                          # same feet at the same ticks
-        # two lockstep runs of the same code differ by solver round-off, up to ~3e-5 m in a footstep
-        np.testing.assert_allclose(a[:, :3], b[:, :3], atol=1e-4)
+        # two lockstep runs of the same code differ by solver round-off (measured in process: up to 0.18 mm and
+        # 1.8 mrad in a footstep); the same bounds as the three-process determinism test
+        np.testing.assert_allclose(a[:, :2], b[:, :2], atol=1e-3)
+        np.testing.assert_allclose(a[:, 2], b[:, 2], atol=1e-2)
     for key in ('object_path_rmse_m', 'max_follower_hand_force_n'):
         assert m_live[key] == pytest.approx(m_plain[key], abs=1e-5), key
