@@ -476,10 +476,7 @@ class Agent:
             self._update_lip(t)
             lip_forces = self._lip_hand_forces(hand_forces_world)
             start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, lip_forces)
-            w_known = None
-            if self.p.load_feedforward and lip_forces is not None:
-                w_known = self.load_disturbance(lip_forces, plan.steps[0].theta)
-            gen = self._generate_com(t, start, plan, w_hat, reference, w_known)
+            gen = self._generate_com(t, start, plan, w_hat, reference, lip_forces)
             start, w_hat = gen.start, gen.w_xy      # where the closed loop could start from (feasibility_blend)
             plan = self.plan                    # the MPC may have moved the next footsteps
             mpc_ms, mpc_ok, footstep_shift = gen.mpc_ms, gen.mpc_ok, gen.footstep_shift_xy
@@ -611,11 +608,12 @@ class Agent:
         return self.p.mpc_state != 'reference'
 
     def _generate_com(self, t_s: float, start: np.ndarray, plan: FootstepPlan, w_hat: np.ndarray | None,
-                      reference: np.ndarray, w_known: np.ndarray | None = None) -> GeneratorOutput:
+                      reference: np.ndarray, known_forces: np.ndarray | None = None) -> GeneratorOutput:
         """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
         ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state. In the closed
         loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``), then from
-        ``reference`` against the known load's disturbance ``w_known`` alone (the open loop's plan: a measured
+        ``reference`` against the disturbance of the known hand load ``known_forces`` alone (with
+        ``load_feedforward``; the open loop's plan: a measured
         disturbance no ZMP in the boxes can counter, such as a partner pulling a robot whose feet are held, is left
         to the whole-body QP and the hands' compliance rather than planned into a CoM that runs away), then with
         the soft stability constraint."""
@@ -635,8 +633,8 @@ class Agent:
                     res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
                     if res.ok:
                         break
-                if not res.ok and w_known is not None:
-                    start, w_hat = reference, w_known
+                if not res.ok and self.p.load_feedforward and known_forces is not None:
+                    start, w_hat = reference, self.load_disturbance(known_forces, plan.steps[0].theta)
                     res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
                 if not res.ok and self._relaxed_mpc is not None:
                     relaxed_res = self._mpc_step(self._relaxed_mpc, t_s, start, plan, w_hat)

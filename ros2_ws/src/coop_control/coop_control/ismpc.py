@@ -268,7 +268,6 @@ class IsMpc:
         q_h = _stability_weights(eta, delta, n)
         self._q0 = float(q_h[0])
         self._q = q_h[1:].copy()
-        self._abs_q = np.abs(self._q)
         tail = _stability_weights(eta, delta, n + self._tail_n)[n:]
         tail[0] -= q_h[n]
         tail[-1] += math.exp(-eta * delta * (n + self._tail_n))   # mb held after the grid
@@ -321,7 +320,6 @@ class IsMpc:
             q_h[1:] += tv.right[:n]
             self._q0 = float(q_h[0])
             self._q = q_h[1:]
-            self._abs_q = np.abs(self._q)
             tail = np.zeros(self._tail_n + 1)
             tail[:-1] += tv.left[n:]
             tail[1:] += tv.right[n:]
@@ -400,7 +398,7 @@ class IsMpc:
         unreachable). A proved infeasible QP costs ProxSuite tens of iterations (30-60 ms here); this test 20-60 us."""
         offset = rhs - self._q @ centres
         hx, hy = self._half_box
-        aq = self._abs_q
+        aq = np.abs(self._q)
         n = len(aq)
         for k in ((0,) if constant_yaw else (0, n // 2, n - 1)):
             ck, sk = float(cos[k]), float(sin[k])
@@ -435,9 +433,8 @@ class IsMpc:
             self._plan_arrays = _PlanArrays(plan)
         centres, yaws = _moving_box(self._plan_arrays, t_s + self._grid, self.gait.double_support_s)
         offset = self.params.zmp_offset_x_m
-        cos_sin = None                      # cos, sin of the box yaws on the grid, where the offset needed them
+        cos_sin = np.cos(yaws), np.sin(yaws)    # of the box yaws on the grid
         if offset:                          # the box centre moved along each box's x axis
-            cos_sin = np.cos(yaws), np.sin(yaws)
             centres[:, 0] += offset * cos_sin[0]
             centres[:, 1] += offset * cos_sin[1]
         mb = centres[1:n + 1]
@@ -451,8 +448,6 @@ class IsMpc:
             rhs = com + tv.dcm_velocity_gain * vel - tail_c + tv.disturbance_gain * w - self._q0 * z0
         split = float(yaw_h.max() - yaw_h.min()) <= self.params.yaw_tolerance_rad
         fixed_boxes = self._ns == 0 and not any(self.params.footstep_adaptation_m)
-        if cos_sin is None:
-            cos_sin = np.cos(yaws), np.sin(yaws)
         if fixed_boxes and self._stability_unreachable(rhs, mb, cos_sin[0][1:n + 1], cos_sin[1][1:n + 1], split):
             return self._fallback(t0, 0.0, state, disturbance_xy, 'infeasible: stability constraint out of reach',
                                   (time.perf_counter() - t0) * 1e3)
