@@ -78,13 +78,14 @@ def test_teleop_over_a_pty_publishes_forward_then_zero_after_timeout(executor):
         pressed = time.monotonic()
         os.write(master, b'i')
         spin_until(executor, lambda: any(t > pressed and v != (0.0,) * 4 for t, v in got), 10.0, 'a forward Twist')
-        forward = next(v for t, v in got if t > pressed and v != (0.0,) * 4)
+        # the node republishes zero until it reads the key: the release is the first zero after a forward
+        started, forward = next((t, v) for t, v in got if t > pressed and v != (0.0,) * 4)
         assert forward == pytest.approx((0.1, 0.0, 0.0, 0.0))  # linear.x = speed (default 0.1 m/s)
 
-        spin_until(executor, lambda: any(t > pressed and v == (0.0,) * 4 for t, v in got), 10.0, 'the release')
-        released = next(t for t, v in got if t > pressed and v == (0.0,) * 4)
+        spin_until(executor, lambda: any(t > started and v == (0.0,) * 4 for t, v in got), 10.0, 'the release')
+        released = next(t for t, v in got if t > started and v == (0.0,) * 4)
         assert 0.45 < released - pressed < 1.5, released - pressed
-        moving = [v for t, v in got if pressed < t < released]
+        moving = [v for t, v in got if started <= t < released]
         assert len(moving) >= 3 and all(v == forward for v in moving)  # republished until the timeout
 
         mark = time.monotonic()
