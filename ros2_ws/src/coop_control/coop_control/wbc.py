@@ -97,12 +97,13 @@ class WbcParams(Params):
     def lip_tracking(cls, **overrides) -> WbcParams:
         """Weights under which the QP realises the CoM acceleration IS-MPC plans and the contact ZMP stays on the
         planned one: the CoM task (3000) outweighs the centroidal angular momentum damping (100, with a low gain,
-        kd 2, so that it does not brake the body's rotation after a push), the hands (30), torso and pelvis (10) and
+        kd 2, so that it does not brake the body's rotation after a push), the hands, torso and pelvis (10) and
         the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
-        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --wbc lip_tracking``: slope 0.91 / 0.94 (x / y),
-        R^2 0.95 / 1.00, planned vs contact ZMP 1.3 cm RMS."""
-        return cls(**{'w_com': 3000.0, 'w_hand': 30.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0,
-                      **overrides})
+        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``: slope 1.12 / 1.11 (x / y),
+        R^2 0.95 / 0.99, planned vs contact ZMP 1.9 cm RMS. The hands keep the default weight: at 30 they hold a
+        heavy object stiffer against the CoM task, and the closed loop's two-robot Monte Carlo
+        (``scripts/monte_carlo.sh --runs 20``, seeds 0 and 1) carries 15 / 20 and 17 / 20 (18 / 20 and 20 / 20 at 10)."""
+        return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, **overrides})
 
     def validate(self) -> None:
         require_positive(self, 'friction_mu', 'eps_abs', 'max_iter')
