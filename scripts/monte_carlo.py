@@ -1,7 +1,7 @@
 """Monte Carlo evaluation: random scenarios within the envelope, each run in lockstep, and a summary.
 
 Usage: scripts/monte_carlo.sh --runs N --out DIR [--seed S] [--ros] [--duration S] [--carriers 3,4]
-                              [--workers N | --scheduler ADDRESS]
+                              [--mpc-state observer] [--workers N | --scheduler ADDRESS]
        scripts/monte_carlo.sh --resume DIR [--workers N | --scheduler ADDRESS]
 
 The scenarios are drawn first, in order, from the seed (DIR/batch.json, DIR/run_NNN/scenario.yaml), so the
@@ -26,6 +26,8 @@ SCRIPTS = pathlib.Path(__file__).resolve().parent
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from coop_control.agent import add_mpc_state_argument
+
     p = argparse.ArgumentParser(prog='monte_carlo.sh', description=__doc__.split('\n\n')[0])
     p.add_argument('--runs', type=int, default=None, help='number of random scenarios')
     p.add_argument('--out', type=pathlib.Path, default=None, help='output directory')
@@ -41,6 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--mass', type=float, nargs=2, default=(5.0, 15.0), metavar=('MIN', 'MAX'),
                    help="object mass range, kg (default 5 15: the issue's envelope), for two carriers; scaled with "
                         'more so that the most loaded carrier bears as much')
+    add_mpc_state_argument(p)
     p.add_argument('--carriers', default='2', help='carriers per run, a comma-separated list cycled over the runs '
                                                   '(2, 3, 4; default 2)')
     return p
@@ -62,8 +65,8 @@ def main(argv=None) -> int:
 
     workers = args.workers or default_workers()
     if args.resume is not None:
-        if args.runs is not None or args.out is not None:
-            parser.error('--resume DIR takes the batch from DIR/batch.json: no --runs or --out')
+        if args.runs is not None or args.out is not None or args.mpc_state is not None:
+            parser.error('--resume DIR takes the batch from DIR/batch.json: no --runs, --out or --mpc-state')
         from coop_sim.montecarlo import load_batch, resume_monte_carlo
 
         try:
@@ -97,7 +100,7 @@ def main(argv=None) -> int:
     try:
         summary = run_monte_carlo(args.out, args.runs, args.seed, Envelope(mass_kg=tuple(args.mass)), args.duration,
                                   SCRIPTS / 'run_scenario.py' if args.ros else None, carriers, workers,
-                                  args.scheduler)
+                                  args.scheduler, args.mpc_state)
     except BatchInterrupted as exc:
         print(f'monte_carlo: {exc}', file=sys.stderr)
         return 1

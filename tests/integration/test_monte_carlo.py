@@ -67,13 +67,17 @@ def test_summary_counts_successes_and_lists_failures():
 
 def test_script_runs_short_scenarios_and_writes_the_summary(tmp_path):
     result = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '2', '--duration', '2.0',
-                             '--out', str(tmp_path), '--seed', '5'], capture_output=True, text=True, timeout=300)
+                             '--out', str(tmp_path), '--seed', '5', '--mpc-state', 'observer'],
+                            capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     summary = json.loads((tmp_path / 'summary.json').read_text())
     assert summary['runs'] == 2 and summary['seed'] == 5 and summary['mode'] == 'inprocess'
+    assert summary['mpc_state'] == 'observer'
     assert (tmp_path / 'summary.md').read_text().startswith('# Monte Carlo:')
     for i in range(2):
-        assert (tmp_path / f'run_{i:03d}' / 'metrics.json').exists()
+        metrics = json.loads((tmp_path / f'run_{i:03d}' / 'metrics.json').read_text())
+        assert {a: m['mpc_state'] for a, m in metrics['agents'].items()} == {'leader': 'observer',
+                                                                            'follower': 'observer'}
         assert (tmp_path / f'run_{i:03d}' / 'scenario.yaml').exists()
     bad = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '0', '--out', str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
@@ -187,7 +191,8 @@ def test_dask_cluster_of_two_workers_gives_the_serial_summary(tmp_path):
 def test_bad_batch_arguments_are_one_line_errors(tmp_path):
     for args, text in ((['--resume', str(tmp_path)], 'no batch.json'),
                        (['--runs', '2', '--out', str(tmp_path), '--workers', '0'], '--workers'),
-                       (['--runs', '2'], '--runs and --out are required')):
+                       (['--runs', '2'], '--runs and --out are required'),
+                       (['--resume', str(tmp_path), '--mpc-state', 'observer'], 'no --runs, --out or --mpc-state')):
         bad = _mc(*args, timeout=60)
         assert bad.returncode == 2 and text in bad.stderr and 'Traceback' not in bad.stderr, bad.stderr
 

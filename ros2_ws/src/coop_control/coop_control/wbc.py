@@ -100,9 +100,10 @@ class WbcParams(Params):
         kd 2, so that it does not brake the body's rotation after a push), the hands, torso and pelvis (10) and
         the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
         contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``: slope 1.12 / 1.11 (x / y),
-        R^2 0.95 / 0.99, planned vs contact ZMP 1.9 cm RMS. The hands keep the default weight: at 30 they hold a
+        R^2 0.95 / 0.99, planned vs contact ZMP 1.9 cm RMS. The hands keep the default weight: at 30 or 20 they hold a
         heavy object stiffer against the CoM task, and the closed loop's two-robot Monte Carlo
-        (``scripts/monte_carlo.sh --runs 20``, seeds 0 and 1) carries 15 / 20 and 17 / 20 (18 / 20 and 20 / 20 at 10)."""
+        (``scripts/monte_carlo.sh --runs 20 --mpc-state observer``) carries 15 / 20 (seed 0; 15 / 20 at 20) and
+        17 / 20 (seed 1), at 10 18 / 20 and 20 / 20."""
         return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, **overrides})
 
     def validate(self) -> None:

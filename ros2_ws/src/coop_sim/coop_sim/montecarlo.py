@@ -217,11 +217,13 @@ ATTEMPTS_FILE = 'attempts.log'     # one line per start of the run (a resumed ba
 
 
 def _run_ros(runner: pathlib.Path, scenario_path: pathlib.Path, run_dir: pathlib.Path,
-             duration_s: float | None) -> dict:
+             duration_s: float | None, mpc_state: str | None = None) -> dict:
     """One scenario through the three-process ``runner`` (``run_scenario.py``); its ``metrics.json``."""
     cmd = [sys.executable, str(runner), str(scenario_path), '--out', str(run_dir), '--no-record']
     if duration_s is not None:
         cmd += ['--duration', str(duration_s)]
+    if mpc_state is not None:
+        cmd += ['--mpc-state', mpc_state]
     env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
     subprocess.run(cmd, env=env, capture_output=True, text=True)
     metrics_path = run_dir / 'metrics.json'
@@ -235,9 +237,11 @@ def write_atomic(path: pathlib.Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def run_one(run_dir: str, duration_s: float | None = None, ros_runner: str | None = None) -> dict:
-    """Run the scenario in ``run_dir/scenario.yaml`` (a worker's task: plain arguments, importable by name);
-    writes ``run_dir/result.json`` when it finishes and returns it."""
+def run_one(run_dir: str, duration_s: float | None = None, ros_runner: str | None = None,
+            mpc_state: str | None = None) -> dict:
+    """Run the scenario in ``run_dir/scenario.yaml`` (a worker's task: plain arguments, importable by name) with
+    every robot agent's ``mpc_state`` (None: their default); writes ``run_dir/result.json`` when it finishes and
+    returns it."""
     import yaml
 
     from coop_sim.inprocess import run_inprocess
@@ -249,9 +253,9 @@ def run_one(run_dir: str, duration_s: float | None = None, ros_runner: str | Non
     with open(run_dir_path / ATTEMPTS_FILE, 'a') as f:
         f.write(f'{time.time():.3f} pid {os.getpid()}\n')
     if ros_runner is not None:
-        metrics = _run_ros(pathlib.Path(ros_runner), path, run_dir_path, duration_s)
+        metrics = _run_ros(pathlib.Path(ros_runner), path, run_dir_path, duration_s, mpc_state)
     else:
-        metrics = run_inprocess(parse_scenario(data, str(path)), duration_s, out=run_dir_path)
+        metrics = run_inprocess(parse_scenario(data, str(path)), duration_s, out=run_dir_path, mpc_state=mpc_state)
     result = {'name': data['name'], 'scenario': data, 'metrics': metrics}
     from coop_sim.episode import json_safe
 
@@ -260,9 +264,11 @@ def run_one(run_dir: str, duration_s: float | None = None, ros_runner: str | Non
 
 
 def plan_batch(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
-               duration_s: float | None = None, ros: bool = False, carriers: Sequence[int] = (2,)) -> dict:
+               duration_s: float | None = None, ros: bool = False, carriers: Sequence[int] = (2,),
+               mpc_state: str | None = None) -> dict:
     """Draw the batch's scenarios (in order, from one generator seeded ``seed``: what a serial run draws) into
-    ``out/run_NNN/scenario.yaml``, and the batch's description into ``out/batch.json``; returns it."""
+    ``out/run_NNN/scenario.yaml``, and the batch's description (with the agents' ``mpc_state``, None: their
+    default) into ``out/batch.json``; returns it."""
     import yaml
 
     out.mkdir(parents=True, exist_ok=True)
@@ -274,7 +280,7 @@ def plan_batch(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope |
         run_dir.mkdir(exist_ok=True)
         write_atomic(run_dir / 'scenario.yaml', yaml.safe_dump(data, sort_keys=False))
     batch = {'runs': runs, 'seed': seed, 'duration_s': duration_s, 'mode': 'ros' if ros else 'inprocess',
-             'envelope': dataclasses.asdict(envelope), 'carriers': list(carriers)}
+             'envelope': dataclasses.asdict(envelope), 'carriers': list(carriers), 'mpc_state': mpc_state}
     write_atomic(out / BATCH_FILE, json.dumps(batch, indent=1))
     return batch
 
@@ -308,6 +314,7 @@ def write_summary(out: pathlib.Path, batch: dict) -> dict:
     summary['envelope'] = {'mass_kg': list(env['mass_kg']), 'max_speed_mps': env['max_speed_mps'],
                            'max_yaw_rate_rps': env['max_yaw_rate_rps']}
     summary['carriers'] = list(batch['carriers'])
+    summary['mpc_state'] = batch.get('mpc_state')
     write_atomic(out / 'summary.json', json.dumps(summary, indent=2))
     write_atomic(out / 'summary.md', summary_markdown(summary, results))
     return summary
@@ -340,7 +347,7 @@ def execute_batch(out: pathlib.Path, batch: dict, workers: int = 1, scheduler: s
     if done:
         print(f'monte_carlo: {len(done)} of {batch["runs"]} runs already finished; running {len(todo)}',
               file=sys.stderr, flush=True)
-    args = {i: (str(out.resolve() / f'run_{i:03d}'), duration_s, runner) for i in todo}
+    args = {i: (str(out.resolve() / f'run_{i:03d}'), duration_s, runner, batch.get('mpc_state')) for i in todo}
     if scheduler is not None:
         _execute_dask(scheduler, args, wall0)
     elif workers <= 1:
@@ -384,17 +391,19 @@ def _execute_dask(scheduler: str, args: dict[int, tuple], wall0: float) -> None:
 
 def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
                     duration_s: float | None = None, ros_runner: pathlib.Path | None = None,
-                    carriers: Sequence[int] = (2,), workers: int = 1, scheduler: str | None = None) -> dict:
+                    carriers: Sequence[int] = (2,), workers: int = 1, scheduler: str | None = None,
+                    mpc_state: str | None = None) -> dict:
     """``runs`` random scenarios drawn with ``seed``, each run to ``out/run_NNN/`` (``scenario.yaml``, metrics,
     ``result.json``), then ``out/summary.json`` and ``out/summary.md``; returns the summary. Run i has
     ``carriers[i % len]`` carriers.
 
     Runs use the one-process lockstep runner; with ``ros_runner`` (the ``run_scenario.py`` script) each
-    runs as three ROS processes instead. ``duration_s`` cuts every run. ``workers``, ``scheduler``: see
+    runs as three ROS processes instead. ``duration_s`` cuts every run; ``mpc_state``: every robot agent's
+    :attr:`~coop_control.agent.AgentParams.mpc_state` (None: their default). ``workers``, ``scheduler``: see
     :func:`execute_batch`; the results do not depend on them (each run is seeded by its own scenario).
     """
     out = pathlib.Path(out)
-    batch = plan_batch(out, runs, seed, envelope, duration_s, ros_runner is not None, carriers)
+    batch = plan_batch(out, runs, seed, envelope, duration_s, ros_runner is not None, carriers, mpc_state)
     return execute_batch(out, batch, workers, scheduler, ros_runner)
 
 
