@@ -72,3 +72,12 @@ def test_with_the_blend_off_moving_the_next_footsteps_catches_a_push_the_fixed_o
     assert run['fell'] != survives
     if survives:
         assert run['largest_shift_m'] > 0.01     # it was the footsteps that moved
+
+
+def test_the_observer_s_w_hat_is_what_catches_a_48_n_push_walking():
+    """The same closed loop planning against w = 0 (AgentParams.observer_w_in_mpc False) falls under a push that it
+    survives with w_hat in the stability constraint: the test fails if the disturbance estimate stops mattering.
+    Measured: with w_hat it survives 48 N towards -y and +y (falls at 52 N towards +y); with w = 0 it survives 44 N
+    and falls at 48 N, both ways."""
+    assert not _pushed_walk(-48.0)['fell']
+    assert _pushed_walk(-48.0, observer_w_in_mpc=False)['fell']
