@@ -85,6 +85,13 @@ class AgentParams(Params):
     (:meth:`Agent.ankle_zmp_offset_m`): 2 mm towards the heel unloaded, 12 mm with 7.5 kg on the hands (the G1's
     ankle axis is 3.5 cm behind the sole centre, 35 N m).
 
+    ``closed_loop_zmp_box_x_m``: in the closed loops the IS-MPC's box along each sole is at least this long (the
+    paper's 7 cm, ``MpcParams.zmp_box_x_m``, in the open loop). Started from the measured state, the plan of a
+    carrier pulled along by its partner, or leaning against a heavy load, needs more of the sole than 7 cm: the
+    planned ZMP sat on the box's edge for a whole horizon and a w_hat 0.04 m/s^2 above the one planned with made
+    the QP infeasible (a 14.8 kg table, and a 5.5 kg one at 0.12 m/s). 10 cm, centred as ``ankle_centred_zmp``
+    puts it, stays within the CoP range the ankle pitch limit allows with 7.5 kg on the hands (-7.7 to +5.3 cm).
+
     ``lip_force`` (an extension beyond the paper, its ref. [20]): the f_z of the IS-MPC's prediction model.
     ``'nominal'``: the paper's, ``vertical_hand_force_n`` (the weighed or nominal load), eta constant. ``'measured'``:
     the force last given to :meth:`Agent.set_measured_vertical_force` (the role's filtered wrist forces, low-passed
@@ -107,6 +114,7 @@ class AgentParams(Params):
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
     observer_zmp: str = 'measured'          # the observer's ZMP: 'measured' (sole F/T sensors) or 'planned'
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
+    closed_loop_zmp_box_x_m: float = 0.10   # closed loops: the IS-MPC box at least this long along the sole (docstring)
     feasibility_blend: tuple[float, ...] = (0.5, 0.25, 0.0)  # closed loop, QP infeasible: retry these fractions
     relaxed_stability_weight: float = 1e6   # closed loop, no retry feasible: soft stability QP (m^-2; 0: off)
     observer_w_in_mpc: bool = True          # 'observer': w_hat in c_w (False: w = 0 planned, for comparison)
@@ -116,7 +124,7 @@ class AgentParams(Params):
     lip_load_moment: bool = False           # 'measured': the load's moment (w feed-forward) of the measured f_z too
 
     def validate(self) -> None:
-        require_positive(self, 'dcm_preview_s')
+        require_positive(self, 'dcm_preview_s', 'closed_loop_zmp_box_x_m')
         if self.lip_force not in LIP_FORCES:
             raise ParameterError('lip_force', f'must be one of {LIP_FORCES}, got {self.lip_force!r}')
         require_non_negative(self, 'lip_eta_tolerance')
@@ -329,8 +337,7 @@ class Agent:
         (:func:`wbc_params_for`)."""
         self.p = dataclasses.replace(self.p, mpc_state=mpc_state)
         self.wbc.p = wbc_params_for(mpc_state)
-        self._relaxed_mpc = self._relaxed_generator()
-        self._lip_etas = None                       # the next tick gives both MPCs the measured profile
+        self.set_vertical_hand_force(self.p.vertical_hand_force_n)    # the MPCs of this loop (their box)
 
     def _relaxed_generator(self) -> IsMpc | None:
         """The IS-MPC with the soft stability constraint that a closed loop falls back on when no start is feasible
@@ -358,6 +365,9 @@ class Agent:
         mpc_params = self._mpc_params
         if self.p.ankle_centred_zmp:
             mpc_params = dataclasses.replace(mpc_params, zmp_offset_x_m=self.ankle_zmp_offset_m(force_z_n))
+        if self._closed_loop:
+            mpc_params = dataclasses.replace(
+                mpc_params, zmp_box_x_m=max(mpc_params.zmp_box_x_m, self.p.closed_loop_zmp_box_x_m))
         self.mpc = IsMpc(mpc_params, self.gait, self.eta)
         self._relaxed_mpc = self._relaxed_generator()
         self._mpc_w: np.ndarray | None = None     # the w the reference state was planned with

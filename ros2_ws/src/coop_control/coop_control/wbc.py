@@ -102,8 +102,10 @@ class WbcParams(Params):
         contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``: slope 1.12 / 1.11 (x / y),
         R^2 0.95 / 0.99, planned vs contact ZMP 1.9 cm RMS. The hands keep the default weight: at 30 or 20 they hold a
         heavy object stiffer against the CoM task, and the closed loop's two-robot Monte Carlo
-        (``scripts/monte_carlo.sh --runs 20 --mpc-state observer``) carries 15 / 20 (seed 0; 15 / 20 at 20) and
-        17 / 20 (seed 1), at 10 18 / 20 and 20 / 20."""
+        (``scripts/monte_carlo.sh --runs 20 --mpc-state observer``, seeds 0, 1, 2, with its 10 cm box,
+        ``AgentParams.closed_loop_zmp_box_x_m``) carries 56 / 60 at 30 and 39 / 40 at 20 (seeds 0 and 2) where it
+        carries 60 / 60 at 10; the hands at 30 track the leader's velocity closer (s1 in process: follower velocity
+        RMSE 0.015 vs 0.019 m/s)."""
         return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, **overrides})
 
     def validate(self) -> None:
