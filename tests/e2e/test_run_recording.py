@@ -53,10 +53,11 @@ def test_scenario_recording_is_complete_from_the_first_tick_and_plots_from_the_f
         assert len(got) - len(set(got)) <= 10, (topic, len(got))
     assert stamps['/follower/footstep_plan'] and stamps['/leader/footstep_plan']
     # log times from the sim clock (not the wall clock): the latest /clock when the recorder took the message,
-    # mostly its own tick; a busy recorder may take a message a few ticks late (processes race)
+    # mostly its own tick; a busy recorder may take a message some ticks late (processes race: 13 ticks seen on a
+    # loaded machine), and a wall-clock log time would be decades off
     for topic, rows in stamps.items():
         lags = np.array([log - s for log, s in rows])
-        assert np.all(np.abs(lags) <= 10 * tick_ns), (topic, lags.min(), lags.max())
+        assert np.all(np.abs(lags) <= 50 * tick_ns), (topic, lags.min(), lags.max())
         if topic in per_tick:      # a sparse topic (footstep plans: a few messages) has no meaningful fraction
             assert np.mean(np.abs(lags) <= tick_ns) >= 0.9, topic
 

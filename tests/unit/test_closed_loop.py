@@ -34,7 +34,7 @@ def test_closed_loops_get_the_weights_that_realise_the_plan():
         assert wbc_params_for(mode) == WbcParams.lip_tracking()
 
 
-def test_closed_loops_plan_in_a_longer_box_along_the_sole_within_the_ankle_s_reach():
+def test_closed_loops_retry_in_a_longer_box_along_the_sole_within_the_ankle_s_reach():
     from coop_control.agent import Agent
     from coop_control.robot_model import load_robot
 
@@ -42,20 +42,22 @@ def test_closed_loops_plan_in_a_longer_box_along_the_sole_within_the_ankle_s_rea
     load_n = -7.5 * 9.81                    # the heaviest share of the Monte Carlo envelope, on both hands
     open_loop = Agent(robot, params=AgentParams(vertical_hand_force_n=load_n))
     assert open_loop.mpc.params.zmp_box_x_m == pytest.approx(0.07)          # the paper's d_z,x
+    assert open_loop._long_box_mpc is None
     closed = Agent(robot, params=AgentParams(mpc_state='observer', vertical_hand_force_n=load_n))
-    box = closed.mpc.params
+    assert closed.mpc.params.zmp_box_x_m == pytest.approx(0.07)             # tried first, as in the open loop
+    box = closed._long_box_mpc.params
     assert box.zmp_box_x_m == pytest.approx(AgentParams().closed_loop_zmp_box_x_m) and box.zmp_box_x_m > 0.07
-    assert box.zmp_box_y_m == pytest.approx(0.07)
+    assert box.zmp_box_y_m == pytest.approx(0.07) and box.zmp_offset_x_m == closed.mpc.params.zmp_offset_x_m
     # the box, centred where the ankle pitch limit allows, stays inside the CoP range that limit leaves
     reach_m = min(robot.effort_limit_nm[i] for i, n in enumerate(robot.joint_names) if 'ankle_pitch' in n) / (
         robot.mass_kg * 9.81 - load_n)
     ankle_x_m = -float(robot.sole_from_ankle_m[0])
     assert ankle_x_m - reach_m < box.zmp_offset_x_m - box.zmp_box_x_m / 2
     assert box.zmp_offset_x_m + box.zmp_box_x_m / 2 < ankle_x_m + reach_m
-    # switching the loop rebuilds the MPC with the box of that loop
+    # switching the loop switches the retry
     open_loop.set_mpc_state('observer')
-    assert open_loop.mpc.params.zmp_box_x_m == pytest.approx(box.zmp_box_x_m)
+    assert open_loop._long_box_mpc.params.zmp_box_x_m == pytest.approx(box.zmp_box_x_m)
     closed.set_mpc_state('reference')
-    assert closed.mpc.params.zmp_box_x_m == pytest.approx(0.07)
+    assert closed._long_box_mpc is None
     with pytest.raises(ParameterError, match='closed_loop_zmp_box_x_m'):
         AgentParams(closed_loop_zmp_box_x_m=0.0)

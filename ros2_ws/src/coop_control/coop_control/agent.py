@@ -85,12 +85,19 @@ class AgentParams(Params):
     (:meth:`Agent.ankle_zmp_offset_m`): 2 mm towards the heel unloaded, 12 mm with 7.5 kg on the hands (the G1's
     ankle axis is 3.5 cm behind the sole centre, 35 N m).
 
-    ``closed_loop_zmp_box_x_m``: in the closed loops the IS-MPC's box along each sole is at least this long (the
-    paper's 7 cm, ``MpcParams.zmp_box_x_m``, in the open loop). Started from the measured state, the plan of a
-    carrier pulled along by its partner, or leaning against a heavy load, needs more of the sole than 7 cm: the
-    planned ZMP sat on the box's edge for a whole horizon and a w_hat 0.04 m/s^2 above the one planned with made
-    the QP infeasible (a 14.8 kg table, and a 5.5 kg one at 0.12 m/s). 10 cm, centred as ``ankle_centred_zmp``
-    puts it, stays within the CoP range the ankle pitch limit allows with 7.5 kg on the hands (-7.7 to +5.3 cm).
+    ``closed_loop_zmp_box_x_m``: in the closed loops, when the partial ``feasibility_blend`` starts are infeasible
+    and the loop has run on the reference state (fraction 0) for ``closed_loop_long_box_after_s`` already, the
+    IS-MPC is solved from the measured state with its box along each sole this long (the paper's 7 cm,
+    ``MpcParams.zmp_box_x_m``, otherwise) before the reference state is used again. Started from the measured state, the
+    plan of a carrier pulled along by its partner, or leaning against a heavy load, needs more of the sole than
+    7 cm: the planned ZMP sat on the box's edge for a whole horizon, a w_hat 0.04 m/s^2 above the one planned with
+    made the QP infeasible (a 14.8 kg table, and a 5.5 kg one at 0.12 m/s), and the reference state the loop then
+    ran on drifted away from the robot until it fell or let go. 10 cm, centred as ``ankle_centred_zmp`` puts it,
+    stays within the CoP range the ankle pitch limit allows with 7.5 kg on the hands (-7.7 to +5.3 cm). The 7 cm
+    box stays first. Measured (``scripts/monte_carlo.sh --runs 20 --mpc-state observer``, seeds 0, 1, 2, and the
+    human-led follower's lateral push, ``scripts/push_sweep.sh --no-walking --modes observer --max 120``): this retry
+    at once, 60 / 60 and 39 N; after 0.3 s on the reference, 36 / 40 (seeds 0 and 2); the 10 cm box always, 60 / 60
+    and 26 N; the 7 cm box only, 55 / 60 (and the follower survives 60 N towards +y).
 
     ``lip_force`` (an extension beyond the paper, its ref. [20]): the f_z of the IS-MPC's prediction model.
     ``'nominal'``: the paper's, ``vertical_hand_force_n`` (the weighed or nominal load), eta constant. ``'measured'``:
@@ -114,7 +121,8 @@ class AgentParams(Params):
     mpc_feedback_gain: float = 0.2          # 'blend': fraction of (measured - reference) CoM state per tick
     observer_zmp: str = 'measured'          # the observer's ZMP: 'measured' (sole F/T sensors) or 'planned'
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
-    closed_loop_zmp_box_x_m: float = 0.10   # closed loops: the IS-MPC box at least this long along the sole (docstring)
+    closed_loop_zmp_box_x_m: float = 0.10   # closed loops: the box of the measured-state retry (class docstring)
+    closed_loop_long_box_after_s: float = 0.0   # ... tried once the loop has run on the reference this long
     feasibility_blend: tuple[float, ...] = (0.5, 0.25, 0.0)  # closed loop, QP infeasible: retry these fractions
     relaxed_stability_weight: float = 1e6   # closed loop, no retry feasible: soft stability QP (m^-2; 0: off)
     observer_w_in_mpc: bool = True          # 'observer': w_hat in c_w (False: w = 0 planned, for comparison)
@@ -125,6 +133,7 @@ class AgentParams(Params):
 
     def validate(self) -> None:
         require_positive(self, 'dcm_preview_s', 'closed_loop_zmp_box_x_m')
+        require_non_negative(self, 'closed_loop_long_box_after_s')
         if self.lip_force not in LIP_FORCES:
             raise ParameterError('lip_force', f'must be one of {LIP_FORCES}, got {self.lip_force!r}')
         require_non_negative(self, 'lip_eta_tolerance')
@@ -289,6 +298,7 @@ class Agent:
         self._stop_com_weight: float | None = None        # w_com to stand with after the requested stop
         self._stop_requested = False
         self._last_tick_s: float | None = None
+        self._on_reference_since_s: float | None = None   # closed loop: since when it has run on the reference
         self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
 
@@ -313,8 +323,10 @@ class Agent:
         self._mpc_state = np.stack([com[:2], vel[:2], com[:2]])
         self._stop_requested = False
         self.mpc.reset()
-        if self._relaxed_mpc is not None:
-            self._relaxed_mpc.reset()
+        for mpc in (self._relaxed_mpc, self._long_box_mpc):
+            if mpc is not None:
+                mpc.reset()
+        self._on_reference_since_s = None
         self._mpc_w = None
         if self._walking_com_weight is not None:          # back to the walking weight after a stop
             self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self._walking_com_weight)
@@ -337,7 +349,9 @@ class Agent:
         (:func:`wbc_params_for`)."""
         self.p = dataclasses.replace(self.p, mpc_state=mpc_state)
         self.wbc.p = wbc_params_for(mpc_state)
-        self.set_vertical_hand_force(self.p.vertical_hand_force_n)    # the MPCs of this loop (their box)
+        self._relaxed_mpc = self._relaxed_generator()
+        self._long_box_mpc = self._long_box_generator()
+        self._lip_etas = None                       # the next tick gives the MPCs the measured profile
 
     def _relaxed_generator(self) -> IsMpc | None:
         """The IS-MPC with the soft stability constraint that a closed loop falls back on when no start is feasible
@@ -349,6 +363,15 @@ class Agent:
                                      footstep_adaptation_m=(0.0, 0.0), zmp_offset_x_m=0.0,
                                      zmp_box_x_m=max(self.mpc.params.zmp_box_x_m, float(sole_cop_m[0])),
                                      zmp_box_y_m=max(self.mpc.params.zmp_box_y_m, float(sole_cop_m[1])))
+        return IsMpc(params, self.gait, self.eta)
+
+    def _long_box_generator(self) -> IsMpc | None:
+        """The IS-MPC whose box along each sole is ``closed_loop_zmp_box_x_m`` long, that a closed loop tries from the
+        measured state when the partial ``feasibility_blend`` starts are infeasible; None in the open loop, or where
+        that box is no longer than the IS-MPC's own."""
+        if not self._closed_loop or self.p.closed_loop_zmp_box_x_m <= self.mpc.params.zmp_box_x_m:
+            return None
+        params = dataclasses.replace(self.mpc.params, zmp_box_x_m=self.p.closed_loop_zmp_box_x_m)
         return IsMpc(params, self.gait, self.eta)
 
     def set_mpc_params(self, params: MpcParams) -> None:
@@ -365,11 +388,9 @@ class Agent:
         mpc_params = self._mpc_params
         if self.p.ankle_centred_zmp:
             mpc_params = dataclasses.replace(mpc_params, zmp_offset_x_m=self.ankle_zmp_offset_m(force_z_n))
-        if self._closed_loop:
-            mpc_params = dataclasses.replace(
-                mpc_params, zmp_box_x_m=max(mpc_params.zmp_box_x_m, self.p.closed_loop_zmp_box_x_m))
         self.mpc = IsMpc(mpc_params, self.gait, self.eta)
         self._relaxed_mpc = self._relaxed_generator()
+        self._long_box_mpc = self._long_box_generator()
         self._mpc_w: np.ndarray | None = None     # the w the reference state was planned with
         mp = self.mpc.params
         self.dcm = DcmGenerator(self.eta, CONTROL_PERIOD_S, self.p.dcm_preview_s, self.gait.double_support_s,
@@ -412,7 +433,7 @@ class Agent:
             return
         self._lip_etas = etas
         self.lip_profile_updates += 1
-        for mpc in (self.mpc, self._relaxed_mpc):
+        for mpc in (self.mpc, self._relaxed_mpc, self._long_box_mpc):
             if mpc is not None:
                 mpc.set_eta_profile(etas)
 
@@ -621,7 +642,8 @@ class Agent:
                       reference: np.ndarray, known_forces: np.ndarray | None = None) -> GeneratorOutput:
         """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
         ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state. In the closed
-        loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``), then from
+        loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``; before the
+        reference itself, from the measured state in the longer box, ``closed_loop_zmp_box_x_m``), then from
         ``reference`` against the disturbance of the known hand load ``known_forces`` alone (with
         ``load_feedforward``; the open loop's plan: a measured
         disturbance no ZMP in the boxes can counter, such as a partner pulling a robot whose feet are held, is left
@@ -637,6 +659,14 @@ class Agent:
                 measured, w_measured = start, w_hat
                 w_reference = self._mpc_w if self._mpc_w is not None else w_hat
                 for feasibility in self.p.feasibility_blend:
+                    since_s = self._on_reference_since_s
+                    on_reference_s = 0.0 if since_s is None else t_s - since_s
+                    if (feasibility == 0.0 and self._long_box_mpc is not None
+                            and on_reference_s >= self.p.closed_loop_long_box_after_s - 1e-9):
+                        res = self._mpc_step(self._long_box_mpc, t_s, measured, plan, w_measured)
+                        if res.ok:
+                            start, w_hat, feasibility = measured, w_measured, 1.0
+                            break
                     start = reference + feasibility * (measured - reference)
                     w_hat = None if w_measured is None else (
                         w_reference + feasibility * (w_measured - w_reference))
@@ -663,6 +693,10 @@ class Agent:
         mpc_ms = (time.perf_counter() - tm) * 1e3
         self._mpc_state = np.stack([c, cv, zmp])
         self._mpc_w = None if w_hat is None else np.asarray(w_hat, dtype=float).copy()
+        if feasibility > 0.0:                  # started from the measured state, or part of the way to it
+            self._on_reference_since_s = None
+        elif self._on_reference_since_s is None:
+            self._on_reference_since_s = t_s
         return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms, shift, start, w_hat, feasibility, relaxed)
 
     @staticmethod
