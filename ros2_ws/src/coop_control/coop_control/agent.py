@@ -85,19 +85,18 @@ class AgentParams(Params):
     (:meth:`Agent.ankle_zmp_offset_m`): 2 mm towards the heel unloaded, 12 mm with 7.5 kg on the hands (the G1's
     ankle axis is 3.5 cm behind the sole centre, 35 N m).
 
-    ``closed_loop_zmp_box_x_m``: in the closed loops, when the partial ``feasibility_blend`` starts are infeasible
-    and the loop has run on the reference state (fraction 0) for ``closed_loop_long_box_after_s`` already, the
-    IS-MPC is solved from the measured state with its box along each sole this long (the paper's 7 cm,
-    ``MpcParams.zmp_box_x_m``, otherwise) before the reference state is used again. Started from the measured state, the
-    plan of a carrier pulled along by its partner, or leaning against a heavy load, needs more of the sole than
-    7 cm: the planned ZMP sat on the box's edge for a whole horizon, a w_hat 0.04 m/s^2 above the one planned with
+    ``closed_loop_zmp_box_x_m``: in the closed loops, when the partial ``feasibility_blend`` starts are infeasible,
+    the IS-MPC is solved from the measured state with its box along each sole this long (the paper's 7 cm,
+    ``MpcParams.zmp_box_x_m``, otherwise) before the reference state (fraction 0) is used. Started from the measured
+    state, the plan of a carrier pulled along by its partner, or leaning against a heavy load, needs more of the sole
+    than 7 cm: the planned ZMP sat on the box's edge for a whole horizon, a w_hat 0.04 m/s^2 above the one planned with
     made the QP infeasible (a 14.8 kg table, and a 5.5 kg one at 0.12 m/s), and the reference state the loop then
     ran on drifted away from the robot until it fell or let go. 10 cm, centred as ``ankle_centred_zmp`` puts it,
     stays within the CoP range the ankle pitch limit allows with 7.5 kg on the hands (-7.7 to +5.3 cm). The 7 cm
     box stays first. Measured (``scripts/monte_carlo.sh --runs 20 --mpc-state observer``, seeds 0, 1, 2, and the
     human-led follower's lateral push, ``scripts/push_sweep.sh --no-walking --modes observer --max 120``): this retry
-    at once, 60 / 60 and 39 N; after 0.3 s on the reference, 36 / 40 (seeds 0 and 2); the 10 cm box always, 60 / 60
-    and 26 N; the 7 cm box only, 55 / 60 (and the follower survives 60 N towards +y).
+    at once, 60 / 60 and 39 N; only after 0.3 s on the reference, 36 / 40 (seeds 0 and 2); the 10 cm box always,
+    60 / 60 and 26 N; the 7 cm box only, 55 / 60 (and the follower survives 60 N towards +y).
 
     ``lip_force`` (an extension beyond the paper, its ref. [20]): the f_z of the IS-MPC's prediction model.
     ``'nominal'``: the paper's, ``vertical_hand_force_n`` (the weighed or nominal load), eta constant. ``'measured'``:
@@ -122,7 +121,6 @@ class AgentParams(Params):
     observer_zmp: str = 'measured'          # the observer's ZMP: 'measured' (sole F/T sensors) or 'planned'
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
     closed_loop_zmp_box_x_m: float = 0.10   # closed loops: the box of the measured-state retry (class docstring)
-    closed_loop_long_box_after_s: float = 0.0   # ... tried once the loop has run on the reference this long
     feasibility_blend: tuple[float, ...] = (0.5, 0.25, 0.0)  # closed loop, QP infeasible: retry these fractions
     relaxed_stability_weight: float = 1e6   # closed loop, no retry feasible: soft stability QP (m^-2; 0: off)
     observer_w_in_mpc: bool = True          # 'observer': w_hat in c_w (False: w = 0 planned, for comparison)
@@ -133,7 +131,6 @@ class AgentParams(Params):
 
     def validate(self) -> None:
         require_positive(self, 'dcm_preview_s', 'closed_loop_zmp_box_x_m')
-        require_non_negative(self, 'closed_loop_long_box_after_s')
         if self.lip_force not in LIP_FORCES:
             raise ParameterError('lip_force', f'must be one of {LIP_FORCES}, got {self.lip_force!r}')
         require_non_negative(self, 'lip_eta_tolerance')
@@ -298,7 +295,6 @@ class Agent:
         self._stop_com_weight: float | None = None        # w_com to stand with after the requested stop
         self._stop_requested = False
         self._last_tick_s: float | None = None
-        self._on_reference_since_s: float | None = None   # closed loop: since when it has run on the reference
         self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
 
@@ -326,7 +322,6 @@ class Agent:
         for mpc in (self._relaxed_mpc, self._long_box_mpc):
             if mpc is not None:
                 mpc.reset()
-        self._on_reference_since_s = None
         self._mpc_w = None
         if self._walking_com_weight is not None:          # back to the walking weight after a stop
             self.wbc.p = dataclasses.replace(self.wbc.p, w_com=self._walking_com_weight)
@@ -659,10 +654,7 @@ class Agent:
                 measured, w_measured = start, w_hat
                 w_reference = self._mpc_w if self._mpc_w is not None else w_hat
                 for feasibility in self.p.feasibility_blend:
-                    since_s = self._on_reference_since_s
-                    on_reference_s = 0.0 if since_s is None else t_s - since_s
-                    if (feasibility == 0.0 and self._long_box_mpc is not None
-                            and on_reference_s >= self.p.closed_loop_long_box_after_s - 1e-9):
+                    if feasibility == 0.0 and self._long_box_mpc is not None:
                         res = self._mpc_step(self._long_box_mpc, t_s, measured, plan, w_measured)
                         if res.ok:
                             start, w_hat, feasibility = measured, w_measured, 1.0
@@ -693,10 +685,6 @@ class Agent:
         mpc_ms = (time.perf_counter() - tm) * 1e3
         self._mpc_state = np.stack([c, cv, zmp])
         self._mpc_w = None if w_hat is None else np.asarray(w_hat, dtype=float).copy()
-        if feasibility > 0.0:                  # started from the measured state, or part of the way to it
-            self._on_reference_since_s = None
-        elif self._on_reference_since_s is None:
-            self._on_reference_since_s = t_s
         return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms, shift, start, w_hat, feasibility, relaxed)
 
     @staticmethod
