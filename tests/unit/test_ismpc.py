@@ -267,6 +267,23 @@ def test_footstep_adaptation_captures_a_state_the_fixed_footsteps_cannot():
     assert abs(res.footstep_shift_xy[0]) < 1e-3
 
 
+def test_footstep_adaptation_finds_a_state_beyond_its_limits_out_of_reach_without_the_qp():
+    """The same sway, with the next footsteps allowed to move 2 cm only: the sums the boxes and the shift reach miss
+    the stability constraint, which is decided without ProxSuite (finding such a QP infeasible took it seconds a
+    tick after a push)."""
+    steps, prev0 = walking_steps()
+    t = 1.95
+    plan = plan_at(steps, prev0, t)
+    side = plan.steps[1].foot.lateral_sign
+    state = MpcState(np.array([plan.steps[0].x, 0.5 * plan.steps[0].y]), np.array([0.0, side * 0.3]),
+                     plan.steps[0].position.copy())
+    res = IsMpc(MpcParams(footstep_adaptation_m=(0.02, 0.02)), GAIT, ETA).step(t, state, plan, np.zeros(2))
+    assert not res.ok and 'adapted axis 1 out of reach' in res.status, res.status
+    assert res.solve_ms == 0.0
+    reachable = IsMpc(MpcParams(footstep_adaptation_m=(0.2, 0.2)), GAIT, ETA).step(t, state, plan, np.zeros(2))
+    assert reachable.ok, reachable.status
+
+
 def test_footstep_adaptation_leaves_a_feasible_walk_nearly_as_planned():
     steps, prev0 = walking_steps()
     plan, state = plan_at(steps, prev0, 2.15), walked_state(steps, prev0, 2.15)

@@ -556,6 +556,16 @@ class IsMpc:
         d_hi = np.array([p.footstep_adaptation_m[0], p.footstep_adaptation_m[1]])
         if outward < 0:
             d_lo[1], d_hi[1] = -p.footstep_adaptation_m[1], p.footstep_adaptation_inward_m
+        # the sums the QP reaches per axis: sum q_i mb_i + (sum q_i a_i + a_c) d +- half sum |q_i|, d in its limits
+        gain = float(self._q @ a) + a_tail
+        spread = float(np.abs(self._q).sum()) * half
+        for k in range(2):
+            centre = float(self._q @ mb_b[:, k])
+            ends = gain * d_lo[k], gain * d_hi[k]
+            if not (centre + min(ends) - spread[k] - _REACH_TOLERANCE_M <= rhs_b[k]
+                    <= centre + max(ends) + spread[k] + _REACH_TOLERANCE_M):
+                return self._fallback(t0, 0.0, state, w, f'infeasible: adapted axis {k} out of reach',
+                                      (time.perf_counter() - t0) * 1e3)
         H, C = self._adapted_h.copy(), self._adapted_c.copy()
         H[:n, n] = H[n, :n] = -2.0 * self._w_c * a
         H[n, n] = 2.0 * self._w_c * float(a @ a) + 2.0 * w_d
