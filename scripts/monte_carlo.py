@@ -1,7 +1,7 @@
 """Monte Carlo evaluation: random scenarios within the envelope, each run in lockstep, and a summary.
 
 Usage: scripts/monte_carlo.sh --runs N --out DIR [--seed S] [--ros] [--duration S] [--carriers 3,4]
-                              [--mpc-state observer] [--workers N | --scheduler ADDRESS]
+                              [--mpc-state observer] [--leader-feel] [--workers N | --scheduler ADDRESS]
        scripts/monte_carlo.sh --resume DIR [--workers N | --scheduler ADDRESS]
 
 The scenarios are drawn first, in order, from the seed (DIR/batch.json, DIR/run_NNN/scenario.yaml), so the
@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="object mass range, kg (default 5 15: the issue's envelope), for two carriers; scaled with "
                         'more so that the most loaded carrier bears as much')
     add_mpc_state_argument(p)
+    p.add_argument('--leader-feel', action='store_true',
+                   help="every robot leader feels its followers (the scenario's leader.feel.enabled; an extension "
+                        'beyond the paper, off by default)')
     p.add_argument('--carriers', default='2', help='carriers per run, a comma-separated list cycled over the runs '
                                                   '(2, 3, 4; default 2)')
     return p
@@ -65,8 +68,9 @@ def main(argv=None) -> int:
 
     workers = args.workers or default_workers()
     if args.resume is not None:
-        if args.runs is not None or args.out is not None or args.mpc_state is not None:
-            parser.error('--resume DIR takes the batch from DIR/batch.json: no --runs, --out or --mpc-state')
+        if args.runs is not None or args.out is not None or args.mpc_state is not None or args.leader_feel:
+            parser.error('--resume DIR takes the batch from DIR/batch.json: no --runs, --out, --mpc-state or '
+                         '--leader-feel')
         from coop_sim.montecarlo import load_batch, resume_monte_carlo
 
         try:
@@ -100,7 +104,7 @@ def main(argv=None) -> int:
     try:
         summary = run_monte_carlo(args.out, args.runs, args.seed, Envelope(mass_kg=tuple(args.mass)), args.duration,
                                   SCRIPTS / 'run_scenario.py' if args.ros else None, carriers, workers,
-                                  args.scheduler, args.mpc_state)
+                                  args.scheduler, args.mpc_state, args.leader_feel)
     except BatchInterrupted as exc:
         print(f'monte_carlo: {exc}', file=sys.stderr)
         return 1

@@ -7,6 +7,7 @@ import subprocess
 
 import numpy as np
 import pytest
+import yaml
 from conftest import REPO_ROOT
 
 from coop_sim.montecarlo import Envelope, random_scenario, success, summarize
@@ -67,18 +68,19 @@ def test_summary_counts_successes_and_lists_failures():
 
 def test_script_runs_short_scenarios_and_writes_the_summary(tmp_path):
     result = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '2', '--duration', '2.0',
-                             '--out', str(tmp_path), '--seed', '5', '--mpc-state', 'observer'],
+                             '--out', str(tmp_path), '--seed', '5', '--mpc-state', 'observer', '--leader-feel'],
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     summary = json.loads((tmp_path / 'summary.json').read_text())
     assert summary['runs'] == 2 and summary['seed'] == 5 and summary['mode'] == 'inprocess'
-    assert summary['mpc_state'] == 'observer'
+    assert summary['mpc_state'] == 'observer' and summary['leader_feel'] is True
     assert (tmp_path / 'summary.md').read_text().startswith('# Monte Carlo:')
     for i in range(2):
         metrics = json.loads((tmp_path / f'run_{i:03d}' / 'metrics.json').read_text())
         assert {a: m['mpc_state'] for a, m in metrics['agents'].items()} == {'leader': 'observer',
                                                                             'follower': 'observer'}
-        assert (tmp_path / f'run_{i:03d}' / 'scenario.yaml').exists()
+        scenario = yaml.safe_load((tmp_path / f'run_{i:03d}' / 'scenario.yaml').read_text())
+        assert scenario['leader']['feel'] == {'enabled': True}
     bad = subprocess.run([str(REPO_ROOT / 'scripts' / 'monte_carlo.sh'), '--runs', '0', '--out', str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'Traceback' not in bad.stderr

@@ -265,10 +265,11 @@ def run_one(run_dir: str, duration_s: float | None = None, ros_runner: str | Non
 
 def plan_batch(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
                duration_s: float | None = None, ros: bool = False, carriers: Sequence[int] = (2,),
-               mpc_state: str | None = None) -> dict:
+               mpc_state: str | None = None, leader_feel: bool = False) -> dict:
     """Draw the batch's scenarios (in order, from one generator seeded ``seed``: what a serial run draws) into
     ``out/run_NNN/scenario.yaml``, and the batch's description (with the agents' ``mpc_state``, None: their
-    default) into ``out/batch.json``; returns it."""
+    default) into ``out/batch.json``; returns it. ``leader_feel``: every scenario's robot leader feels its
+    followers (``leader.feel.enabled``, :mod:`coop_control.follower_feel`; the draws are the same either way)."""
     import yaml
 
     out.mkdir(parents=True, exist_ok=True)
@@ -276,11 +277,14 @@ def plan_batch(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope |
     rng = np.random.default_rng(seed)
     for i in range(runs):
         data = random_scenario(rng, i, envelope, carriers[i % len(carriers)])
+        if leader_feel:
+            data['leader']['feel'] = {'enabled': True}
         run_dir = out / f'run_{i:03d}'
         run_dir.mkdir(exist_ok=True)
         write_atomic(run_dir / 'scenario.yaml', yaml.safe_dump(data, sort_keys=False))
     batch = {'runs': runs, 'seed': seed, 'duration_s': duration_s, 'mode': 'ros' if ros else 'inprocess',
-             'envelope': dataclasses.asdict(envelope), 'carriers': list(carriers), 'mpc_state': mpc_state}
+             'envelope': dataclasses.asdict(envelope), 'carriers': list(carriers), 'mpc_state': mpc_state,
+             'leader_feel': leader_feel}
     write_atomic(out / BATCH_FILE, json.dumps(batch, indent=1))
     return batch
 
@@ -315,6 +319,7 @@ def write_summary(out: pathlib.Path, batch: dict) -> dict:
                            'max_yaw_rate_rps': env['max_yaw_rate_rps']}
     summary['carriers'] = list(batch['carriers'])
     summary['mpc_state'] = batch.get('mpc_state')
+    summary['leader_feel'] = bool(batch.get('leader_feel', False))
     write_atomic(out / 'summary.json', json.dumps(summary, indent=2))
     write_atomic(out / 'summary.md', summary_markdown(summary, results))
     return summary
@@ -392,18 +397,20 @@ def _execute_dask(scheduler: str, args: dict[int, tuple], wall0: float) -> None:
 def run_monte_carlo(out: pathlib.Path, runs: int, seed: int = 0, envelope: Envelope | None = None,
                     duration_s: float | None = None, ros_runner: pathlib.Path | None = None,
                     carriers: Sequence[int] = (2,), workers: int = 1, scheduler: str | None = None,
-                    mpc_state: str | None = None) -> dict:
+                    mpc_state: str | None = None, leader_feel: bool = False) -> dict:
     """``runs`` random scenarios drawn with ``seed``, each run to ``out/run_NNN/`` (``scenario.yaml``, metrics,
     ``result.json``), then ``out/summary.json`` and ``out/summary.md``; returns the summary. Run i has
     ``carriers[i % len]`` carriers.
 
     Runs use the one-process lockstep runner; with ``ros_runner`` (the ``run_scenario.py`` script) each
     runs as three ROS processes instead. ``duration_s`` cuts every run; ``mpc_state``: every robot agent's
-    :attr:`~coop_control.agent.AgentParams.mpc_state` (None: their default). ``workers``, ``scheduler``: see
+    :attr:`~coop_control.agent.AgentParams.mpc_state` (None: their default); ``leader_feel``: see
+    :func:`plan_batch`. ``workers``, ``scheduler``: see
     :func:`execute_batch`; the results do not depend on them (each run is seeded by its own scenario).
     """
     out = pathlib.Path(out)
-    batch = plan_batch(out, runs, seed, envelope, duration_s, ros_runner is not None, carriers, mpc_state)
+    batch = plan_batch(out, runs, seed, envelope, duration_s, ros_runner is not None, carriers, mpc_state,
+                       leader_feel)
     return execute_batch(out, batch, workers, scheduler, ros_runner)
 
 
