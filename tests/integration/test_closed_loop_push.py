@@ -2,9 +2,13 @@
 'observer'), in MuJoCo: where the measured state leaves the IS-MPC's feasible set (fixed footsteps), it starts from
 the reference state moved part of the way (AgentParams.feasibility_blend) and the WBC's CoM feedback does the rest;
 without that the QP is infeasible tick after tick and the robot falls. With the blend off, footstep adaptation
-(MpcParams.footstep_adaptation_m) catches a smaller push the fixed footsteps cannot take."""
+(MpcParams.footstep_adaptation_m) catches a smaller push the fixed footsteps cannot take. Carrying (s1, a robot
+leader, every robot closed on the observer): a 42 N push on the follower is survived with w_hat and fells it with
+w = 0 planned."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import mujoco
 import numpy as np
@@ -15,6 +19,8 @@ from coop_control.footstep import GaitParams
 from coop_control.ismpc import MpcParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
 from coop_control.robot_model import load_robot
+from coop_sim.inprocess import run_inprocess
+from coop_sim.scenario import FaultSpec, load_scenario
 from coop_sim.world import RobotPlacement, World
 
 PUSH_T_S, PUSH_DURATION_S, END_S = 4.0, 0.2, 6.5
@@ -81,3 +87,28 @@ def test_the_observer_s_w_hat_is_what_catches_a_48_n_push_walking():
     and falls at 48 N, both ways."""
     assert not _pushed_walk(-48.0)['fell']
     assert _pushed_walk(-48.0, observer_w_in_mpc=False)['fell']
+
+
+def _pushed_carry(force_y_n: float, w_in_mpc: bool = True) -> dict:
+    """s1 with a robot leader, every robot closed on the observer; the follower's torso pushed sideways for 0.2 s at
+    3 s (walking since 1.1 s), 3 s more: the metrics."""
+    push = FaultSpec('push', 3.0, 'follower', PUSH_DURATION_S, (0.0, force_y_n, 0.0))
+    scenario = dataclasses.replace(load_scenario('s1'), faults=(push,), duration_s=6.0)
+
+    def configure(roles):
+        for role in roles.values():
+            role.agent.set_mpc_state('observer')
+            role.agent.p = dataclasses.replace(role.agent.p, observer_w_in_mpc=w_in_mpc)
+
+    return run_inprocess(scenario, configure=configure)
+
+
+def test_carrying_the_observer_s_w_hat_catches_a_42_n_push_that_fells_the_follower_without_it():
+    """Measured (towards +y at 3 s): with w_hat the follower survives 40, 42, 44 and 46 N with no hand opened; with
+    w = 0 planned it survives 38 N and falls at 40, 42, 44 and 46 N."""
+    pushed = _pushed_carry(42.0)
+    assert pushed['completed'], pushed['end_reason']
+    assert pushed['hands_opened_s'] == {}              # a survived push opens no hand
+    assert {a: m['mpc_state'] for a, m in pushed['agents'].items()} == {'leader': 'observer', 'follower': 'observer'}
+    without = _pushed_carry(42.0, w_in_mpc=False)
+    assert without['fallen']['follower'], without['end_reason']
