@@ -194,7 +194,8 @@ def test_bad_batch_arguments_are_one_line_errors(tmp_path):
     for args, text in ((['--resume', str(tmp_path)], 'no batch.json'),
                        (['--runs', '2', '--out', str(tmp_path), '--workers', '0'], '--workers'),
                        (['--runs', '2'], '--runs and --out are required'),
-                       (['--resume', str(tmp_path), '--mpc-state', 'observer'], 'no --runs, --out or --mpc-state')):
+                       (['--resume', str(tmp_path), '--mpc-state', 'observer'], 'no --runs, --out, --mpc-state'),
+                       (['--resume', str(tmp_path), '--leader-feel'], 'or --leader-feel')):
         bad = _mc(*args, timeout=60)
         assert bad.returncode == 2 and text in bad.stderr and 'Traceback' not in bad.stderr, bad.stderr
 

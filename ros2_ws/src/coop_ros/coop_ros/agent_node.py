@@ -68,6 +68,9 @@ def add_control_timer_argument(parser) -> None:
                              '/clock, in a tick on the held inputs (the sim starts agents so on an impaired link)')
 
 
+FIRST_ANSWER_MATCH_TIMEOUT_S = 2.0     # the longest the first answer waits for its publishers' matches
+
+
 class Role(Protocol):
     """What the node needs from a coop_control role object."""
 
@@ -207,7 +210,19 @@ class AgentNode(Node):
             return
         self._publish(stamp_ns, out, t0)
 
+    def _await_matches(self, timeout_s: float = FIRST_ANSWER_MATCH_TIMEOUT_S) -> None:
+        """Before the first answer: wait until each of this node's publishers has matched every subscription the
+        graph shows on its topic (a recorder subscribed before the first tick), so that the first tick is recorded
+        too; DDS matches a new publisher asynchronously, after the subscriptions appear in the graph."""
+        deadline = time.monotonic() + timeout_s
+        pubs = (self.command_pub, self.gait_pub, self.plan_pub)
+        while time.monotonic() < deadline and any(
+                pub.get_subscription_count() < self.count_subscribers(pub.topic_name) for pub in pubs):
+            time.sleep(0.005)
+
     def _publish(self, stamp_ns: int, out: RoleOutput, t0: float) -> None:
+        if self.ticks == 0:
+            self._await_matches()
         timing = self.timing
         t1 = time.perf_counter()
         c = out.tick.command
