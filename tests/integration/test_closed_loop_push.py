@@ -3,7 +3,7 @@
 the reference state moved part of the way (AgentParams.feasibility_blend) and the WBC's CoM feedback does the rest;
 without that the QP is infeasible tick after tick and the robot falls. With the blend off, footstep adaptation
 (MpcParams.footstep_adaptation_m) catches a smaller push the fixed footsteps cannot take. Carrying (s1, a robot
-leader, every robot closed on the observer): a 42 N push on the follower is survived with w_hat and fells it with
+leader, every robot closed on the observer): a 43 N push on the follower is survived with w_hat and fells it with
 w = 0 planned."""
 
 from __future__ import annotations
@@ -103,12 +103,12 @@ def _pushed_carry(force_y_n: float, w_in_mpc: bool = True) -> dict:
     return run_inprocess(scenario, configure=configure)
 
 
-def test_carrying_the_observer_s_w_hat_catches_a_42_n_push_that_fells_the_follower_without_it():
-    """Measured (towards +y at 3 s): with w_hat the follower survives 40, 42, 44 and 46 N with no hand opened; with
-    w = 0 planned it survives 38 N and falls at 40, 42, 44 and 46 N."""
-    pushed = _pushed_carry(42.0)
+def test_carrying_the_observer_s_w_hat_catches_a_43_n_push_that_fells_the_follower_without_it():
+    """Measured (towards +y at 3 s): with w_hat the follower survives 40-46 N with no hand opened and falls at 48 N;
+    with w = 0 planned it survives 38 N and falls at 40-46 N. 43 N: the middle of that window."""
+    pushed = _pushed_carry(43.0)
     assert pushed['completed'], pushed['end_reason']
     assert pushed['hands_opened_s'] == {}              # a survived push opens no hand
     assert {a: m['mpc_state'] for a, m in pushed['agents'].items()} == {'leader': 'observer', 'follower': 'observer'}
-    without = _pushed_carry(42.0, w_in_mpc=False)
+    without = _pushed_carry(43.0, w_in_mpc=False)
     assert without['fallen']['follower'], without['end_reason']
