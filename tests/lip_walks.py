@@ -37,10 +37,11 @@ def box_error(plan: FootstepPlan, t_s: float, zmp: np.ndarray) -> np.ndarray:
     return np.array([[c, s], [-s, c]]) @ (zmp - centre[0])
 
 
-def walked_state(steps: list[Footstep], prev0: Footstep, t_end_s: float) -> MpcState:
-    """The LIP state after walking the plan without disturbance until ``t_end_s`` (a feasible state)."""
-    mpc = IsMpc(MpcParams(yaw_tolerance_rad=1.0), GAIT, ETA)
-    plant = ExtendedLip(ETA, DELTA)
+def walked_state(steps: list[Footstep], prev0: Footstep, t_end_s: float, mpc: IsMpc | None = None) -> MpcState:
+    """The LIP state after walking the plan without disturbance until ``t_end_s`` (a feasible state), planned by
+    ``mpc`` (None: the HRP-4's of these fixtures) and integrated with its eta."""
+    mpc = mpc or IsMpc(MpcParams(yaw_tolerance_rad=1.0), GAIT, ETA)
+    plant = ExtendedLip(mpc.eta_now, DELTA)
     s = np.zeros((3, 2))
     for k in range(int(round(t_end_s / DELTA))):
         res = mpc.step(k * DELTA, MpcState(s[0], s[1], s[2]), plan_at(steps, prev0, k * DELTA), np.zeros(2))

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from coop_control.agent import MPC_STATES, AgentParams, wbc_params_for
-from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.params import ParameterError
 from coop_control.wbc import WbcParams
 
@@ -65,39 +64,23 @@ def test_closed_loops_retry_in_a_longer_box_along_the_sole_within_the_ankle_s_re
         AgentParams(closed_loop_zmp_box_x_m=0.0)
 
 
-def _walked_lip_state(agent, steps, previous, t_end_s: float) -> np.ndarray:
-    """(3, 2) CoM, CoM velocity, ZMP of the agent's LIP after walking ``steps`` undisturbed to ``t_end_s``."""
-    from lip_walks import plan_at
-
-    from coop_control.ismpc import IsMpc, MpcState
-    from coop_control.lip import ExtendedLip
-
-    mpc = IsMpc(agent.mpc.params, agent.gait, agent.eta)
-    plant = ExtendedLip(agent.eta, CONTROL_PERIOD_S)
-    s = np.zeros((3, 2))
-    for k in range(int(round(t_end_s / CONTROL_PERIOD_S))):
-        t = k * CONTROL_PERIOD_S
-        res = mpc.step(t, MpcState(s[0], s[1], s[2]), plan_at(steps, previous, t), np.zeros(2))
-        assert res.ok, res.status
-        s = plant.step(s, res.zmp_velocity, np.zeros(2))
-    return s
-
-
 @pytest.mark.parametrize('retry_box_x_m, retried', [(0.10, True), (0.07, False)])
 def test_a_state_the_7_cm_box_cannot_take_is_planned_from_in_the_10_cm_box(retry_box_x_m, retried):
     """Walking, the CoM 0.16 m/s faster forward than the plan: from that state no ZMP in the paper's 7 cm box meets
     the stability constraint (nor from the partial blends towards a reference that is the same state), the 10 cm
     box's does: the closed loop plans from the measured state in it. Without the retry box the MPC goes on to the
     soft stability constraint."""
-    from lip_walks import plan_at, walking_steps
+    from lip_walks import plan_at, walked_state, walking_steps
 
     from coop_control.agent import Agent
+    from coop_control.ismpc import IsMpc
     from coop_control.robot_model import load_robot
 
     agent = Agent(load_robot('g1'), params=AgentParams(mpc_state='observer', closed_loop_zmp_box_x_m=retry_box_x_m))
     steps, previous = walking_steps()
     t_s = 1.95                                         # single support
-    measured = _walked_lip_state(agent, steps, previous, t_s)
+    walked = walked_state(steps, previous, t_s, IsMpc(agent.mpc.params, agent.gait, agent.eta))
+    measured = np.stack([walked.com_xy, walked.com_velocity_xy, walked.zmp_xy])
     measured[1, 0] += 0.16
     plan = plan_at(steps, previous, t_s)
     gen = agent._generate_com(t_s, measured.copy(), plan, np.zeros(2), measured.copy())
