@@ -3,6 +3,7 @@ parameters (the closed loops are in tests/integration/test_ismpc_closed_loop.py)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 from lip_walks import DELTA, ETA, GAIT, HALF_BOX, W_TRUE, plan_at, walked_state, walking_steps
 
 from coop_control.constants import CONTROL_PERIOD_S
-from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams
+from coop_control.footstep import Foot, Footstep, FootstepPlan, GaitParams, shift_footsteps
 from coop_control.ismpc import IsMpc, MpcParams, MpcState, moving_box
 from coop_control.lip import ExtendedLip, pendulum_frequency, time_varying_lip
 from coop_control.params import ParameterError
@@ -250,38 +251,64 @@ def test_soft_stability_constraint_plans_towards_a_state_the_boxes_cannot_bring_
     np.testing.assert_allclose(res.zmp_trajectory[10:, 0], front[10:], atol=2e-3)
 
 
-def test_footstep_adaptation_captures_a_state_the_fixed_footsteps_cannot():
-    """Halfway between the feet, swaying towards the next footstep's side faster than the planned gait: with the
-    planner's footsteps the stability constraint cannot hold; with adaptation the next footsteps move outward,
-    towards the DCM, within the limit, and the QP is solved."""
+def _swaying_start(t_s: float, sway_mps: float) -> tuple[FootstepPlan, MpcState, float]:
+    """Halfway between the feet in single support, swaying towards the next footstep's side at ``sway_mps``."""
     steps, prev0 = walking_steps()
-    t = 1.95                            # single support, the next landing 0.25 s ahead
-    plan = plan_at(steps, prev0, t)
+    plan = plan_at(steps, prev0, t_s)
     side = plan.steps[1].foot.lateral_sign
-    state = MpcState(np.array([plan.steps[0].x, 0.5 * plan.steps[0].y]), np.array([0.0, side * 0.3]),
+    state = MpcState(np.array([plan.steps[0].x, 0.5 * plan.steps[0].y]), np.array([0.0, side * sway_mps]),
                      plan.steps[0].position.copy())
+    return plan, state, side
+
+
+def test_footstep_adaptation_captures_a_state_the_fixed_footsteps_cannot():
+    """Swaying towards the next footstep's side faster than the planned gait (the next landing 0.25 s ahead): with
+    the planner's footsteps the stability constraint cannot hold; with adaptation the next footsteps move outward,
+    towards the DCM, within their kinematic region (d_a: 5 cm beyond the nominal width), and the QP is solved."""
+    t = 1.95
+    plan, state, side = _swaying_start(t, 0.16)
     assert not IsMpc(MpcParams(), GAIT, ETA).step(t, state, plan, np.zeros(2)).ok
     res = IsMpc(MpcParams(footstep_adaptation_m=(0.2, 0.2)), GAIT, ETA).step(t, state, plan, np.zeros(2))
     assert res.ok, res.status
-    assert 0.05 < side * res.footstep_shift_xy[1] <= 0.2 + 1e-9       # outward, towards the DCM
+    assert 0.01 < side * res.footstep_shift_xy[1] <= 0.5 * MpcParams().footstep_region_m[1] + 1e-9
     assert abs(res.footstep_shift_xy[0]) < 1e-3
 
 
 def test_footstep_adaptation_finds_a_state_beyond_its_limits_out_of_reach_without_the_qp():
-    """The same sway, with the next footsteps allowed to move 2 cm only: the sums the boxes and the shift reach miss
+    """A faster sway, with the next footsteps allowed to move 2 cm only: the sums the boxes and the shift reach miss
     the stability constraint, which is decided without ProxSuite (finding such a QP infeasible took it seconds a
-    tick after a push)."""
-    steps, prev0 = walking_steps()
+    tick after a push); the kinematic region, not the 20 cm a solve may move them, is what keeps it out of reach
+    with wider limits."""
     t = 1.95
-    plan = plan_at(steps, prev0, t)
-    side = plan.steps[1].foot.lateral_sign
-    state = MpcState(np.array([plan.steps[0].x, 0.5 * plan.steps[0].y]), np.array([0.0, side * 0.3]),
-                     plan.steps[0].position.copy())
+    plan, state, _ = _swaying_start(t, 0.3)
     res = IsMpc(MpcParams(footstep_adaptation_m=(0.02, 0.02)), GAIT, ETA).step(t, state, plan, np.zeros(2))
     assert not res.ok and 'adapted axis 1 out of reach' in res.status, res.status
     assert res.solve_ms == 0.0
-    reachable = IsMpc(MpcParams(footstep_adaptation_m=(0.2, 0.2)), GAIT, ETA).step(t, state, plan, np.zeros(2))
-    assert reachable.ok, reachable.status
+    capped = IsMpc(MpcParams(footstep_adaptation_m=(0.2, 0.2)), GAIT, ETA).step(t, state, plan, np.zeros(2))
+    assert not capped.ok and 'out of reach' in capped.status, capped.status
+    wide = MpcParams(footstep_adaptation_m=(0.2, 0.2), footstep_region_m=(0.4, 0.5))
+    assert IsMpc(wide, GAIT, ETA).step(t, state, plan, np.zeros(2)).ok
+
+
+def test_footstep_adaptation_keeps_steps_moved_by_earlier_solves_in_their_kinematic_region():
+    """The agent keeps each solve's shift in its plan, so shifts add up over ticks: the region bounds where
+    ``steps[1]`` lies, not one solve's shift. With steps[1] already 4.5 cm outward, the sway that the 20 cm a solve
+    may move would catch (with a region 5 times as wide) is out of reach: 0.5 cm are left."""
+    t = 1.95
+    plan, state, side = _swaying_start(t, 0.2)
+    moved = shift_footsteps(plan, np.array([0.0, side * 0.045]))
+    params = MpcParams(footstep_adaptation_m=(0.2, 0.2))
+    res = IsMpc(params, GAIT, ETA).step(t, state, moved, np.zeros(2))
+    assert not res.ok and 'out of reach' in res.status, res.status
+    wide = IsMpc(dataclasses.replace(params, footstep_region_m=(0.4, 0.5)), GAIT, ETA).step(t, state, moved,
+                                                                                            np.zeros(2))
+    assert wide.ok, wide.status
+    assert side * wide.footstep_shift_xy[1] > 0.005
+    _, slower, _ = _swaying_start(t, 0.16)      # 3.3 cm from the planner's place catch it (the test above)
+    back = IsMpc(params, GAIT, ETA).step(t, slower, shift_footsteps(plan, np.array([0.0, side * 0.02])), np.zeros(2))
+    assert back.ok, back.status                 # 2 cm moved before, 3 cm left: caught inside the region
+    local_y = side * (back.footstep_shift_xy[1] + side * 0.02 + plan.steps[1].y - plan.steps[0].y)
+    assert local_y <= GAIT.step_width_m + 0.5 * params.footstep_region_m[1] + 1e-9
 
 
 def test_footstep_adaptation_leaves_a_feasible_walk_nearly_as_planned():

@@ -37,6 +37,7 @@ from coop_control.footstep import FootstepPlan, GaitParams
 from coop_control.lip import ExtendedLip, TimeVaryingStability, time_varying_stability
 from coop_control.params import ParameterError, Params, require_non_negative, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle
+from coop_control.step_limits import StepLimits
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _REACH_TOLERANCE_M = 1e-6   # stability sums beyond the reachable set by more than this skip the QP (eps_abs 1e-8)
@@ -61,8 +62,10 @@ class MpcParams(Params):
     current support move as one by a shift d found in the same QP (Scianca et al. make the footsteps decision
     variables of IS-MPC): the moving box and the tail follow d, which costs ``footstep_adaptation_weight`` times the
     ZMP-centre term per sample, stays within these limits (``footstep_adaptation_inward_m`` towards the support
-    foot) and is frozen in the last ``footstep_adaptation_until_s`` before the next landing. Only in the split
-    formulation (constant box yaw over the horizon) and with the hard stability constraint.
+    foot) per solve and, whatever earlier solves moved, keeps ``steps[1]`` in its kinematic region about the support
+    (``footstep_region_m``: the planners' d_a around (0, +-ell), Sect. V), and is frozen in the last
+    ``footstep_adaptation_until_s`` before the next landing. Only in the split formulation (constant box yaw over
+    the horizon) and with the hard stability constraint.
     """
 
     horizon_samples: int = 166          # C
@@ -79,6 +82,7 @@ class MpcParams(Params):
     footstep_adaptation_inward_m: float = 0.02   # ... and this far towards the support foot
     footstep_adaptation_weight: float = 10.0     # cost of moving them (relative to the ZMP-centre term)
     footstep_adaptation_until_s: float = 0.15    # no adaptation in the last this many seconds before the landing
+    footstep_region_m: tuple[float, float] = StepLimits.step_region_m   # d_a: steps[1] about (0, +-ell) of the support
 
     def validate(self) -> None:
         require_positive(self, 'horizon_samples', 'zmp_box_x_m', 'zmp_box_y_m',
@@ -93,7 +97,7 @@ class MpcParams(Params):
             raise ParameterError('footstep_adaptation_m', f'must be two non-negative lengths, got '
                                  f'{self.footstep_adaptation_m!r}')
         require_non_negative(self, 'footstep_adaptation_inward_m', 'footstep_adaptation_until_s')
-        require_positive(self, 'footstep_adaptation_weight')
+        require_positive(self, 'footstep_adaptation_weight', 'footstep_region_m')
 
 
 @dataclasses.dataclass
@@ -184,6 +188,21 @@ def _adaptation_share(arrays: _PlanArrays, times_s: np.ndarray, double_support_s
     j = _step_index(arrays, times_s)
     phase = np.clip((times_s - arrays.starts[j]) / double_support_s, 0.0, 1.0)
     return np.where(j == 0, 0.0, np.where(j == 1, phase, 1.0))
+
+
+def _within_region(d_lo: np.ndarray, d_hi: np.ndarray, plan: FootstepPlan, rot: np.ndarray, nominal_y_m: float,
+                   region_m: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The shift limits (box frame ``rot``) cut so that ``steps[1]`` moved by d stays in the rectangle ``region_m``
+    about ``(0, nominal_y_m)`` of the support (``coop_control.step_limits``); an axis on which the limits cannot
+    reach the region (the planner put the step outside it) is not moved."""
+    s0, s1 = plan.steps[0], plan.steps[1]
+    local = rot.T @ np.array([s1.x - s0.x, s1.y - s0.y])
+    half = 0.5 * np.asarray(region_m, dtype=float)
+    centre = np.array([0.0, nominal_y_m])
+    lo = np.maximum(d_lo, centre - half - local)
+    hi = np.minimum(d_hi, centre + half - local)
+    closed = lo > hi
+    return np.where(closed, 0.0, lo), np.where(closed, 0.0, hi)
 
 
 def _stability_weights(eta: float, timestep_s: float, samples: int) -> np.ndarray:
@@ -556,6 +575,7 @@ class IsMpc:
         d_hi = np.array([p.footstep_adaptation_m[0], p.footstep_adaptation_m[1]])
         if outward < 0:
             d_lo[1], d_hi[1] = -p.footstep_adaptation_m[1], p.footstep_adaptation_inward_m
+        d_lo, d_hi = _within_region(d_lo, d_hi, plan, rot, outward * self.gait.step_width_m, p.footstep_region_m)
         # the sums the QP reaches per axis: sum q_i mb_i + (sum q_i a_i + a_c) d +- half sum |q_i|, d in its limits
         gain = float(self._q @ a) + a_tail
         spread = float(np.abs(self._q).sum()) * half
