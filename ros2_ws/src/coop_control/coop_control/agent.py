@@ -410,8 +410,7 @@ class Agent:
 
     def _update_lip(self, t_s: float) -> None:
         """``lip_force = 'measured'``: eta_k on the prediction grid from the measured f_z (and its known change),
-        given to the IS-MPCs when it moved by more than ``lip_eta_tolerance`` from the profile in use; the first
-        profile is the weighed load's constant eta while the measurement is within that tolerance of it."""
+        given to both IS-MPCs when it moved by more than ``lip_eta_tolerance`` from the profile in use."""
         if self.p.lip_force != 'measured' or self._measured_fz is None:
             return
         per_hand, change = self._measured_fz
@@ -425,11 +424,7 @@ class Agent:
         if np.ptp(etas) <= self.p.lip_eta_tolerance * etas[0]:
             etas = np.full(n, etas[0])
         held = self._lip_etas
-        if held is None:        # the weighed load's eta (the MPCs' own) until the measurement departs from it
-            held = np.full(n, self.eta)
-            if np.max(np.abs(etas - held)) <= self.p.lip_eta_tolerance * held[0]:
-                etas = held
-        elif np.max(np.abs(etas - held)) <= self.p.lip_eta_tolerance * held[0]:
+        if held is not None and np.max(np.abs(etas - held)) <= self.p.lip_eta_tolerance * held[0]:
             return
         self._lip_etas = etas
         self.lip_profile_updates += 1
