@@ -3,8 +3,9 @@
 the reference state moved part of the way (AgentParams.feasibility_blend) and the WBC's CoM feedback does the rest;
 without that the QP is infeasible tick after tick and the robot falls. With the blend off, footstep adaptation
 (MpcParams.footstep_adaptation_m) catches a smaller push the fixed footsteps cannot take. Carrying (s1, a robot
-leader, every robot closed on the observer): a 43 N push on the follower is survived with w_hat and fells it with
-w = 0 planned."""
+leader, every robot closed on the observer): a 50 N push on the follower is survived with w_hat and fells it with
+w = 0 planned, and another is survived with the landing retimed (AgentParams.support_end_shifts_s) and fells it on
+the planned timing. Walking alone, the blend off also turns the retiming off, so that what the footsteps do shows."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from coop_sim.scenario import FaultSpec, load_scenario
 from coop_sim.world import RobotPlacement, World
 
 PUSH_T_S, PUSH_DURATION_S, END_S = 4.0, 0.2, 6.5
-NO_BLEND = {'feasibility_blend': (), 'relaxed_stability_weight': 0.0}
+NO_BLEND = {'feasibility_blend': (), 'relaxed_stability_weight': 0.0, 'support_end_shifts_s': ()}
 
 
 def _pushed_walk(force_y_n: float, mpc_params: MpcParams | None = None, **agent_params) -> dict:
@@ -89,26 +90,39 @@ def test_the_observer_s_w_hat_is_what_catches_a_48_n_push_walking():
     assert _pushed_walk(-48.0, observer_w_in_mpc=False)['fell']
 
 
-def _pushed_carry(force_y_n: float, w_in_mpc: bool = True) -> dict:
-    """s1 with a robot leader, every robot closed on the observer; the follower's torso pushed sideways for 0.2 s at
-    3 s (walking since 1.1 s), 3 s more: the metrics."""
+def _pushed_carry(force_y_n: float, **agent_params) -> dict:
+    """s1 with a robot leader, every robot closed on the observer (``agent_params`` replaced in every agent's
+    AgentParams); the follower's torso pushed sideways for 0.2 s at 3 s (walking since 1.1 s), 3 s more: the
+    metrics."""
     push = FaultSpec('push', 3.0, 'follower', PUSH_DURATION_S, (0.0, force_y_n, 0.0))
     scenario = dataclasses.replace(load_scenario('s1'), faults=(push,), duration_s=6.0)
 
     def configure(roles):
         for role in roles.values():
             role.agent.set_mpc_state('observer')
-            role.agent.p = dataclasses.replace(role.agent.p, observer_w_in_mpc=w_in_mpc)
+            role.agent.p = dataclasses.replace(role.agent.p, **agent_params)
 
     return run_inprocess(scenario, configure=configure)
 
 
-def test_carrying_the_observer_s_w_hat_catches_a_43_n_push_that_fells_the_follower_without_it():
-    """Measured (towards +y at 3 s): with w_hat the follower survives 40-46 N with no hand opened and falls at 48 N;
-    with w = 0 planned it survives 38 N and falls at 40-46 N. 43 N: the middle of that window."""
-    pushed = _pushed_carry(43.0)
-    assert pushed['completed'], pushed['end_reason']
-    assert pushed['hands_opened_s'] == {}              # a survived push opens no hand
-    assert {a: m['mpc_state'] for a, m in pushed['agents'].items()} == {'leader': 'observer', 'follower': 'observer'}
-    without = _pushed_carry(43.0, w_in_mpc=False)
+def _survived(metrics: dict) -> None:
+    assert metrics['completed'], metrics['end_reason']
+    assert metrics['hands_opened_s'] == {}              # a survived push opens no hand
+    assert {a: m['mpc_state'] for a, m in metrics['agents'].items()} == {'leader': 'observer', 'follower': 'observer'}
+
+
+def test_carrying_the_observer_s_w_hat_catches_a_50_n_push_that_fells_the_follower_without_it():
+    """Measured (towards -y at 3 s): with w_hat the follower survives 46-62 N with no hand opened; with w = 0
+    planned it falls at 46-58 N. 50 N: inside that window."""
+    _survived(_pushed_carry(-50.0))
+    without = _pushed_carry(-50.0, observer_w_in_mpc=False)
     assert without['fallen']['follower'], without['end_reason']
+
+
+def test_carrying_a_retimed_landing_catches_a_50_n_push_that_fells_the_follower_on_the_planned_timing():
+    """Measured (towards +y at 3 s): with the support's end moved where the IS-MPC needs it
+    (AgentParams.support_end_shifts_s) the follower survives 46 and 50 N with no hand opened (at 54 N its guard opens
+    its hands); on the planned timing it survived 40-46 N and fell at 48-54 N."""
+    _survived(_pushed_carry(50.0))
+    fixed = _pushed_carry(50.0, support_end_shifts_s=())
+    assert fixed['fallen']['follower'], fixed['end_reason']

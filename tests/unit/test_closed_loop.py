@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from coop_control.agent import MPC_STATES, AgentParams, wbc_params_for
+from coop_control.footstep import FootstepPlan
+from coop_control.ismpc import MpcState
 from coop_control.params import ParameterError
 from coop_control.wbc import WbcParams
 
@@ -64,28 +66,63 @@ def test_closed_loops_retry_in_a_longer_box_along_the_sole_within_the_ankle_s_re
         AgentParams(closed_loop_zmp_box_x_m=0.0)
 
 
+def _too_fast_forward(agent) -> tuple[float, FootstepPlan, np.ndarray]:
+    """A single-support tick of a LIP walk with the CoM 0.16 m/s faster forward than planned: (t, plan, measured
+    (3, 2) state)."""
+    from lip_walks import plan_at, walked_state, walking_steps
+
+    from coop_control.ismpc import IsMpc
+
+    steps, previous = walking_steps()
+    t_s = 1.95                                         # single support, the landing 0.25 s ahead
+    walked = walked_state(steps, previous, t_s, IsMpc(agent.mpc.params, agent.gait, agent.eta))
+    measured = np.stack([walked.com_xy, walked.com_velocity_xy, walked.zmp_xy])
+    measured[1, 0] += 0.16
+    return t_s, plan_at(steps, previous, t_s), measured
+
+
 @pytest.mark.parametrize('retry_box_x_m, retried', [(0.10, True), (0.07, False)])
 def test_a_state_the_7_cm_box_cannot_take_is_planned_from_in_the_10_cm_box(retry_box_x_m, retried):
     """Walking, the CoM 0.16 m/s faster forward than the plan: from that state no ZMP in the paper's 7 cm box meets
     the stability constraint (nor from the partial blends towards a reference that is the same state), the 10 cm
-    box's does: the closed loop plans from the measured state in it. Without the retry box the MPC goes on to the
-    soft stability constraint."""
-    from lip_walks import plan_at, walked_state, walking_steps
-
+    box's does: the closed loop plans from the measured state in it. Without the retry box (and without retiming)
+    the MPC goes on to the soft stability constraint."""
     from coop_control.agent import Agent
-    from coop_control.ismpc import IsMpc
     from coop_control.robot_model import load_robot
 
-    agent = Agent(load_robot('g1'), params=AgentParams(mpc_state='observer', closed_loop_zmp_box_x_m=retry_box_x_m))
-    steps, previous = walking_steps()
-    t_s = 1.95                                         # single support
-    walked = walked_state(steps, previous, t_s, IsMpc(agent.mpc.params, agent.gait, agent.eta))
-    measured = np.stack([walked.com_xy, walked.com_velocity_xy, walked.zmp_xy])
-    measured[1, 0] += 0.16
-    plan = plan_at(steps, previous, t_s)
+    agent = Agent(load_robot('g1'), params=AgentParams(mpc_state='observer', closed_loop_zmp_box_x_m=retry_box_x_m,
+                                                       support_end_shifts_s=()))
+    t_s, plan, measured = _too_fast_forward(agent)
     gen = agent._generate_com(t_s, measured.copy(), plan, np.zeros(2), measured.copy())
     if retried:
         assert gen.mpc_ok and not gen.relaxed and gen.feasibility == 1.0
         np.testing.assert_array_equal(gen.start, measured)
     else:
         assert gen.relaxed
+
+
+def test_a_state_the_planned_landing_time_cannot_take_is_planned_from_with_the_support_retimed():
+    """The same too-fast state, the 7 cm box only: the IS-MPC cannot start from it with the landing 0.25 s ahead, but
+    can with the landing moved by one of ``support_end_shifts_s``: the agent keeps that plan (``steps[1]`` lands that
+    much later or sooner, every later step keeps its length) and plans from the measured state in it."""
+    from coop_control.agent import Agent
+    from coop_control.robot_model import load_robot
+
+    params = AgentParams(mpc_state='observer', closed_loop_zmp_box_x_m=0.07)
+    agent = Agent(load_robot('g1'), params=params)
+    t_s, plan, measured = _too_fast_forward(agent)
+    assert not agent.mpc.step(t_s, MpcState(*measured.copy()), plan, np.zeros(2)).ok
+    gen = agent._generate_com(t_s, measured.copy(), plan, np.zeros(2), measured.copy())
+    assert gen.mpc_ok and not gen.relaxed and gen.feasibility == 1.0
+    np.testing.assert_array_equal(gen.start, measured)
+    shift = gen.support_end_shift_s
+    assert shift in params.support_end_shifts_s
+    assert agent.support_retimings == 1
+    kept = agent.plan
+    assert kept.steps[0].duration_s == pytest.approx(plan.steps[0].duration_s + shift)
+    for was, now in zip(plan.steps[1:], kept.steps[1:], strict=True):
+        assert now.t_start_s == pytest.approx(was.t_start_s + shift)
+        assert now.duration_s == was.duration_s and now.position.tolist() == was.position.tolist()
+    assert kept.steps[1].t_start_s >= t_s + params.retime_min_swing_left_s
+    with pytest.raises(ParameterError, match='support_end_shifts_s'):
+        AgentParams(support_end_shifts_s=(0.1, 0.0))

@@ -33,6 +33,7 @@ from coop_control.footstep import (
     GaitParams,
     gait_phase,
     initial_plan,
+    retime_support,
     shift_footsteps,
     shift_plan,
 )
@@ -80,6 +81,16 @@ class AgentParams(Params):
     feasible, the QP with the stability constraint made soft (``relaxed_stability_weight`` on its violation,
     :attr:`MpcParams.stability_slack_weight`) gives the ZMP plan that comes nearest, from the last state tried.
 
+    ``support_end_shifts_s`` (closed loops only; beyond the paper: feasibility-driven step timing, as Smaldone et
+    al. adapt IS-MPC's step durations): when the IS-MPC is infeasible from the measured state, before the blend, the
+    current support's end (``steps[1]``'s landing, every later step with it, :func:`retime_support`) is moved by
+    each of these shifts in turn, and the first plan the IS-MPC can start from the measured state with is kept (the
+    planners replan from it). A landing stays at least ``retime_min_swing_left_s`` ahead and at least
+    ``retime_min_single_support_s`` after the single support began. A push can leave the DCM where the next
+    footstep, fixed in its kinematic region, cannot catch it at the planned time, but can a little later or sooner:
+    the carrying follower of s1 pushed 42 N towards +y at 6 s lands on the far foot with the DCM on its centre,
+    needs 0.1-0.2 s more on it to bring the DCM back inside, and falls without. () turns it off.
+
     ``ankle_centred_zmp`` centres the IS-MPC ZMP box (``MpcParams.zmp_offset_x_m``) in the CoP range of each sole
     where the ankle pitch torque of the robot's weight plus the nominal load stays within its limit
     (:meth:`Agent.ankle_zmp_offset_m`): 2 mm towards the heel unloaded, 12 mm with 7.5 kg on the hands (the G1's
@@ -122,6 +133,9 @@ class AgentParams(Params):
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
     closed_loop_zmp_box_x_m: float = 0.10   # closed loops: the box of the measured-state retry (class docstring)
     feasibility_blend: tuple[float, ...] = (0.5, 0.25, 0.0)  # closed loop, QP infeasible: retry these fractions
+    support_end_shifts_s: tuple[float, ...] = (0.1, -0.1, 0.2, -0.2, 0.3)  # closed loop, infeasible: retime (doc)
+    retime_min_swing_left_s: float = 0.08   # a retimed landing is at least this far ahead
+    retime_min_single_support_s: float = 0.12   # ... and this long after the single support began
     relaxed_stability_weight: float = 1e6   # closed loop, no retry feasible: soft stability QP (m^-2; 0: off)
     observer_w_in_mpc: bool = True          # 'observer': w_hat in c_w (False: w = 0 planned, for comparison)
     lip_force: str = 'nominal'              # f_z of the MPC's LIP: one of LIP_FORCES (class docstring)
@@ -143,7 +157,10 @@ class AgentParams(Params):
             raise ParameterError('mpc_feedback_gain', f'must be in (0, 1], got {self.mpc_feedback_gain!r}')
         if any(not 0.0 <= f < 1.0 for f in self.feasibility_blend):
             raise ParameterError('feasibility_blend', f'fractions must be in [0, 1), got {self.feasibility_blend!r}')
-        require_non_negative(self, 'relaxed_stability_weight')
+        require_non_negative(self, 'relaxed_stability_weight', 'retime_min_swing_left_s',
+                             'retime_min_single_support_s')
+        if any(s == 0.0 for s in self.support_end_shifts_s):
+            raise ParameterError('support_end_shifts_s', f'shifts must not be 0, got {self.support_end_shifts_s!r}')
         if self.observer_zmp not in ('measured', 'planned'):
             raise ParameterError('observer_zmp', f"must be 'measured' or 'planned', got {self.observer_zmp!r}")
 
@@ -194,6 +211,7 @@ class TickOutput:
     footstep_shift_xy: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # IS-MPC moved steps[1:]
     mpc_feasibility: float = 1.0            # fraction of the measured correction the MPC started from (closed loop)
     mpc_relaxed: bool = False               # the soft-stability QP gave the plan (no feasible start)
+    support_end_shift_s: float = 0.0        # the current support's end moved this tick (s; AgentParams doc)
 
 
 @dataclasses.dataclass
@@ -234,6 +252,7 @@ class GeneratorOutput:
     w_xy: np.ndarray | None = None          # the disturbance it planned against
     feasibility: float = 1.0                # AgentParams.feasibility_blend fraction used (1: the measured state)
     relaxed: bool = False                   # the soft-stability QP gave the plan
+    support_end_shift_s: float = 0.0        # the current support's end moved by this (AgentParams.support_end_shifts_s)
 
 
 @dataclasses.dataclass
@@ -297,6 +316,7 @@ class Agent:
         self._last_tick_s: float | None = None
         self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
+        self.support_retimings = 0             # ticks whose support end moved (AgentParams.support_end_shifts_s)
 
     # ----------------------------------------------------------------- configuration and mode
     def footsteps_now(self, t_s: float) -> tuple[Footstep, Footstep]:
@@ -491,7 +511,7 @@ class Agent:
         self._init_from_first_tick(q, m)
         self._stop_if_requested(t)
         z_com = self._ground_z + self.robot.com_height_m
-        mpc_ms, mpc_ok, feasibility, relaxed = 0.0, True, 1.0, False
+        mpc_ms, mpc_ok, feasibility, relaxed, end_shift = 0.0, True, 1.0, False, 0.0
         if self.plan is None:
             ref, w_hat = self._standing_reference(t, m, hand_forces_world, z_com)
             feet = FootTargets.standing(m)
@@ -506,7 +526,7 @@ class Agent:
             start, w_hat = gen.start, gen.w_xy      # where the closed loop could start from (feasibility_blend)
             plan = self.plan                    # the MPC may have moved the next footsteps
             mpc_ms, mpc_ok, footstep_shift = gen.mpc_ms, gen.mpc_ok, gen.footstep_shift_xy
-            feasibility, relaxed = gen.feasibility, gen.relaxed
+            feasibility, relaxed, end_shift = gen.feasibility, gen.relaxed, gen.support_end_shift_s
             ref = self._walking_reference(start, gen, w_hat, z_com)
             ref.yaw_rad, feet = self._swing(t, plan, m)
         hand_targets_world, hand_velocities_world = self._hand_targets(ref, hand_targets_world, hand_velocities_world)
@@ -517,7 +537,8 @@ class Agent:
                           com_acceleration_ref_mps2=np.asarray(ref.acceleration_mps2, dtype=float).copy(),
                           w_hat_xy=np.zeros(2) if w_hat is None else np.asarray(w_hat, dtype=float).copy(),
                           mpc_state=self.p.mpc_state,
-                          footstep_shift_xy=footstep_shift, mpc_feasibility=feasibility, mpc_relaxed=relaxed)
+                          footstep_shift_xy=footstep_shift, mpc_feasibility=feasibility, mpc_relaxed=relaxed,
+                          support_end_shift_s=end_shift)
 
     def _measure(self, q: np.ndarray, v: np.ndarray, sensors: Any) -> Measurement:
         """Measure: CoM position and velocity and the sole poses at the measured state ``(q, v)``, and the ZMP of the
@@ -647,9 +668,15 @@ class Agent:
         tm = time.perf_counter()
         res = None
         shift = np.zeros(2)
-        feasibility, relaxed = 1.0, False
+        feasibility, relaxed, end_shift = 1.0, False, 0.0
         if self.p.com_generator != 'dcm':
             res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
+            if not res.ok and self._closed_loop:
+                retimed = self._retimed(t_s, start, plan, w_hat)
+                if retimed is not None:
+                    end_shift, plan, res = retimed
+                    self.plan = plan
+                    self.support_retimings += 1
             if not res.ok and self._closed_loop:
                 measured, w_measured = start, w_hat
                 w_reference = self._mpc_w if self._mpc_w is not None else w_hat
@@ -685,7 +712,25 @@ class Agent:
         mpc_ms = (time.perf_counter() - tm) * 1e3
         self._mpc_state = np.stack([c, cv, zmp])
         self._mpc_w = None if w_hat is None else np.asarray(w_hat, dtype=float).copy()
-        return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms, shift, start, w_hat, feasibility, relaxed)
+        return GeneratorOutput(c, cv, ca, zmp, mpc_ok, mpc_ms, shift, start, w_hat, feasibility, relaxed, end_shift)
+
+    def _retimed(self, t_s: float, start: np.ndarray, plan: FootstepPlan, w_hat: np.ndarray | None):
+        """(end shift, plan, MPC result) of the first of ``support_end_shifts_s`` whose retimed plan the IS-MPC can
+        start from ``start`` with, within the landing limits (class :class:`AgentParams`); None when there is none."""
+        if len(plan.steps) < 3:
+            return None
+        p = self.p
+        s0, landing = plan.steps[0], plan.steps[1].t_start_s
+        earliest = max(t_s + p.retime_min_swing_left_s,
+                       s0.t_start_s + self.gait.double_support_s + p.retime_min_single_support_s)
+        for end_shift in p.support_end_shifts_s:
+            if landing + end_shift < earliest:
+                continue
+            retimed = retime_support(plan, end_shift)
+            res = self._mpc_step(self.mpc, t_s, start, retimed, w_hat)
+            if res.ok:
+                return end_shift, retimed, res
+        return None
 
     @staticmethod
     def _mpc_step(mpc: IsMpc, t_s: float, start: np.ndarray, plan: FootstepPlan, w_hat: np.ndarray | None):

@@ -188,3 +188,11 @@ def shift_footsteps(plan: FootstepPlan, shift_xy: np.ndarray) -> FootstepPlan:
     dx, dy = (float(v) for v in shift_xy)
     moved = tuple(dataclasses.replace(s, x=s.x + dx, y=s.y + dy) for s in plan.steps[1:])
     return FootstepPlan((plan.steps[0], *moved), plan.previous)
+
+
+def retime_support(plan: FootstepPlan, end_shift_s: float) -> FootstepPlan:
+    """The plan with the current support ending ``end_shift_s`` later (earlier when negative): ``steps[1]`` lands
+    then, and every later step keeps its length (the timeline stays contiguous)."""
+    s0 = plan.steps[0]
+    moved = tuple(dataclasses.replace(s, t_start_s=s.t_start_s + end_shift_s) for s in plan.steps[1:])
+    return FootstepPlan((dataclasses.replace(s0, duration_s=s0.duration_s + end_shift_s), *moved), plan.previous)
