@@ -658,8 +658,9 @@ class Agent:
                       reference: np.ndarray, known_forces: np.ndarray | None = None) -> GeneratorOutput:
         """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
         ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state. In the closed
-        loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``; before the
-        reference itself, from the measured state in the longer box, ``closed_loop_zmp_box_x_m``), then from
+        loops an infeasible QP is solved again from the measured state with the current support's end moved
+        (``support_end_shifts_s``, :meth:`_retimed`), then from starts nearer ``reference`` (``feasibility_blend``;
+        before the reference itself, from the measured state in the longer box, ``closed_loop_zmp_box_x_m``), then from
         ``reference`` against the disturbance of the known hand load ``known_forces`` alone (with
         ``load_feedforward``; the open loop's plan: a measured
         disturbance no ZMP in the boxes can counter, such as a partner pulling a robot whose feet are held, is left
