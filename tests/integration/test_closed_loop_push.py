@@ -3,7 +3,7 @@
 the reference state moved part of the way (AgentParams.feasibility_blend) and the WBC's CoM feedback does the rest;
 without that the QP is infeasible tick after tick and the robot falls. With the blend off, footstep adaptation
 (MpcParams.footstep_adaptation_m) catches a smaller push the fixed footsteps cannot take. Carrying (s1, a robot
-leader, every robot closed on the observer): a 50 N push on the follower is survived with w_hat and fells it with
+leader, every robot closed on the observer): a 58 N push on the follower is survived with w_hat and fells it with
 w = 0 planned, and another is survived with the landing retimed (AgentParams.support_end_shifts_s) and fells it on
 the planned timing. Walking alone, the blend off also turns the retiming off, so that what the footsteps do shows."""
 
@@ -111,18 +111,18 @@ def _survived(metrics: dict) -> None:
     assert {a: m['mpc_state'] for a, m in metrics['agents'].items()} == {'leader': 'observer', 'follower': 'observer'}
 
 
-def test_carrying_the_observer_s_w_hat_catches_a_50_n_push_that_fells_the_follower_without_it():
-    """Measured (towards -y at 3 s): with w_hat the follower survives 46-62 N with no hand opened; with w = 0
-    planned it falls at 46-58 N. 50 N: inside that window."""
-    _survived(_pushed_carry(-50.0))
-    without = _pushed_carry(-50.0, observer_w_in_mpc=False)
+def test_carrying_the_observer_s_w_hat_catches_a_58_n_push_that_fells_the_follower_without_it():
+    """Measured (towards -y at 3 s): with w_hat the follower survives 42-66 N with no hand opened; with w = 0
+    planned it survives up to 50 N and falls at 54-62 N (66 N survived). 58 N: inside that window."""
+    _survived(_pushed_carry(-58.0))
+    without = _pushed_carry(-58.0, observer_w_in_mpc=False)
     assert without['fallen']['follower'], without['end_reason']
 
 
 def test_carrying_a_retimed_landing_catches_a_50_n_push_that_fells_the_follower_on_the_planned_timing():
     """Measured (towards +y at 3 s): with the support's end moved where the IS-MPC needs it
-    (AgentParams.support_end_shifts_s) the follower survives 46 and 50 N with no hand opened (at 54 N its guard opens
-    its hands); on the planned timing it survived 40-46 N and fell at 48-54 N."""
+    (AgentParams.support_end_shifts_s) the follower survives 42-58 N with no hand opened; on the planned timing it
+    survived 40-46 N and fell at 48-54 N."""
     _survived(_pushed_carry(50.0))
     fixed = _pushed_carry(50.0, support_end_shifts_s=())
     assert fixed['fallen']['follower'], fixed['end_reason']

@@ -82,8 +82,9 @@ class AgentParams(Params):
     :attr:`MpcParams.stability_slack_weight`) gives the ZMP plan that comes nearest, from the last state tried.
 
     ``support_end_shifts_s`` (closed loops only; beyond the paper: feasibility-driven step timing, as Smaldone et
-    al. adapt IS-MPC's step durations): when the IS-MPC is infeasible from the measured state, before the blend, the
-    current support's end (``steps[1]``'s landing, every later step with it, :func:`retime_support`) is moved by
+    al. adapt IS-MPC's step durations): when the IS-MPC is infeasible from the measured state and from the partial
+    ``feasibility_blend`` starts, before the longer box and the reference state (fraction 0), the current support's
+    end (``steps[1]``'s landing, every later step with it, :func:`retime_support`) is moved by
     each of these shifts in turn, and the first plan the IS-MPC can start from the measured state with is kept (the
     planners replan from it). A landing stays at least ``retime_min_swing_left_s`` ahead and at least
     ``retime_min_single_support_s`` after the single support began. A push can leave the DCM where the next
@@ -658,9 +659,9 @@ class Agent:
                       reference: np.ndarray, known_forces: np.ndarray | None = None) -> GeneratorOutput:
         """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
         ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state. In the closed
-        loops an infeasible QP is solved again from the measured state with the current support's end moved
-        (``support_end_shifts_s``, :meth:`_retimed`), then from starts nearer ``reference`` (``feasibility_blend``;
-        before the reference itself, from the measured state in the longer box, ``closed_loop_zmp_box_x_m``), then from
+        loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``; before the
+        reference itself, from the measured state with the current support's end moved, ``support_end_shifts_s``
+        (:meth:`_retimed`), then in the longer box, ``closed_loop_zmp_box_x_m``), then from
         ``reference`` against the disturbance of the known hand load ``known_forces`` alone (with
         ``load_feedforward``; the open loop's plan: a measured
         disturbance no ZMP in the boxes can counter, such as a partner pulling a robot whose feet are held, is left
@@ -673,18 +674,20 @@ class Agent:
         if self.p.com_generator != 'dcm':
             res = self._mpc_step(self.mpc, t_s, start, plan, w_hat)
             if not res.ok and self._closed_loop:
-                retimed = self._retimed(t_s, start, plan, w_hat)
-                if retimed is not None:
-                    end_shift, plan, res = retimed
-                    self.plan = plan
-                    self.support_retimings += 1
-            if not res.ok and self._closed_loop:
                 measured, w_measured = start, w_hat
                 w_reference = self._mpc_w if self._mpc_w is not None else w_hat
                 for feasibility in self.p.feasibility_blend:
                     if feasibility == 0.0 and self._long_box_mpc is not None:
                         res = self._mpc_step(self._long_box_mpc, t_s, measured, plan, w_measured)
                         if res.ok:
+                            start, w_hat, feasibility = measured, w_measured, 1.0
+                            break
+                    if feasibility == 0.0:
+                        retimed = self._retimed(t_s, measured, plan, w_measured)
+                        if retimed is not None:
+                            end_shift, plan, res = retimed
+                            self.plan = plan
+                            self.support_retimings += 1
                             start, w_hat, feasibility = measured, w_measured, 1.0
                             break
                     start = reference + feasibility * (measured - reference)
