@@ -82,8 +82,8 @@ class AgentParams(Params):
     :attr:`MpcParams.stability_slack_weight`) gives the ZMP plan that comes nearest, from the last state tried.
 
     ``support_end_shifts_s`` (closed loops only; beyond the paper: feasibility-driven step timing, as Smaldone et
-    al. adapt IS-MPC's step durations): when the IS-MPC is infeasible from the measured state and from the partial
-    ``feasibility_blend`` starts, before the longer box and the reference state (fraction 0), the current support's
+    al. adapt IS-MPC's step durations): when the IS-MPC is infeasible from the measured state, from the partial
+    ``feasibility_blend`` starts and in the longer box, before the reference state (fraction 0), the current support's
     end (``steps[1]``'s landing, every later step with it, :func:`retime_support`) is moved by
     each of these shifts in turn, and the first plan the IS-MPC can start from the measured state with is kept (the
     planners replan from it). A landing stays at least ``retime_min_swing_left_s`` ahead and at least
@@ -660,8 +660,8 @@ class Agent:
         """MPC/DCM solve: one IS-MPC step from ``start``, or the DCM generator (``com_generator = 'dcm'``, or
         ``'auto'`` when the MPC fails); its state at t + delta becomes the next tick's reference state. In the closed
         loops an infeasible QP is solved again from starts nearer ``reference`` (``feasibility_blend``; before the
-        reference itself, from the measured state with the current support's end moved, ``support_end_shifts_s``
-        (:meth:`_retimed`), then in the longer box, ``closed_loop_zmp_box_x_m``), then from
+        reference itself, from the measured state in the longer box, ``closed_loop_zmp_box_x_m``, then with the
+        current support's end moved, ``support_end_shifts_s``, :meth:`_retimed`), then from
         ``reference`` against the disturbance of the known hand load ``known_forces`` alone (with
         ``load_feedforward``; the open loop's plan: a measured
         disturbance no ZMP in the boxes can counter, such as a partner pulling a robot whose feet are held, is left
