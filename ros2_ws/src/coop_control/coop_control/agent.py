@@ -88,9 +88,12 @@ class AgentParams(Params):
     each of these shifts in turn, and the first plan the IS-MPC can start from the measured state with is kept (the
     planners replan from it). A landing stays at least ``retime_min_swing_left_s`` ahead and at least
     ``retime_min_single_support_s`` after the single support began. A push can leave the DCM where the next
-    footstep, fixed in its kinematic region, cannot catch it at the planned time, but can a little later or sooner:
-    the carrying follower of s1 pushed 42 N towards +y at 6 s lands on the far foot with the DCM on its centre,
-    needs 0.1-0.2 s more on it to bring the DCM back inside, and falls without. () turns it off.
+    footstep, fixed in its kinematic region, cannot catch it at the planned time, but can a little sooner or later:
+    the carrying follower of s1 pushed 42 N towards +y at 6 s lands its far foot 0.2 s sooner (-0.1 s on two ticks
+    of the push), stays 0.3 s longer on it (+0.2, +0.1) while the DCM comes back inside, and falls on the planned
+    timing. An earlier landing is asked for 0.1 s at a time: with -0.2 s among the shifts, a follower's landing made
+    0.2 s earlier at once felled it, or made its guard let go, in 3 of the closed loop's 60 two-robot Monte Carlo
+    runs (heavy bars; each run's only follower retiming; all three carry on without it). () turns it off.
 
     ``ankle_centred_zmp`` centres the IS-MPC ZMP box (``MpcParams.zmp_offset_x_m``) in the CoP range of each sole
     where the ankle pitch torque of the robot's weight plus the nominal load stays within its limit
@@ -134,7 +137,7 @@ class AgentParams(Params):
     ankle_centred_zmp: bool = True          # ZMP box centred where the ankle pitch limit allows (class docstring)
     closed_loop_zmp_box_x_m: float = 0.10   # closed loops: the box of the measured-state retry (class docstring)
     feasibility_blend: tuple[float, ...] = (0.5, 0.25, 0.0)  # closed loop, QP infeasible: retry these fractions
-    support_end_shifts_s: tuple[float, ...] = (0.1, -0.1, 0.2, -0.2, 0.3)  # closed loop, infeasible: retime (doc)
+    support_end_shifts_s: tuple[float, ...] = (0.1, -0.1, 0.2, 0.3)  # closed loop, infeasible: retime (class doc)
     retime_min_swing_left_s: float = 0.08   # a retimed landing is at least this far ahead
     retime_min_single_support_s: float = 0.12   # ... and this long after the single support began
     relaxed_stability_weight: float = 1e6   # closed loop, no retry feasible: soft stability QP (m^-2; 0: off)
