@@ -723,7 +723,8 @@ class Agent:
 
     def _retimed(self, t_s: float, start: np.ndarray, plan: FootstepPlan, w_hat: np.ndarray | None):
         """(end shift, plan, MPC result) of the first of ``support_end_shifts_s`` whose retimed plan the IS-MPC can
-        start from ``start`` with, within the landing limits (class :class:`AgentParams`); None when there is none."""
+        start from ``start`` with, within the landing limits (class :class:`AgentParams`); None when there is none,
+        or when the plan has no step after the next (the walk is ending: nothing to retime against)."""
         if len(plan.steps) < 3:
             return None
         p = self.p
