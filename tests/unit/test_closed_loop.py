@@ -43,7 +43,7 @@ def test_closed_loops_retry_in_a_longer_box_along_the_sole_within_the_ankle_s_re
 
     robot = load_robot('g1')
     load_n = -7.5 * 9.81                    # the heaviest share of the Monte Carlo envelope, on both hands
-    open_loop = Agent(robot, params=AgentParams(vertical_hand_force_n=load_n))
+    open_loop = Agent(robot, params=AgentParams(mpc_state='reference', vertical_hand_force_n=load_n))
     assert open_loop.mpc.params.zmp_box_x_m == pytest.approx(0.07)          # the paper's d_z,x
     assert open_loop._long_box_mpc is None
     closed = Agent(robot, params=AgentParams(mpc_state='observer', vertical_hand_force_n=load_n))
@@ -126,3 +126,34 @@ def test_a_state_the_planned_landing_time_cannot_take_is_planned_from_with_the_s
     assert kept.steps[1].t_start_s >= t_s + params.retime_min_swing_left_s
     with pytest.raises(ParameterError, match='support_end_shifts_s'):
         AgentParams(support_end_shifts_s=(0.1, 0.0))
+
+
+def test_held_measurements_neither_move_the_observer_nor_the_closed_loop_s_start():
+    """A dropped stream repeats its last values: the closed loop starts from its own reference state against the w
+    it was planned with, and its observer keeps its estimate; the next fresh measurement updates it. Before the
+    observer has had a finite ZMP, the MPC starts from the measured CoM state."""
+    from types import SimpleNamespace
+
+    from coop_control.agent import Agent
+    from coop_control.robot_model import load_robot
+
+    agent = Agent(load_robot('g1'), params=AgentParams(mpc_state='observer'))
+    t_s, plan, measured = _too_fast_forward(agent)
+
+    def measurement(com_xy, zmp_xy):
+        return SimpleNamespace(com_m=np.array([*com_xy, 0.7]), com_velocity_mps=np.array([*measured[1], 0.0]),
+                               zmp_xy=np.asarray(zmp_xy, dtype=float), sole_sensors=True)
+
+    agent._mpc_state, agent._mpc_w = measured.copy(), np.array([0.1, -0.2])
+    start, _ = agent._mpc_start_state(t_s, t_s - 0.01, measurement(measured[0], [np.nan, np.nan]), plan, None)
+    assert agent.observer.state is None
+    np.testing.assert_array_equal(start[:2], measured[:2])
+    agent._mpc_start_state(t_s, t_s - 0.01, measurement(measured[0], measured[2]), plan, None)
+    estimate = agent.observer.state
+    moved = measurement(measured[0] + 0.02, measured[2])
+    start, w_hat = agent._mpc_start_state(t_s + 0.01, t_s, moved, plan, None, held=True)
+    np.testing.assert_array_equal(agent.observer.state, estimate)
+    np.testing.assert_array_equal(start, agent._mpc_state)
+    np.testing.assert_array_equal(w_hat, [0.1, -0.2])
+    agent._mpc_start_state(t_s + 0.01, t_s, moved, plan, None)
+    assert not np.array_equal(agent.observer.state, estimate)

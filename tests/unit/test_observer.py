@@ -71,6 +71,11 @@ def test_noise_is_filtered_and_reset_forgets():
     observer.reset()
     np.testing.assert_array_equal(observer.estimate, np.zeros(2))
     assert observer.state is None
+    # a disturbance known beforehand is the estimate until a finite measurement starts the observer
+    observer.reset(np.array([0.2, -0.1]))
+    observer.update(np.zeros(2), None, np.array([np.nan, np.nan]))
+    assert observer.state is None
+    np.testing.assert_array_equal(observer.estimate, [0.2, -0.1])
 
 
 def test_closed_loop_on_the_estimate_holds_the_dcm_under_a_disturbance():

@@ -42,9 +42,14 @@ def test_bad_state_before_any_good_one_gives_nothing_and_later_holds():
     assert gate.filter(bad) is None
     gate.filter(_frame(0.01))
     bad.t_s = 0.02
+    assert not gate.state_held(0.01)
     out = gate.filter(bad)
     assert gate.rejected == 2
     np.testing.assert_array_equal(out.base_position_m, [0.0, 0.0, 0.7])
+    assert gate.state_held(0.02)                     # what the agent gets is the state of 0.01 s
+    assert gate.state_held(0.03) and gate.held_frame(0.03, out).t_s == 0.03
+    gate.filter(_frame(0.04, force_left=(np.nan,) * 3))
+    assert not gate.state_held(0.04)                 # a rejected wrench leaves the state fresh
 
 
 def test_stale_after_100_ms_without_good_data_and_recovers():

@@ -502,11 +502,12 @@ class Agent:
     def tick(self, sensors: Any, planner_args: tuple = (), hand_targets_world: np.ndarray | None = None,
              hand_velocities_world: np.ndarray | None = None,
              hand_forces_world: np.ndarray | None = None,
-             measured_qv: tuple[np.ndarray, np.ndarray] | None = None) -> TickOutput:
+             measured_qv: tuple[np.ndarray, np.ndarray] | None = None, held: bool = False) -> TickOutput:
         """One control period. ``sensors`` has the :class:`~coop_control.sensors.SensorData` fields;
         ``hand_forces_world`` (2, 3), the measured force of a carried object on each hand, enters the WBC
         dynamics as a known load; ``measured_qv``: ``q_from_sensors(sensors)`` where the caller has it already
-        (read only)."""
+        (read only); ``held``: ``sensors`` are the last good values repeated (a dropped stream), which the closed
+        loops do not correct their state with (:meth:`_mpc_start_state`)."""
         t0 = time.perf_counter()
         t = float(sensors.t_s)
         last_tick_s, self._last_tick_s = self._last_tick_s, t
@@ -525,7 +526,7 @@ class Agent:
             reference = self._mpc_state.copy()
             self._update_lip(t)
             lip_forces = self._lip_hand_forces(hand_forces_world)
-            start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, lip_forces)
+            start, w_hat = self._mpc_start_state(t, last_tick_s, m, plan, lip_forces, held)
             gen = self._generate_com(t, start, plan, w_hat, reference, lip_forces)
             start, w_hat = gen.start, gen.w_xy      # where the closed loop could start from (feasibility_blend)
             plan = self.plan                    # the MPC may have moved the next footsteps
@@ -613,13 +614,19 @@ class Agent:
         return self.plan
 
     def _mpc_start_state(self, t_s: float, last_tick_s: float | None, m: Measurement, plan: FootstepPlan,
-                         hand_forces_world: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+                         hand_forces_world: np.ndarray | None,
+                         held: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """MPC state: the (3, 2) state (com, com velocity, zmp) the CoM generator starts from, per ``mpc_state``,
         and the disturbance ``w_hat`` it plans against (the observer's estimate, or the known object load with
         ``load_feedforward``; None: none). After skipped ticks (real-time mode on a slow host) the reference state
-        has lost its timeline, so it restarts from the measured CoM, as at the start of walking."""
+        has lost its timeline, so it restarts from the measured CoM, as at the start of walking. On ``held``
+        measurements (a dropped stream repeats its last values) a closed loop starts from its own reference state
+        against the w it was planned with, as the open loop does, and its observer is not updated: a CoM that seems
+        to stand still while the plan moves would read as a disturbance."""
         com, vcom = m.com_m, m.com_velocity_mps
         st = self._mpc_state.copy()
+        if held and self._closed_loop:
+            return st, self._mpc_w
         if last_tick_s is not None and t_s - last_tick_s > 1.5 * CONTROL_PERIOD_S:
             st[0], st[1] = com[:2], vcom[:2]
             self.skipped_tick_resets += 1
@@ -638,7 +645,10 @@ class Agent:
             if not self.p.observer_w_in_mpc:
                 w_hat = np.zeros(2)
             est = self.observer.state
-            st[0], st[1] = est[0], est[1]
+            if est is not None:
+                st[0], st[1] = est[0], est[1]
+            elif np.all(np.isfinite(com[:2])) and np.all(np.isfinite(vcom[:2])):
+                st[0], st[1] = com[:2], vcom[:2]    # no finite ZMP since the reset: the measured CoM state
         elif self.p.load_feedforward and hand_forces_world is not None:
             # the moment and horizontal push of the nominal object load (eq. 1), with the hands where the
             # standing posture holds them (not where the admittance moved them)

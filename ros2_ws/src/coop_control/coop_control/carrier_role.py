@@ -234,7 +234,7 @@ class CarrierRole:
         t = float(sensors.t_s)
         forces = self.force_filter.update(self.hand_forces_world(sensors))
         self.agent.set_measured_vertical_force(forces[:, 2], self.vertical_force_change)
-        stale = self.gate.stale(t)
+        stale, held_input = self.gate.stale(t), self.gate.state_held(t)
         # the guard judges trusted, continuous force readings only: not on held values, nor while the force filter
         # settles after a gap (a returning stream shows the force that built up meanwhile, for about 0.1 s)
         trusted = not stale and t - self._good_since_s >= self.params.resume_after_s
@@ -290,7 +290,7 @@ class CarrierRole:
         # the WBC carries the nominal load as a known force; feeding the measured force back through the
         # stiff grasp is an algebraic loop that destabilises both robots
         out = self.agent.tick(sensors, hand_targets_world=targets, hand_velocities_world=velocities,
-                              hand_forces_world=self._wbc_load(), measured_qv=self._measured_qv)
+                              hand_forces_world=self._wbc_load(), measured_qv=self._measured_qv, held=held_input)
         if out.mpc_ok and out.command.ok:
             self.consecutive_failures = 0
         else:

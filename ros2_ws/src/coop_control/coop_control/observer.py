@@ -83,8 +83,8 @@ class DisturbanceObserver:
 
     @property
     def estimate(self) -> np.ndarray:
-        """Current w_hat (2,), m/s^2 (zeros before the first update)."""
-        return np.zeros(2) if self._xi is None else self._xi[2].copy()
+        """Current w_hat (2,), m/s^2 (before the first update: the initial estimate given to :meth:`reset`)."""
+        return self._w_initial.copy() if self._xi is None else self._xi[2].copy()
 
     @property
     def state(self) -> np.ndarray | None:

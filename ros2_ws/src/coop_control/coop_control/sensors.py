@@ -151,6 +151,10 @@ class InputGate:
         out.wrist_torque_nm = self._last_good_wrench[:, 3:].copy()
         return out
 
+    def state_held(self, t_s: float) -> bool:
+        """True when the robot state given at ``t_s`` is an older good one (this tick's was missing or rejected)."""
+        return self._last_good_t['state'] < t_s - 1e-9
+
     def stale(self, t_s: float) -> bool:
         """True when some channel has had no good value for longer than ``stale_after_s``."""
         limit = self.params.stale_after_s

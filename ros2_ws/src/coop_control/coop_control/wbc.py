@@ -52,9 +52,9 @@ class WbcParams(Params):
     The default weights (CoM 100, hands 10, centroidal angular momentum damping 10 with kd 10, torso and pelvis 10,
     posture 0.5) let the angular momentum damping and the posture take part of the CoM acceleration IS-MPC plans
     (``scripts/walk.sh --pattern all``: realised vs commanded slope about 0.55 forward, 0.67 lateral).
-    :meth:`lip_tracking` is the set under which the QP realises the plan (the LIP then holds) and the one the
-    closed-loop MPC states take (``coop_control.agent.wbc_params_for``); it is not the default because with it the
-    grasp guards let go on the bar scenarios and with the human leader (measured in the closed-loop issue's note).
+    These are the weights of the open loop (``AgentParams.mpc_state = 'reference'``), which integrates its own plan
+    and does not need the LIP to hold. :meth:`lip_tracking` is the set under which the QP realises the plan (the
+    LIP then holds) and the one the closed-loop MPC states take (``coop_control.agent.wbc_params_for``).
 
     ``yaw_friction_mu`` bounds the yaw torque of each sole, ``|tz| <= yaw_friction_mu fz`` (m): the simulator's
     box feet resist yaw only through friction at their contact points, and without this row the QP is free to
@@ -97,16 +97,16 @@ class WbcParams(Params):
     def lip_tracking(cls, **overrides) -> WbcParams:
         """Weights under which the QP realises the CoM acceleration IS-MPC plans and the contact ZMP stays on the
         planned one: the CoM task (3000) outweighs the centroidal angular momentum damping (100, with a low gain,
-        kd 2, so that it does not brake the body's rotation after a push), the hands, torso and pelvis (10) and
-        the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
+        kd 2, so that it does not brake the body's rotation after a push), the hands (20), torso and pelvis (10)
+        and the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
         contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``: slope 1.12 / 1.11 (x / y),
-        R^2 0.95 / 0.99, planned vs contact ZMP 1.9 cm RMS. The hands keep the default weight: at 30 or 20 they hold a
-        heavy object stiffer against the CoM task, and the closed loop's two-robot Monte Carlo
-        (``scripts/monte_carlo.sh --runs 20 --mpc-state observer``, seeds 0, 1, 2, with its 10 cm box,
-        ``AgentParams.closed_loop_zmp_box_x_m``) carries 56 / 60 at 30 and 39 / 40 at 20 (seeds 0 and 2) where it
-        carries 60 / 60 at 10; the hands at 30 track the leader's velocity closer (s1 in process: follower velocity
-        RMSE 0.015 vs 0.019 m/s)."""
-        return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, **overrides})
+        R^2 0.95 / 0.99, planned vs contact ZMP 1.9 cm RMS. The hands' weight is twice the open loop's: at 10 the
+        object trailed the path in the turns (s2 in process: path RMSE 0.123 m at 10, 0.118 at 20, 0.119 at 30;
+        the follower up to 0.10 m from where the open loop's walks) and 6 kg put on the table made both guards let
+        go (``coop_sim.tv_lip_compare`` mass_up: carried on at 20); at 30 the two-robot Monte Carlo lost 2 of 20
+        runs (seed 0), at 20 it carries 60 / 60 (seeds 0, 1, 2)."""
+        return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, 'w_hand': 20.0,
+                      **overrides})
 
     def validate(self) -> None:
         require_positive(self, 'friction_mu', 'eps_abs', 'max_iter')
