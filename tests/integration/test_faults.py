@@ -112,11 +112,15 @@ def test_a_lateral_push_on_the_follower_torso_is_survived():
     assert m['hands_opened_s'] == {}         # a push is not the partner going down: the hands hold on
 
 
+@pytest.mark.parametrize('mpc_state', ['reference', 'observer'])
 @pytest.mark.parametrize('leader', ['human', 'robot'])
-def test_a_6_kg_load_put_on_the_table_at_once_is_carried_on(leader):
+def test_a_6_kg_load_put_on_the_table_at_once_is_carried_on(leader, mpc_state):
     # 10 -> 16 kg: each hand's share grows by 15 N over the weighed rest force, 20-24 N as the load lands; the
-    # grasp guards judge a pull without the vertical load both hands share, and keep holding
-    m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'object_mass', 'mass': 16.0}, leader=leader, duration=5.0))
+    # grasp guards judge a pull without the vertical load both hands share, and keep holding. Closed on the
+    # observer, the hands' whole-body weight (WbcParams.lip_tracking: 20) is what carries it: at 10 the follower's
+    # guard let go 1.5 s after the load landed (both robots' with a robot leader, 2.7-3.0 s after)
+    m, _ = _run(_scenario({'t': FAULT_T, 'kind': 'object_mass', 'mass': 16.0}, leader=leader, duration=5.0),
+                mpc_state=mpc_state)
     assert m['completed'], m['end_reason']
     assert m['grasp_kept'] and m['hands_opened_s'] == {}
     assert not any(m['fallen'].values())
