@@ -75,19 +75,20 @@ def test_without_the_feasibility_blend_the_same_push_fells_it():
 
 @pytest.mark.parametrize('adaptation_m, survives', [((0.0, 0.0), False), ((0.1, 0.1), True)])
 def test_with_the_blend_off_moving_the_next_footsteps_catches_a_push_the_fixed_ones_cannot(adaptation_m, survives):
-    run = _pushed_walk(-10.0, MpcParams(footstep_adaptation_m=adaptation_m), **NO_BLEND)
+    # measured: fixed footsteps survive 7 N towards -y and fall at 8-15 N; adapted they survive 8 N and fall at 10
+    run = _pushed_walk(-8.0, MpcParams(footstep_adaptation_m=adaptation_m), **NO_BLEND)
     assert run['fell'] != survives
     if survives:
         assert run['largest_shift_m'] > 0.01     # it was the footsteps that moved
 
 
-def test_the_observer_s_w_hat_is_what_catches_a_48_n_push_walking():
+def test_the_observer_s_w_hat_is_what_catches_a_56_n_push_walking():
     """The same closed loop planning against w = 0 (AgentParams.observer_w_in_mpc False) falls under a push that it
     survives with w_hat in the stability constraint: the test fails if the disturbance estimate stops mattering.
-    Measured: with w_hat it survives 48 N towards -y and +y (falls at 52 N towards +y); with w = 0 it survives 44 N
-    and falls at 48 N, both ways."""
-    assert not _pushed_walk(-48.0)['fell']
-    assert _pushed_walk(-48.0, observer_w_in_mpc=False)['fell']
+    Measured: with w_hat it survives 44-60 N towards -y and 48-60 N towards +y; with w = 0 it falls at 44 and
+    52-60 N towards -y (48 N survived) and at 48-60 N towards +y."""
+    assert not _pushed_walk(-56.0)['fell']
+    assert _pushed_walk(-56.0, observer_w_in_mpc=False)['fell']
 
 
 def _pushed_carry(force_y_n: float, **agent_params) -> dict:
@@ -111,11 +112,11 @@ def _survived(metrics: dict) -> None:
     assert {a: m['mpc_state'] for a, m in metrics['agents'].items()} == {'leader': 'observer', 'follower': 'observer'}
 
 
-def test_carrying_the_observer_s_w_hat_catches_a_58_n_push_that_fells_the_follower_without_it():
-    """Measured (towards -y at 3 s): with w_hat the follower survives 42-66 N with no hand opened; with w = 0
-    planned it survives up to 50 N and falls at 54-62 N (66 N survived). 58 N: inside that window."""
-    _survived(_pushed_carry(-58.0))
-    without = _pushed_carry(-58.0, observer_w_in_mpc=False)
+def test_carrying_the_observer_s_w_hat_catches_a_54_n_push_that_fells_the_follower_without_it():
+    """Measured (towards -y at 3 s): with w_hat the follower survives 42-54 N and 62 N with no hand opened (falls at
+    58 N); with w = 0 planned it survives 42-46 N and 52 N and falls at 50 N and 54-62 N. 54 N: inside that window."""
+    _survived(_pushed_carry(-54.0))
+    without = _pushed_carry(-54.0, observer_w_in_mpc=False)
     assert without['fallen']['follower'], without['end_reason']
 
 

@@ -25,10 +25,16 @@ from coop_control.params import ParameterError, Params, require_positive
 
 @dataclasses.dataclass(frozen=True)
 class ObserverParams(Params):
-    """Observer gains as error-dynamics rates (1/s): eigenvalues exp(-rate delta) of the estimation error."""
+    """Observer gains as error-dynamics rates (1/s): eigenvalues exp(-rate delta) of the estimation error.
+
+    ``use_com_velocity``: correct with the measured CoM velocity as well as its position (the agent measures both
+    from its joint states and base odometry). Measured with every robot closed on the observer (s1 in process, 30 s;
+    with the position only in brackets): ``observer_w_rmse_ratio`` x 0.23 / 0.16 (0.25 / 0.20), planned vs contact
+    ZMP 0.013 / 0.013 m (0.018 / 0.017), leader / follower; ``scripts/walk.sh --pattern all --mpc-state observer``:
+    slope 0.97 / 0.99, ZMP RMSE 0.0155 m (1.12 / 1.12, 0.0189)."""
 
     pole_rates_radps: tuple[float, float, float] = (10.0, 12.0, 14.0)
-    use_com_velocity: bool = False      # also correct with the measured CoM velocity
+    use_com_velocity: bool = True       # also correct with the measured CoM velocity (class docstring)
 
     def validate(self) -> None:
         require_positive(self, 'pole_rates_radps')

@@ -99,8 +99,9 @@ class WbcParams(Params):
         planned one: the CoM task (3000) outweighs the centroidal angular momentum damping (100, with a low gain,
         kd 2, so that it does not brake the body's rotation after a push), the hands (20), torso and pelvis (10)
         and the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
-        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``: slope 1.12 / 1.12 (x / y),
-        R^2 0.95 / 0.99, planned vs contact ZMP 1.9 cm RMS. The hands' weight is twice the open loop's: at 10 the
+        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``: slope 0.97 / 0.99 (x / y),
+        R^2 0.90 / 0.98, planned vs contact ZMP 1.55 cm RMS (the observer on the CoM position only: 1.12 / 1.12,
+        0.95 / 0.99, 1.9 cm). The hands' weight is twice the open loop's: at 10 the
         object trailed the path in the turns (s2 in process: path RMSE 0.123 m at 10, 0.118 at 20, 0.119 at 30;
         the follower up to 0.10 m from where the open loop's walks) and 6 kg put on the table made both guards let
         go (``coop_sim.tv_lip_compare`` mass_up: carried on at 20); at 30 the two-robot Monte Carlo lost 2 of 20
