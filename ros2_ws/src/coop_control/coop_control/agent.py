@@ -57,8 +57,8 @@ class AgentParams(Params):
     """Agent-level settings.
 
     ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]:
-    the disturbance observer's CoM position and velocity, estimated from the measured CoM and the ZMP of the sole
-    force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the WBC weights of
+    the disturbance observer's CoM position and velocity, estimated from the measured CoM position and velocity
+    and the ZMP of the sole force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the WBC weights of
     :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open loop, with the nominal
     load's disturbance fed forward), ``'measured'`` (the measured CoM
     position and velocity) or ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state
