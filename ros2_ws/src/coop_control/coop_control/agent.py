@@ -56,18 +56,17 @@ LIP_FORCES = ('nominal', 'measured')
 class AgentParams(Params):
     """Agent-level settings.
 
-    ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]:
-    the disturbance observer's CoM position and velocity, estimated from the measured CoM position and velocity
-    and the ZMP of the sole force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the WBC weights of
-    :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open loop, with the nominal
-    load's disturbance fed forward), ``'measured'`` (the measured CoM
-    position and velocity) or ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state
-    each tick). The ZMP the MPC starts from is its own previous one (the input is the ZMP velocity). In the
-    closed-loop modes the WBC is given the MPC state at t_k (not its prediction at t_k + delta) with the LIP
-    acceleration of the ZMP planned over [t_k, t_k + delta]. With ``'observer'`` and ``load_feedforward`` the
-    observer's w_hat starts from the known load's disturbance. ``observer_zmp``: see :meth:`Agent._observer_zmp`.
-    ``observer_w_in_mpc`` False keeps the observer's state as the start but plans against w = 0 (what the
-    disturbance estimate is worth).
+    ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]: the
+    disturbance observer's CoM position and velocity, estimated from the measured CoM position and velocity and the
+    ZMP of the sole force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the
+    WBC weights of :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open loop, with
+    the nominal load's disturbance fed forward), ``'measured'`` (the measured CoM position and velocity) or
+    ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state each tick). The ZMP the MPC
+    starts from is its own previous one (the input is the ZMP velocity). In the closed-loop modes the WBC is given
+    the MPC state at t_k (not its prediction at t_k + delta) with the LIP acceleration of the ZMP planned over [t_k,
+    t_k + delta]. With ``'observer'`` and ``load_feedforward`` the observer's w_hat starts from the known load's
+    disturbance. ``observer_zmp``: see :meth:`Agent._observer_zmp`. ``observer_w_in_mpc`` False keeps the observer's
+    state as the start but plans against w = 0 (what the disturbance estimate is worth).
 
     ``load_feedforward``: the known object load (``hand_forces_world``) enters the MPC as the disturbance it
     causes (eq. 1), so the CoM plans to lean against it; without it the whole-body QP has to find that offset
