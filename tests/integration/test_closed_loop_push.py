@@ -3,7 +3,7 @@
 the reference state moved part of the way (AgentParams.feasibility_blend) and the WBC's CoM feedback does the rest;
 without that the QP is infeasible tick after tick and the robot falls. With the blend off, footstep adaptation
 (MpcParams.footstep_adaptation_m) catches a smaller push the fixed footsteps cannot take. Carrying (s1, a robot
-leader, every robot closed on the observer): a 58 N push on the follower is survived with w_hat and fells it with
+leader, every robot closed on the observer): a 54 N push on the follower is survived with w_hat and fells it with
 w = 0 planned, and another is survived with the landing retimed (AgentParams.support_end_shifts_s) and fells it on
 the planned timing. Walking alone, the blend off also turns the retiming off, so that what the footsteps do shows."""
 
@@ -123,7 +123,7 @@ def test_carrying_the_observer_s_w_hat_catches_a_54_n_push_that_fells_the_follow
 def test_carrying_a_retimed_landing_catches_a_50_n_push_that_fells_the_follower_on_the_planned_timing():
     """Measured (towards +y at 3 s): with the support's end moved where the IS-MPC needs it
     (AgentParams.support_end_shifts_s) the follower survives 42-58 N with no hand opened; on the planned timing it
-    survived 40-46 N and fell at 48-54 N."""
+    survived 40-46 N and fell at 48-54 N (both ranges measured with the observer on the CoM position only)."""
     _survived(_pushed_carry(50.0))
     fixed = _pushed_carry(50.0, support_end_shifts_s=())
     assert fixed['fallen']['follower'], fixed['end_reason']

@@ -40,8 +40,8 @@ def test_a_survived_40_n_push_on_either_robot_opens_no_hand(agent, force_y_n):
 
 @pytest.mark.slow
 def test_counting_the_roll_without_the_drag_reads_the_same_push_as_a_crash():
-    # measured: a 56 N push on the follower towards -y is survived with no hand opened (the default guard); the roll
-    # alone opens hands (40 and 48 N: neither guard opens)
+    # measured: a 56 N push on the follower towards -y is survived with no hand opened by the default guard, and
+    # counting the roll alone opens hands; at 40 and 48 N neither guard opens
     survived = _pushed_s1('follower', -56.0)
     assert not any(survived['fallen'].values()) and survived['hands_opened_s'] == {}
     m = _pushed_s1('follower', -56.0, GraspGuardParams(release_roll_drag_n=0.0))

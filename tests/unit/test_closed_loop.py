@@ -144,7 +144,9 @@ def test_held_measurements_neither_move_the_observer_nor_the_closed_loop_s_start
         return SimpleNamespace(com_m=np.array([*com_xy, 0.7]), com_velocity_mps=np.array([*measured[1], 0.0]),
                                zmp_xy=np.asarray(zmp_xy, dtype=float), sole_sensors=True)
 
-    agent._mpc_state, agent._mpc_w = measured.copy(), np.array([0.1, -0.2])
+    reference = measured.copy()
+    reference[:2] += 0.05                              # the reference state apart from what is measured
+    agent._mpc_state, agent._mpc_w = reference.copy(), np.array([0.1, -0.2])
     start, _ = agent._mpc_start_state(t_s, t_s - 0.01, measurement(measured[0], [np.nan, np.nan]), plan, None)
     assert agent.observer.state is None
     np.testing.assert_array_equal(start[:2], measured[:2])
@@ -153,7 +155,7 @@ def test_held_measurements_neither_move_the_observer_nor_the_closed_loop_s_start
     moved = measurement(measured[0] + 0.02, measured[2])
     start, w_hat = agent._mpc_start_state(t_s + 0.01, t_s, moved, plan, None, held=True)
     np.testing.assert_array_equal(agent.observer.state, estimate)
-    np.testing.assert_array_equal(start, agent._mpc_state)
+    np.testing.assert_array_equal(start, reference)
     np.testing.assert_array_equal(w_hat, [0.1, -0.2])
     agent._mpc_start_state(t_s + 0.01, t_s, moved, plan, None)
     assert not np.array_equal(agent.observer.state, estimate)
