@@ -90,6 +90,33 @@ def test_a_dropped_sensor_stream_makes_the_follower_tick_on_held_values_and_hold
     assert stepping[t > FAULT_T + 1.2].all()
 
 
+def test_a_dropout_as_a_foot_lands_stands_over_the_feet_as_they_came_down_and_walks_on():
+    # the stream drops at 2.35 s, as the right foot lands: on the old values the follower leans onto it and its
+    # left foot lifts and comes down 8 cm inwards; closed on the observer, a plan started from the stand point of
+    # the old feet (4 cm off the new feet's middle) is out of the IS-MPC's reach, and the soft-constrained plan
+    # it runs on instead fells the robot 1.2 s later
+    roles = {}
+    m, r = _run(_scenario({'t': 2.35, 'kind': 'sensor_dropout', 'agent': 'follower', 'duration': 0.2}),
+                configure=roles.update, mpc_state='observer')
+    assert m['completed'], m['end_reason']
+    assert not m['fallen']['follower']
+    assert roles['follower'].agent.restands >= 1
+    t, stepping = r[:, 0], r[:, 3] > 0
+    assert stepping[(t > 3.1) & (t < 3.6)].all()       # walking again within 0.55 s of the stream's return
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('mpc_state', ['reference', 'observer'])
+def test_a_dropout_at_any_phase_of_a_step_is_survived(mpc_state):
+    falls = []
+    for fault_t in np.round(np.arange(1.8, 2.6001, 0.05), 2):        # a step is 0.6 s: every 50 ms of one
+        m, _ = _run(_scenario({'t': float(fault_t), 'kind': 'sensor_dropout', 'agent': 'follower', 'duration': 0.2}),
+                    mpc_state=mpc_state)
+        if not m['completed']:
+            falls.append((float(fault_t), m['end_reason']))
+    assert falls == []
+
+
 def test_three_solver_failures_in_a_row_stop_the_stepping_and_the_robot_stays_up():
     def failing_mpc(roles):          # a real ProxSuite solve that cannot converge in one iteration
         a = roles['follower'].agent

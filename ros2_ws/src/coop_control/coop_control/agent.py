@@ -145,9 +145,11 @@ class AgentParams(Params):
     lip_eta_tolerance: float = 5e-3         # 'measured': a new eta profile once eta moves this much (relative)
     lip_force_cutoff_hz: float = 0.5        # 'measured': the wrist forces low-passed once more at this cutoff
     lip_load_moment: bool = False           # 'measured': the load's moment (w feed-forward) of the measured f_z too
+    restand_foot_move_m: float = 0.02       # standing after a stop: a foot down this far away re-centres the CoM
+    grounded_sole_m: float = 0.005          # a sole this near the ground height is down (restand_foot_move_m)
 
     def validate(self) -> None:
-        require_positive(self, 'dcm_preview_s', 'closed_loop_zmp_box_x_m')
+        require_positive(self, 'dcm_preview_s', 'closed_loop_zmp_box_x_m', 'restand_foot_move_m', 'grounded_sole_m')
         if self.lip_force not in LIP_FORCES:
             raise ParameterError('lip_force', f'must be one of {LIP_FORCES}, got {self.lip_force!r}')
         require_non_negative(self, 'lip_eta_tolerance')
@@ -307,6 +309,8 @@ class Agent:
         self.plan: FootstepPlan | None = None
         self.landings: list[Landing] = []
         self._stand_com: np.ndarray | None = None
+        self._stand_feet_xy: np.ndarray | None = None     # (2, 2) the soles the stand point was centred over (a stop)
+        self.restands = 0                                 # stand points re-centred over moved feet
         self._ground_z = 0.0
         self._mpc_state: np.ndarray | None = None     # (3, 2): com, com velocity, zmp (reference)
         self._swing_key: float | None = None
@@ -517,6 +521,7 @@ class Agent:
         z_com = self._ground_z + self.robot.com_height_m
         mpc_ms, mpc_ok, feasibility, relaxed, end_shift = 0.0, True, 1.0, False, 0.0
         if self.plan is None:
+            self._restand_if_a_foot_moved(m, held)
             ref, w_hat = self._standing_reference(t, m, hand_forces_world, z_com)
             feet = FootTargets.standing(m)
             footstep_shift = np.zeros(2)
@@ -577,17 +582,33 @@ class Agent:
         if not self._stop_requested or self.plan is None:
             return
         if gait_phase(self.plan, t_s, self.gait.double_support_s).double_support:
-            m = self._measured
-            pos, yaw = m.sole_position_m, m.sole_yaw_rad
-            mid = 0.5 * (pos[0, :2] + pos[1, :2])
-            offset = rotation_z(mean_yaw(float(yaw[0]), float(yaw[1])))[:2, :2] @ self._com_offset0[:2]
-            self._stand_com = np.array([mid[0] + offset[0], mid[1] + offset[1], self._stand_com[2]])
+            self._stand_over_feet(self._measured)
             self.plan = None
             self._stop_requested = False
             if self._stop_com_weight is not None and self._walking_com_weight is None:
                 self._walking_com_weight = self.wbc.p.w_com
                 self.wbc.p = dataclasses.replace(self.wbc.p, w_com=max(self._stop_com_weight, self.wbc.p.w_com))
             self._swing_key = None
+
+    def _stand_over_feet(self, m: Measurement) -> None:
+        """The standing CoM centred over the measured feet (as in the standing posture), at its height."""
+        pos, yaw = m.sole_position_m, m.sole_yaw_rad
+        mid = 0.5 * (pos[0, :2] + pos[1, :2])
+        offset = rotation_z(mean_yaw(float(yaw[0]), float(yaw[1])))[:2, :2] @ self._com_offset0[:2]
+        self._stand_com = np.array([mid[0] + offset[0], mid[1] + offset[1], self._stand_com[2]])
+        self._stand_feet_xy = pos[:, :2].copy()
+
+    def _restand_if_a_foot_moved(self, m: Measurement, held: bool) -> None:
+        """Standing after a stop: when a foot has come down elsewhere than where the robot stopped (it lifted while
+        the robot held on old sensor values), stand centred over the feet as they are now, so that walking starts
+        from a CoM above its feet (``restand_foot_move_m``; both soles on the ground, fresh measurements)."""
+        if held or self._stand_feet_xy is None:
+            return
+        moved = float(np.max(np.linalg.norm(m.sole_position_m[:, :2] - self._stand_feet_xy, axis=1)))
+        grounded = bool(np.all(np.abs(m.sole_position_m[:, 2] - self._ground_z) < self.p.grounded_sole_m))
+        if moved > self.p.restand_foot_move_m and grounded:
+            self._stand_over_feet(m)
+            self.restands += 1
 
     def _standing_reference(self, t_s: float, m: Measurement, hand_forces_world: np.ndarray | None,
                             z_com: float) -> tuple[ComReference, np.ndarray | None]:
