@@ -31,7 +31,7 @@ class ObserverParams(Params):
     from its joint states and base odometry). Measured with every robot closed on the observer (s1 in process, 30 s;
     with the position only in brackets): ``observer_w_rmse_ratio`` x 0.23 / 0.16 (0.25 / 0.20), planned vs contact
     ZMP 0.013 / 0.013 m (0.018 / 0.017), leader / follower; ``scripts/walk.sh --pattern all --mpc-state observer``:
-    slope 0.97 / 0.99, ZMP RMSE 0.0155 m (1.12 / 1.12, 0.0189)."""
+    slope 0.97 / 0.99, ZMP RMSE 0.0155 m (1.12 / 1.12, 0.0189), the swing foot at WBC weight 100."""
 
     pole_rates_radps: tuple[float, float, float] = (10.0, 12.0, 14.0)
     use_com_velocity: bool = True       # also correct with the measured CoM velocity (class docstring)

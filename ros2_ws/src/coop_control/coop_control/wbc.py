@@ -97,17 +97,20 @@ class WbcParams(Params):
     def lip_tracking(cls, **overrides) -> WbcParams:
         """Weights under which the QP realises the CoM acceleration IS-MPC plans and the contact ZMP stays on the
         planned one: the CoM task (3000) outweighs the centroidal angular momentum damping (100, with a low gain,
-        kd 2, so that it does not brake the body's rotation after a push), the hands (20), torso and pelvis (10)
-        and the posture (0.5); the damping cancels the swing leg's angular momentum rate, which otherwise moves the
-        contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``: slope 0.97 / 0.99 (x / y),
-        R^2 0.90 / 0.98, planned vs contact ZMP 1.55 cm RMS (the observer on the CoM position only: 1.12 / 1.12,
-        0.95 / 0.99, 1.9 cm). The hands' weight is twice the open loop's: at 10 the
-        object trailed the path in the turns (s2 in process: path RMSE 0.123 m at 10, 0.118 at 20, 0.119 at 30;
-        the follower up to 0.10 m from where the open loop's walks) and 6 kg put on the table made both guards let
-        go (``coop_sim.tv_lip_compare`` mass_up: carried on at 20); at 30 the two-robot Monte Carlo lost 2 of 20
-        runs (seed 0), at 20 it carries 60 / 60 (seeds 0, 1, 2)."""
+        kd 2, so that it does not brake the body's rotation after a push), the swing foot (300), the hands (20),
+        torso and pelvis (10) and the posture (0.5); the damping cancels the swing leg's angular momentum rate,
+        which otherwise moves the contact ZMP by 2-3 cm. ``scripts/walk.sh --pattern all --mpc-state observer``:
+        slope 0.95 / 0.99 (x / y), R^2 0.87 / 0.98, planned vs contact ZMP 1.37 cm RMS, footsteps within 5.3 mm of
+        plan (the swing foot at 100: 0.97 / 0.99, 0.90 / 0.98, 1.55 cm, 12 mm). The hands' weight is
+        twice the open loop's: at 10 the object trailed the path in the turns (s2 in process: path RMSE 0.123 m at
+        10, 0.118 at 20, 0.119 at 30; the follower up to 0.10 m from where the open loop's walks) and 6 kg put on
+        the table made both guards let go (``coop_sim.tv_lip_compare`` mass_up: carried on at 20); at 30 the
+        two-robot Monte Carlo lost 2 of 20 runs (seed 0), at 100 (with the foot at 300) 7 of 20, the followers
+        falling 2.7-4.7 s into heavy-table runs, though three carriers (``n3_long_table``) follow the 90-degree
+        turn only with stiff hands (in process, path RMSE 0.218 m at 20, 0.202 at 40, 0.116 at 100; the open
+        loop 0.118); at 20 it carries 60 / 60 (seeds 0, 1, 2)."""
         return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, 'w_hand': 20.0,
-                      **overrides})
+                      'w_foot': 300.0, **overrides})
 
     def validate(self) -> None:
         require_positive(self, 'friction_mu', 'eps_abs', 'max_iter')
