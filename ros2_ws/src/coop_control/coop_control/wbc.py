@@ -107,8 +107,8 @@ class WbcParams(Params):
         the table made both guards let go (``coop_sim.tv_lip_compare`` mass_up: carried on at 20); at 30 the
         two-robot Monte Carlo lost 2 of 20 runs (seed 0), at 100 (with the foot at 300) 7 of 20, the followers
         falling 2.7-4.7 s into heavy-table runs, though three carriers (``n3_long_table``) follow the 90-degree
-        turn only with stiff hands (in process, path RMSE 0.218 m at 20, 0.202 at 40, 0.116 at 100; the open
-        loop 0.118); at 20 it carries 60 / 60 (seeds 0, 1, 2)."""
+        turn only with stiff hands (in process, path RMSE 0.20-0.22 m at 20, 0.202 at 40, 0.116 at 100, the
+        swing foot at 100; the open loop 0.118); at 20 it carries 60 / 60 (seeds 0, 1, 2)."""
         return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, 'w_hand': 20.0,
                       'w_foot': 300.0, **overrides})
 
