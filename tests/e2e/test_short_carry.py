@@ -99,4 +99,6 @@ def test_one_process_runner_reproduces_the_three_process_run(two_runs, tmp_path)
         ros_cmd, local_cmd = ros[f'commanded_{agent}'], local[f'commanded_{agent}']
         k = min(len(ros_cmd), len(local_cmd))
         np.testing.assert_allclose(ros_cmd[:k, 0], local_cmd[:k, 0], atol=1e-6)
-        np.testing.assert_allclose(ros_cmd[:k, 3:], local_cmd[:k, 3:], atol=5e-3)     # planned ZMP, w_hat
+        # planned ZMP, w_hat: the closed loop plans from the measured state, so they carry the state's run-to-run
+        # spread (the bases' bound above)
+        np.testing.assert_allclose(ros_cmd[:k, 3:], local_cmd[:k, 3:], atol=1e-2)

@@ -153,7 +153,7 @@ def test_a_6_kg_load_put_on_the_table_at_once_is_carried_on(leader, mpc_state):
     assert not any(m['fallen'].values())
 
 
-@pytest.mark.parametrize('crash_t', [2.0, 2.3, 2.6, 4.0])      # crashes at different phases of the gait
+@pytest.mark.parametrize('crash_t', [2.0, 2.2, 2.6, 4.0])      # crashes at different phases of the gait
 def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up(crash_t):
     # the crashed leader's drives hold its joints mid-step: it topples about 1.3 s later and would drag the
     # follower down through the grasp; the follower feels the object roll in its hands, lets go and stands
@@ -165,6 +165,15 @@ def test_after_a_leader_crash_the_follower_lets_go_stops_within_2_s_and_stays_up
     t, holding, support = r[:, 0], r[:, 2] > 0, r[:, 6]
     assert holding[t > opened + HALF_TICK].all()          # and it stays put: no stepping after letting go
     assert (support[t > crash_t + 2.0] == 2).all()        # both feet down within 2 s of the crash, ever after
+
+
+def test_a_crashed_leader_that_stays_standing_is_held_on_to():
+    # crashed at 2.3 s, the closed loop's leader is frozen where its drives hold it standing: nothing topples, the
+    # object does not roll, and the follower's guard has nothing to let go for
+    m, _ = _run(_scenario({'t': 2.3, 'kind': 'leader_crash'}, leader='robot', duration=6.3))
+    assert m['completed'], m['end_reason']
+    assert m['fallen'] == {'leader': False, 'follower': False}
+    assert m['hands_opened_s'] == {} and m['grasp_kept']
 
 
 def test_a_hold_stops_at_the_walking_weight_letting_go_stands_at_least_as_stiff():

@@ -40,7 +40,7 @@ def test_a_lighter_table_mid_carry_is_predicted_with_the_measured_load_and_carri
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 16's 'not worse on any case' is not met: the leader's 1st-percentile "
-                                       'ZMP margin after the change, 2.8 mm measured against 3.7 mm nominal')
+                                       'ZMP margin after the change, 0.4 mm measured against 11.2 mm nominal')
 def test_the_measured_model_is_not_worse_after_the_change(mass_down_runs):
     nominal, measured = mass_down_runs
     for agent in ('leader', 'follower'):

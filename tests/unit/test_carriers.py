@@ -51,12 +51,14 @@ def test_three_carriers_are_placed_at_their_grasps_and_named_by_order():
 def test_a_carriers_own_overrides_and_map_reach_only_its_file():
     s = parse_scenario(_three(
         carriers=[LEADER, {'role': 'follower', 'grasp': {'edge': 'back', 'at': 0.25},
-                           'admittance': {'stiffness': [30.0, 30.0, 100.0]}, 'planner': {'kp': [1.1, 1.2]}},
+                           'admittance': {'stiffness': [30.0, 30.0, 100.0]}, 'planner': {'kp': [1.1, 1.2]},
+                           'wbc': {'w_hand': 200.0}},
                   {'role': 'follower', 'grasp': {'edge': 'back', 'at': -0.25}}],
         obstacles=[{'kind': 'cylinder', 'x': 1.0, 'y': -0.5, 'radius': 0.05, 'height': 0.1,
                     'known_to': ['follower_2']}]))
     one, two = follower_params(s, 'follower_1'), follower_params(s, 'follower_2')
     assert one['admittance']['stiffness_npm'] == [30.0, 30.0, 100.0] and one['planner']['kp'] == [1.1, 1.2]
+    assert one['wbc'] == {'w_hand': 200.0}
     assert 'obstacles' not in one and two == {'obstacles': [{'x': 1.0, 'y': -0.5, 'radius_m': 0.05}]}
 
 
@@ -83,6 +85,9 @@ def test_a_carriers_own_overrides_and_map_reach_only_its_file():
          'carriers[1].admittance.stiffness', ''),
         (_carriers({**LEADER, 'planner': {'kp': [1.0, 1.0]}}, BACK), 'carriers[0].planner', 'only a follower'),
         (_carriers(LEADER, {**BACK, 'colour': 'red'}), 'carriers[1].colour', 'unknown key'),
+        (_carriers(LEADER, {**BACK, 'wbc': {'w_hands': 200.0}}), 'carriers[1].wbc.w_hands', 'unknown key'),
+        (_carriers(LEADER, {**BACK, 'wbc': {'w_hand': -1.0}}), 'carriers[1].wbc.w_hand', ''),
+        (_carriers({**LEADER, 'wbc': {'w_hand': 200.0}}, BACK), 'carriers[0].wbc', 'only a follower'),
         (_three(obstacles=[{'kind': 'cylinder', 'x': 1, 'y': 0, 'radius': 0.1, 'height': 1,
                             'known_to': ['follower_3']}]), 'obstacles[0].known_to[0]', 'follower_1'),
         (_three(faults=[{'t': 1.0, 'kind': 'push', 'agent': 'follower_4', 'force': [1, 0, 0], 'duration': 0.1}]),

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -56,10 +56,10 @@ LIP_FORCES = ('nominal', 'measured')
 class AgentParams(Params):
     """Agent-level settings.
 
-    ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the paper's robust IS-MPC [13]: the
-    disturbance observer's CoM position and velocity, estimated from the measured CoM position and velocity and the
-    ZMP of the sole force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2; with the
-    WBC weights of :func:`wbc_params_for`), ``'reference'`` (the default: its own previous output, open loop, with
+    ``mpc_state`` is what the MPC starts from each tick: ``'observer'`` (the default; the paper's robust IS-MPC
+    [13]: the disturbance observer's CoM position and velocity, estimated from the measured CoM position and velocity
+    and the ZMP of the sole force/torque sensors, and its w_hat in the stability constraint, c_w = w_hat / eta^2;
+    with the WBC weights of :func:`wbc_params_for`), ``'reference'`` (its own previous output, open loop, with
     the nominal load's disturbance fed forward), ``'measured'`` (the measured CoM position and velocity) or
     ``'blend'`` (the reference moved by ``mpc_feedback_gain`` towards the measured state each tick). The ZMP the MPC
     starts from is its own previous one (the input is the ZMP velocity). In the closed-loop modes the WBC is given
@@ -127,7 +127,7 @@ class AgentParams(Params):
     hands_follow_body: bool = True          # default hand targets: standing offset carried with the CoM/yaw ref
     com_generator: str = 'auto'             # 'ismpc', 'dcm' (ZMP on the moving-box centre), 'auto' (dcm if MPC fails)
     dcm_preview_s: float = 2.5              # horizon of the DCM generator's reference
-    mpc_state: str = 'reference'            # the MPC's start state: one of MPC_STATES (class docstring)
+    mpc_state: str = 'observer'             # the MPC's start state: one of MPC_STATES (class docstring)
     load_feedforward: bool = True           # the known object load enters the MPC as a disturbance (eq. 1)
     posture_from_start: bool = True         # posture task reference: the joint angles of the first tick
     load_feedforward_ramp_s: float = 0.5    # standing from t = 0: the CoM leans back against the load this gradually
@@ -179,12 +179,14 @@ def add_mpc_state_argument(parser) -> None:
                              f"(default {AgentParams().mpc_state})")
 
 
-def wbc_params_for(mpc_state: str) -> WbcParams:
+def wbc_params_for(mpc_state: str, overrides: Mapping[str, Any] | None = None) -> WbcParams:
     """The whole-body QP weights an agent uses unless given others: the closed loops (every ``mpc_state`` but
     ``'reference'``) need the QP to realise the CoM acceleration the MPC plans from the measured state
     (:meth:`WbcParams.lip_tracking`; with the default weights the robot falls within a few steps), the open loop
-    keeps the default weights."""
-    return WbcParams() if mpc_state == 'reference' else WbcParams.lip_tracking()
+    keeps the default weights. ``overrides`` (the agent's own, :meth:`WbcParams.overrides_from_dict`) are set over
+    either."""
+    base = WbcParams() if mpc_state == 'reference' else WbcParams.lip_tracking()
+    return base.replace(**overrides) if overrides else base
 
 
 @dataclasses.dataclass
@@ -282,12 +284,14 @@ class Agent:
 
     def __init__(self, robot: RobotModel, gait: GaitParams | None = None, planner: Any = None,
                  params: AgentParams | None = None, wbc_params: WbcParams | None = None,
-                 mpc_params: MpcParams | None = None, observer_params: ObserverParams | None = None):
+                 mpc_params: MpcParams | None = None, observer_params: ObserverParams | None = None,
+                 wbc_overrides: Mapping[str, Any] | None = None):
         self.robot = robot
         self.p = params or AgentParams()
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
         self.planner = planner
-        self.wbc = WholeBodyController(robot, wbc_params or wbc_params_for(self.p.mpc_state))
+        self.wbc_overrides = dict(wbc_overrides or {})   # set over the weights of every MPC state (wbc_params_for)
+        self.wbc = WholeBodyController(robot, wbc_params or wbc_params_for(self.p.mpc_state, self.wbc_overrides))
         self._mpc_params = mpc_params or MpcParams()
         self._observer_params = observer_params or ObserverParams()
         self._measured_fz: tuple[np.ndarray, Callable | None] | None = None
@@ -368,9 +372,9 @@ class Agent:
 
     def set_mpc_state(self, mpc_state: str) -> None:
         """Switch :attr:`AgentParams.mpc_state` (before walking) together with the WBC weights it needs
-        (:func:`wbc_params_for`)."""
+        (:func:`wbc_params_for`, with the agent's own overrides)."""
         self.p = dataclasses.replace(self.p, mpc_state=mpc_state)
-        self.wbc.p = wbc_params_for(mpc_state)
+        self.wbc.p = wbc_params_for(mpc_state, self.wbc_overrides)
         self._relaxed_mpc = self._relaxed_generator()
         self._long_box_mpc = self._long_box_generator()
         self._lip_etas = None                       # the next tick gives the MPCs the measured profile

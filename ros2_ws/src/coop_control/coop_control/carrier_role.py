@@ -10,7 +10,8 @@ supplies the footstep planner (:meth:`CarrierRole.plan_footsteps`): the leader's
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -88,7 +89,7 @@ class CarrierRole:
 
     def __init__(self, robot: RobotModel, admittance: AdmittanceParams, params: RoleParams | None = None,
                  gait: GaitParams | None = None, gate: InputGateParams | None = None,
-                 grasp_guard: GraspGuardParams | None = None):
+                 grasp_guard: GraspGuardParams | None = None, wbc: Mapping[str, Any] | None = None):
         self.robot = robot
         self.params = params or RoleParams()
         self.gait = gait or GaitParams(step_width_m=robot.foot_separation_m)
@@ -96,7 +97,8 @@ class CarrierRole:
         self.grasp_guard = GraspGuard(grasp_guard)
         dt = CONTROL_PERIOD_S
         f_z = -0.5 * self.params.nominal_object_mass_kg * GRAVITY_MPS2          # on both hands of this robot (eta)
-        self.agent = Agent(robot, self.gait, planner=None, params=AgentParams(vertical_hand_force_n=f_z))
+        self.agent = Agent(robot, self.gait, planner=None, params=AgentParams(vertical_hand_force_n=f_z),
+                           wbc_overrides=wbc)
         self._data = robot.model.createData()
         self._hand_ids = [robot.frame_id(f) for f in robot.hand_frames]
         self._sole_ids = [robot.frame_id(f) for f in robot.sole_frames]

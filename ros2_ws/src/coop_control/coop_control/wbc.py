@@ -112,6 +112,14 @@ class WbcParams(Params):
         return cls(**{'w_com': 3000.0, 'w_angular_momentum': 100.0, 'kd_angular_momentum': 2.0, 'w_hand': 20.0,
                       'w_foot': 300.0, **overrides})
 
+    @classmethod
+    def overrides_from_dict(cls, data, prefix: str = 'wbc') -> dict:
+        """Some fields from a mapping, checked as :meth:`from_dict` checks them (an unknown key, a wrong type or a value
+        out of range names ``prefix.key``): what an agent's own file sets over the weights its MPC state takes
+        (:func:`coop_control.agent.wbc_params_for`)."""
+        parsed = cls.from_dict(data, prefix=prefix)
+        return {key: getattr(parsed, key) for key in (data or {})}
+
     def validate(self) -> None:
         require_positive(self, 'friction_mu', 'eps_abs', 'max_iter')
         require_non_negative(self, 'w_com', 'w_foot', 'w_torso', 'w_pelvis', 'w_hand', 'w_posture',

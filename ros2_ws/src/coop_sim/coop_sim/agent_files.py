@@ -1,8 +1,8 @@
 """Each agent's own parameter file, built from a scenario: the one file the launcher gives an agent node and
 the in-process runner loads, so both run the same agents.
 
-A follower's holds its admittance and planner overrides (the scenario's ``follower``, or its own entry of
-``carriers:``) and the obstacles on its own map, and nothing else of the scenario (no task, no partner, no
+A follower's holds its admittance, planner and whole-body QP overrides (the scenario's ``follower``, or its own
+entry of ``carriers:``) and the obstacles on its own map, and nothing else of the scenario (no task, no partner, no
 object pose, not how many others carry). The leader's holds its task, its stance centre in the object frame
 and its own map (:class:`coop_control.task.LeaderParams`). Each agent is named by its ROS namespace
 (``leader``, ``follower``, or ``follower_1``, ... with more followers).
@@ -41,14 +41,17 @@ def _plain(value):
 
 
 def follower_params(scenario: Scenario, name: str = 'follower') -> dict:
-    """Follower ``name``'s parameter mapping: ``admittance`` and ``planner`` overrides and ``obstacles`` (its own
-    map), where set."""
+    """Follower ``name``'s parameter mapping: ``admittance``, ``planner`` and ``wbc`` overrides and ``obstacles`` (its
+    own map), where set."""
     data = {}
     admittance, planner = scenario.follower_overrides(name)
     if admittance != FOLLOWER_ADMITTANCE:
         data['admittance'] = _plain(admittance)
     if planner is not None:
         data['planner'] = _plain(planner)
+    wbc = scenario.follower_wbc(name)
+    if wbc:
+        data['wbc'] = wbc
     obstacles = scenario.planner_map(name)
     if obstacles:
         data['obstacles'] = obstacles

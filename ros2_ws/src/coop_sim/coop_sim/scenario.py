@@ -30,6 +30,7 @@ from coop_control.params import (
     require_positive,
 )
 from coop_control.task import LeaderParams, Task
+from coop_control.wbc import WbcParams
 from coop_sim.objects import (
     DEFAULT_HAND_TARGET_M,
     MIN_STANCE_SPACING_M,
@@ -279,11 +280,12 @@ class GraspSpec(Params):
 @dataclasses.dataclass(frozen=True)
 class CarrierSpec(Params):
     """One carrier of a ``carriers:`` list: its role, its grasp, and (a follower) its own parameter overrides:
-    ``admittance`` (the keys of the scenario's ``follower``; default: those) and ``planner``
-    (:class:`coop_control.follower_planner.FollowerPlannerParams`; default: the paper's). Its obstacle map is
-    the scenario's obstacles whose ``known_to`` names it."""
+    ``admittance`` (the keys of the scenario's ``follower``; default: those), ``planner``
+    (:class:`coop_control.follower_planner.FollowerPlannerParams`; default: the paper's) and ``wbc`` (some
+    :class:`coop_control.wbc.WbcParams` fields set over the weights of its MPC state, e.g. ``{w_hand: 200}``).
+    Its obstacle map is the scenario's obstacles whose ``known_to`` names it."""
 
-    KEYS = {'role': 'role', 'grasp': 'grasp', 'admittance': 'admittance', 'planner': 'planner'}
+    KEYS = {'role': 'role', 'grasp': 'grasp', 'admittance': 'admittance', 'planner': 'planner', 'wbc': 'wbc'}
     REQUIRED = ('role', 'grasp')
     OVERRIDES = {'admittance': (AdmittanceParams, FOLLOWER_KEYS), 'planner': (FollowerPlannerParams, None)}
 
@@ -291,6 +293,7 @@ class CarrierSpec(Params):
     grasp: GraspSpec = GraspSpec(edge='back')
     admittance: AdmittanceParams | None = None
     planner: FollowerPlannerParams | None = None
+    wbc: Mapping[str, float] | None = None
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None, prefix: str = '',
@@ -303,6 +306,9 @@ class CarrierSpec(Params):
             if key in data:
                 overrides[key] = params_class.from_dict(data.pop(key), prefix=f'{prefix}.{key}' if prefix else key,
                                                         keys=params_keys)
+        if 'wbc' in data:
+            overrides['wbc'] = WbcParams.overrides_from_dict(data.pop('wbc'),
+                                                             prefix=f'{prefix}.wbc' if prefix else 'wbc')
         carrier = super().from_dict(data, prefix, keys)
         try:
             return dataclasses.replace(carrier, **overrides)
@@ -311,9 +317,9 @@ class CarrierSpec(Params):
 
     def validate(self) -> None:
         require_choice(self, 'role', ROLES)
-        if self.role == 'leader' and (self.admittance is not None or self.planner is not None):
-            raise ParameterError('admittance' if self.admittance is not None else 'planner',
-                                 'only a follower takes overrides (the leader has its own parameter file)')
+        given = [key for key in ('admittance', 'planner', 'wbc') if getattr(self, key) is not None]
+        if self.role == 'leader' and given:
+            raise ParameterError(given[0], 'only a follower takes overrides (the leader has its own parameter file)')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -431,6 +437,12 @@ class Scenario(Params):
 
     def placement(self, name: str) -> CarrierPlacement:
         return next(p for p in self.carrier_placements if p.name == name)
+
+    def follower_wbc(self, name: str) -> dict:
+        """Follower ``name``'s whole-body QP overrides (its own entry of ``carriers:``; empty: none)."""
+        if not self.carriers:
+            return {}
+        return dict(self.carriers[self.carrier_names.index(name)].wbc or {})
 
     def follower_overrides(self, name: str) -> tuple[AdmittanceParams, FollowerPlannerParams | None]:
         """Follower ``name``'s admittance (its own overrides, else the scenario's ``follower``) and planner

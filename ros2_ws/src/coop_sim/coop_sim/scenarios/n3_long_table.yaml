@@ -9,6 +9,10 @@
 # Their lateral admittance is stiffer than the paper's (K_y 60 N/m, not 20): the back end of a 2.4 m table
 # is swung round by the followers' hands alone (the leader's two stiff hands, 0.2 m apart, hold the yaw with
 # 10 N m/rad); with K_y 20 the turn lags 0.15 rad at its end (path RMSE 0.19 m in process, 0.14 with 60).
+# Each follower's whole-body QP holds its hands stiffer than two carriers need (wbc w_hand 200, over the closed
+# loop's 20): through the 90-degree turn soft hands let the table's yaw lag 0.2 rad (path RMSE over three
+# processes 0.20-0.22 m at 20, 0.130 at 100, 0.104 at 200; the open loop 0.118). Not every carrier's default: in
+# the two-robot Monte Carlo stiff-handed followers fall under the heaviest tables (14 of 20 carried at 100).
 # Object frame: x from the followers to the leader.
 #    0-24 s  straight with the paper's speed changes, 0.05 -> 0.10 -> 0.05 m/s, 8 s each
 #   24-32 s  lateral, 0.04 m/s to the left
@@ -20,9 +24,9 @@ duration: 88.0
 carriers:
   - {role: leader, grasp: {edge: front}}
   - {role: follower, grasp: {edge: back, at: 0.25}, admittance: {stiffness: [20.0, 60.0, 100.0]},
-     planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
+     planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}, wbc: {w_hand: 200.0}}
   - {role: follower, grasp: {edge: back, at: -0.25}, admittance: {stiffness: [20.0, 60.0, 100.0]},
-     planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}}
+     planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.2}, wbc: {w_hand: 200.0}}
 leader:
   kind: robot
   velocity_profile:

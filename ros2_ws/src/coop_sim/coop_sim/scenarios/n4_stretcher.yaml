@@ -6,6 +6,8 @@
 # planners keep their feet out of it as follower_3 walks past (about t = 22 s).
 # Every follower turns about the stretcher's middle, 1.1 m beyond its grasp (pivot_regular_grasp, as in
 # n3_long_table).
+# Each follower's hands are as stiff as n3_long_table's (wbc w_hand 200): path RMSE over three processes 0.164 m at 50,
+# 0.152 at 100, 0.125 at 200 (the open loop 0.139; at the closed loop's 20, 0.161).
 # Object frame: x from the back to the front.
 #    0-30 s  straight, 0.06 m/s
 #   30-60 s  curve to the left, 0.06 m/s at 0.025 rad/s (43 degrees)
@@ -14,9 +16,12 @@ object: {kind: stretcher, mass: 16.0}
 duration: 62.0
 carriers:
   - {role: leader, grasp: {handle: front, at: -0.25}}
-  - {role: follower, grasp: {handle: front, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1}}
-  - {role: follower, grasp: {handle: back, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1}}
-  - {role: follower, grasp: {handle: back, at: -0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1}}
+  - {role: follower, grasp: {handle: front, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1},
+     wbc: {w_hand: 200.0}}
+  - {role: follower, grasp: {handle: back, at: 0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1},
+     wbc: {w_hand: 200.0}}
+  - {role: follower, grasp: {handle: back, at: -0.25}, planner: {pivot_regular_grasp: true, pivot_beyond_grasp_m: 1.1},
+     wbc: {w_hand: 200.0}}
 leader:
   kind: robot
   velocity_profile:
