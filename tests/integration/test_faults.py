@@ -118,9 +118,9 @@ def test_a_dropout_at_any_phase_of_a_step_is_survived(mpc_state):
 
 
 def test_three_solver_failures_in_a_row_stop_the_stepping_and_the_robot_stays_up():
-    def failing_mpc(roles):          # a real ProxSuite solve that cannot converge in one iteration
+    def failing_mpc(roles):      # real ProxSuite solves (every QP given to it) that cannot converge in one iteration
         a = roles['follower'].agent
-        a.set_mpc_params(dataclasses.replace(a.mpc.params, max_iter=1))
+        a.set_mpc_params(dataclasses.replace(a.mpc.params, max_iter=1, qp_solver='proxsuite'))
 
     m, r = _run(_scenario(), configure=failing_mpc)
     assert m['completed'], m['end_reason']

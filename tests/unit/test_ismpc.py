@@ -199,20 +199,28 @@ def _reference_optimum(state: MpcState, plan: FootstepPlan, t_s: float, w: np.nd
     return z, np.array([sol[0], sol[n]])
 
 
+@pytest.mark.parametrize('qp_solver', ['active_set', 'proxsuite'])
 @pytest.mark.parametrize(('yaw_rate_radps', 'horizon_samples'), [(0.0, 166), (0.2, 60)])
-def test_optimum_matches_an_independent_formulation(yaw_rate_radps, horizon_samples):
-    """IsMpc (ZMP samples, ProxSuite) and the paper's QP in the ZMP velocities (CasADi) have the same optimum,
-    pushed off the nominal path (some box rows active) and with a disturbance estimate: walking straight with the
-    paper's C (x/y split), and turning (coupled) with a short horizon, where the tail c beyond it weighs more."""
+def test_optimum_matches_an_independent_formulation(yaw_rate_radps, horizon_samples, qp_solver):
+    """IsMpc (ZMP samples; its active set or ProxSuite) and the paper's QP in the ZMP velocities (CasADi) have the
+    same optimum, pushed off the nominal path (some box rows active) and with a disturbance estimate: walking straight
+    with the paper's C (x/y split), and turning (coupled) with a short horizon, where the tail c beyond it weighs
+    more."""
     steps, prev0 = walking_steps(yaw_rate_radps=yaw_rate_radps)
     t = 3.0
     plan = plan_at(steps, prev0, t)
     state = walked_state(steps, prev0, t)
     state.com_velocity_xy = state.com_velocity_xy + np.array([0.08, -0.05])
     w = np.array([0.1, -0.05])
-    params = MpcParams(horizon_samples=horizon_samples)
-    res = IsMpc(params, GAIT, ETA).step(t, state, plan, w)
+    params = MpcParams(horizon_samples=horizon_samples, qp_solver=qp_solver)
+    mpc = IsMpc(params, GAIT, ETA)
+    res = mpc.step(t, state, plan, w)
     assert res.ok and res.coupled == (yaw_rate_radps != 0.0)
+    qps = 1 if res.coupled else 2
+    if qp_solver == 'proxsuite':
+        assert (mpc.qp_counts.closed_form, mpc.qp_counts.active_set, mpc.qp_counts.proxsuite) == (0, 0, qps)
+    else:       # at least one QP with a bound active, none given to ProxSuite
+        assert mpc.qp_counts.active_set >= 1 and mpc.qp_counts.closed_form + mpc.qp_counts.active_set == qps
     z_ref, u0_ref = _reference_optimum(state, plan, t, w, params)
     assert np.ptp(z_ref, axis=0).max() > 0.05              # a walking horizon, not a ZMP held in place
     offsets = np.einsum('kji,kj->ki', np.stack([rotation_2d(a) for a in res.box_yaws]), z_ref - res.box_centres)
@@ -451,7 +459,8 @@ def test_an_unreachable_stability_constraint_is_reported_without_solving_the_qp(
     plan = plan_at(steps, prev0, 1.5)
     mpc = IsMpc(MpcParams(), GAIT, ETA)
     first = mpc.step(1.5, MpcState(np.array([0.0, 0.0]), np.zeros(2), np.array([0.0, 0.1])), plan, np.zeros(2))
-    solves = mpc._split_qp[0].results.info.iter + mpc._split_qp[1].results.info.iter
+    assert first.ok
+    solves = dataclasses.astuple(mpc.qp_counts)
     res = mpc.step(1.51, MpcState(np.array([1.0, 0.0]), np.array([2.0, 0.0]), first.zmp), plan, np.zeros(2))
     assert not res.ok and 'out of reach' in res.status
-    assert mpc._split_qp[0].results.info.iter + mpc._split_qp[1].results.info.iter == solves   # the QPs untouched
+    assert dataclasses.astuple(mpc.qp_counts) == solves         # no QP solved, in any way

@@ -35,12 +35,21 @@ import scipy.sparse as sp
 from coop_control.constants import CONTROL_PERIOD_S
 from coop_control.footstep import FootstepPlan, GaitParams
 from coop_control.lip import ExtendedLip, TimeVaryingStability, time_varying_stability
-from coop_control.params import ParameterError, Params, require_non_negative, require_positive
+from coop_control.params import ParameterError, Params, require_choice, require_non_negative, require_positive
 from coop_control.rotations import rotation_2d, wrap_angle
 from coop_control.step_limits import StepLimits
+from coop_control.zmp_qp import BoxRows, EqualityOptimum, ZmpQpCounts, active_set_solve, within
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+QP_SOLVERS = ('active_set', 'proxsuite')      # MpcParams.qp_solver
 _REACH_TOLERANCE_M = 1e-6   # stability sums beyond the reachable set by more than this skip the QP (eps_abs 1e-8)
+
+
+def _solution(results) -> tuple[np.ndarray | None, str]:
+    """A ProxSuite result as (solution, 'solved') or (None, its status name)."""
+    if results.info.status == _SOLVED:
+        return results.x, 'solved'
+    return None, results.info.status.name
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,6 +86,7 @@ class MpcParams(Params):
     yaw_tolerance_rad: float = 1e-9     # box yaws within this over the horizon -> x/y split in the box frame
     eps_abs: float = 1e-8               # ProxSuite absolute tolerance
     max_iter: int = 100                 # ProxSuite iterations per solve (warm solves take a few)
+    qp_solver: str = 'active_set'       # one of QP_SOLVERS (class docstring)
     stability_slack_weight: float = 0.0  # > 0: the stability constraint is soft (this weight on its violation, m^-2)
     footstep_adaptation_m: tuple[float, float] = (0.0, 0.0)   # next footsteps may move this far (forward, outward)
     footstep_adaptation_inward_m: float = 0.02   # ... and this far towards the support foot
@@ -98,6 +108,7 @@ class MpcParams(Params):
                                  f'{self.footstep_adaptation_m!r}')
         require_non_negative(self, 'footstep_adaptation_inward_m', 'footstep_adaptation_until_s')
         require_positive(self, 'footstep_adaptation_weight', 'footstep_region_m')
+        require_choice(self, 'qp_solver', QP_SOLVERS)
 
 
 @dataclasses.dataclass
@@ -250,8 +261,13 @@ class IsMpc:
             h1 = sp.block_diag([h1, sp.csc_matrix([[2.0 * params.stability_slack_weight]])], format='csc')
         self._h1 = h1
         self._a1 = self._stability_matrix()
+        self._equality = EqualityOptimum(h1)        # the QPs' optimum where no bound is active (coop_control.zmp_qp)
+        self._set_equality_rows()
+        self.qp_counts = ZmpQpCounts()
         self._c1 = sp.hstack([sp.identity(n), sp.csc_matrix((n, ns))], format='csc')
+        self._c1_rows = BoxRows.identity(n)
         self._h2 = sp.block_diag([h1, h1], format='csc')
+        self._h2_inv = np.kron(np.eye(2), self._equality.h_inv)
         self._a2 = sp.block_diag([self._a1, self._a1], format='csc')
         self._stale_rows: set = set()       # QPs whose stability row changed since their last solve
         cols = np.arange(n)
@@ -295,6 +311,13 @@ class IsMpc:
         self._lip_now = self.lip if eta == self.eta else ExtendedLip(eta, delta)
         self._varying: TimeVaryingStability | None = None
         self._eta_profile_key: tuple | None = (float(eta),)
+
+    def _set_equality_rows(self) -> None:
+        """The stability rows (dense, and times H^{-1}) of the split and coupled QP for :mod:`coop_control.zmp_qp`."""
+        eq = self._equality
+        eq.set_row(self._a1)
+        self._eq_split = (eq.row[None, :], eq.h_inv_row[None, :])
+        self._eq_coupled = (np.kron(np.eye(2), eq.row), np.kron(np.eye(2), eq.h_inv_row))
 
     def _stability_matrix(self) -> sp.csc_matrix:
         return sp.csc_matrix(np.concatenate([self._q, np.ones(self._ns)]).reshape(1, -1))
@@ -353,6 +376,7 @@ class IsMpc:
         self._a1.data[:n] = self._q
         self._a2.data[:n] = self._q
         self._a2.data[n + ns:2 * n + ns] = self._q
+        self._set_equality_rows()
         self._stale_rows = {0, 1, 'coupled'}
 
     # ------------------------------------------------------------------ state
@@ -376,7 +400,19 @@ class IsMpc:
         return qp
 
     def _solve_axis(self, axis: int, g: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                    warm: np.ndarray | None):
+                    warm: np.ndarray | None) -> tuple[np.ndarray | None, str]:
+        """One axis of the split QP: (its solution, 'solved') or (None, ProxSuite's status). The equality optimum
+        where it meets the bounds (:mod:`coop_control.zmp_qp`), else ProxSuite warm-started from ``warm``."""
+        if self.params.qp_solver == 'active_set':
+            x = self._equality.solve(g, b)
+            if within(x[:self._n], lo, hi):
+                self.qp_counts.closed_form += 1
+                return x, 'solved'
+            eq, eq_h_inv = self._eq_split
+            x = active_set_solve(self._equality.h_inv, g, eq, b, self._c1_rows, lo, hi, x, eq_h_inv)
+            if x is not None:
+                self.qp_counts.active_set += 1
+                return x, 'solved'
         qp = self._split_qp[axis]
         if qp is None:
             qp = self._new_qp(self._n + self._ns, 1, self._n)
@@ -388,14 +424,28 @@ class IsMpc:
             qp.update(g=g, b=b, l=lo, u=hi)
         self._stale_rows.discard(axis)
         qp.solve(warm, None, None)
-        return qp.results
+        self.qp_counts.proxsuite += 1
+        return _solution(qp.results)
 
     def _solve_coupled(self, g: np.ndarray, b: np.ndarray, rows: sp.csc_matrix, lo: np.ndarray, hi: np.ndarray,
-                       warm: np.ndarray | None):
+                       warm: np.ndarray | None, cos: np.ndarray, sin: np.ndarray) -> tuple[np.ndarray | None, str]:
+        """The coupled QP (both axes, rotated box rows), as :meth:`_solve_axis`: the per-axis equality optimum
+        where it meets the rotated bounds, else ProxSuite."""
         n = self._n
+        m = n + self._ns
+        if self.params.qp_solver == 'active_set':
+            x = self._equality.solve(g.reshape(2, m).T, b).T.ravel()
+            if within(rows @ x, lo, hi):
+                self.qp_counts.closed_form += 1
+                return x, 'solved'
+            eq, eq_h_inv = self._eq_coupled
+            x = active_set_solve(self._h2_inv, g, eq, b, BoxRows.rotated(cos, sin, m), lo, hi, x, eq_h_inv)
+            if x is not None:
+                self.qp_counts.active_set += 1
+                return x, 'solved'
         qp = self._coupled_qp
         if qp is None:
-            qp = self._new_qp(2 * (n + self._ns), 2, 2 * n)
+            qp = self._new_qp(2 * m, 2, 2 * n)
             qp.init(self._h2, g, self._a2, b, rows, lo, hi)
             self._coupled_qp = qp
         elif 'coupled' in self._stale_rows:
@@ -404,7 +454,8 @@ class IsMpc:
             qp.update(g=g, b=b, C=rows, l=lo, u=hi)
         self._stale_rows.discard('coupled')
         qp.solve(warm, None, None)
-        return qp.results
+        self.qp_counts.proxsuite += 1
+        return _solution(qp.results)
 
     def _stability_unreachable(self, rhs: np.ndarray, centres: np.ndarray, cos: np.ndarray, sin: np.ndarray,
                                constant_yaw: bool) -> bool:
@@ -496,11 +547,11 @@ class IsMpc:
                 if shifted is not None:
                     np.minimum(np.maximum(shifted @ rot[:, a], lo), hi, out=warm_a[:n])
                     warm = warm_a
-                res = self._solve_axis(a, g, rhs_b[a:a + 1], lo, hi, warm)
-                if res.info.status != _SOLVED:
-                    status = f'axis {a}: {res.info.status.name}'
+                x, solved = self._solve_axis(a, g, rhs_b[a:a + 1], lo, hi, warm)
+                if x is None:
+                    status = f'axis {a}: {solved}'
                     break
-                sol[:, a] = res.x[:n]
+                sol[:, a] = x[:n]
             solve_ms = (time.perf_counter() - t1) * 1e3
             if status != 'solved':
                 return self._fallback(t0, solve_ms, state, disturbance_xy, status, build_ms)
@@ -532,13 +583,11 @@ class IsMpc:
                 warm[m:m + n] = sin * bx + cos * by
             build_ms = (time.perf_counter() - t0) * 1e3
             t1 = time.perf_counter()
-            res = self._solve_coupled(g, rhs, rows, lo, hi, warm)
+            x, solved = self._solve_coupled(g, rhs, rows, lo, hi, warm, cos, sin)
             solve_ms = (time.perf_counter() - t1) * 1e3
-            if res.info.status != _SOLVED:
-                return self._fallback(t0, solve_ms, state, disturbance_xy, f'coupled: {res.info.status.name}',
-                                      build_ms)
-            m = n + self._ns
-            z_world = np.stack([res.x[:n], res.x[m:m + n]], 1)
+            if x is None:
+                return self._fallback(t0, solve_ms, state, disturbance_xy, f'coupled: {solved}', build_ms)
+            z_world = np.stack([x[:n], x[m:m + n]], 1)
         if not np.all(np.isfinite(z_world)):
             return self._fallback(t0, solve_ms, state, disturbance_xy, 'non-finite solution', build_ms)
         self._prev_z = z_world
