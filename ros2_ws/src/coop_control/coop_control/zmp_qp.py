@@ -1,5 +1,5 @@
-"""The IS-MPC's ZMP QP without an iterative solver: in closed form where no moving-box bound is active, on its
-active set where some are.
+"""The IS-MPC's ZMP QP without ProxSuite: in closed form where no moving-box bound is active, by an active-set
+iteration where some are.
 
 Each QP of :class:`coop_control.ismpc.IsMpc` (paper Sect. VI) is, per axis, ``min 1/2 z^T H z + g^T z`` subject to
 the stability constraint ``a^T z = b`` and the moving-box bounds on z. H is the same every tick and ``a`` changes
