@@ -42,6 +42,7 @@ from coop_sim.scenario import ScenarioError, load_scenario
 
 DROPOUT_GRACE_S = 0.15      # a dropped agent answers on /clock after its 100 ms stale limit; wait for it after this
 SLIP_RESET_S = 0.1          # --realtime: behind the wall clock by more than this, re-anchor instead of catching up
+RECORDER_SETTLE_S = 2.0     # after --wait-for-subscriber's node shows on every run topic, before the first tick
 
 
 def sensor_stamp_ns(data) -> int:
@@ -294,8 +295,9 @@ class RosTransport:
                        if not any(i.node_name == node_name for i in self.node.get_subscriptions_info_by_topic(t))]
             if not missing:
                 # the graph shows the subscriptions before every other publisher has matched them: let the
-                # agents' publishers match too (DDS discovery is asynchronous), then start
-                settle = time.monotonic() + 1.0
+                # agents see and match them too (DDS discovery is asynchronous, and slower on a loaded machine: CI
+                # lost an agent's first command after 1 s), then start
+                settle = time.monotonic() + RECORDER_SETTLE_S
                 while time.monotonic() < settle:
                     self.loop.spin_once(0.05)
                 return True
