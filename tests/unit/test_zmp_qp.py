@@ -135,7 +135,6 @@ def test_an_infeasible_qp_and_an_unsettled_active_set_give_none():
     far = np.array([0.5])                   # the mean of x at 0.5, every x within 0.01: no point meets both
     assert active_set_solve(eq.h_inv, g, a, far, rows, lo, hi, eq.solve(g, far)) is None
     near = np.array([0.009])
-    x0 = eq.solve(g, near)
     g2 = -np.linspace(0.0, 0.1, n)          # a QP that needs more than one active-set change
     x0 = eq.solve(g2, near)
     assert not within(x0, lo, hi)

@@ -295,8 +295,8 @@ class RosTransport:
                        if not any(i.node_name == node_name for i in self.node.get_subscriptions_info_by_topic(t))]
             if not missing:
                 # the graph shows the subscriptions before every other publisher has matched them: let the
-                # agents see and match them too (DDS discovery is asynchronous, and slower on a loaded machine: CI
-                # lost an agent's first command after 1 s), then start
+                # agents see and match them too (DDS discovery is asynchronous, and takes longer on a loaded
+                # machine), then start
                 settle = time.monotonic() + RECORDER_SETTLE_S
                 while time.monotonic() < settle:
                     self.loop.spin_once(0.05)
