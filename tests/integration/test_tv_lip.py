@@ -34,16 +34,35 @@ def test_a_lighter_table_mid_carry_is_predicted_with_the_measured_load_and_carri
     for agent in ('leader', 'follower'):
         assert nominal['agents'][agent]['eta_end_per_s'] == pytest.approx(weighed, rel=0.01)
         assert measured['agents'][agent]['eta_end_per_s'] == pytest.approx(now, rel=0.01)
+        # the closed loop's observer estimates against the model its IS-MPC plans with
+        assert measured['agents'][agent]['observer_eta_end_per_s'] == measured['agents'][agent]['eta_end_per_s']
+        assert nominal['agents'][agent]['observer_eta_end_per_s'] == pytest.approx(weighed, rel=0.01)
         assert nominal['agents'][agent]['eta_profile_updates'] == 0
         assert measured['agents'][agent]['eta_profile_updates'] > 0
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 16's 'not worse on any case' is not met: the leader's 1st-percentile "
-                                       'ZMP margin after the change, 0.4 mm measured against 11.2 mm nominal')
+                                       'ZMP margin after the change, 0.9 mm measured against 11.1 mm nominal')
 def test_the_measured_model_is_not_worse_after_the_change(mass_down_runs):
     nominal, measured = mass_down_runs
     for agent in ('leader', 'follower'):
         n, m = nominal['agents'][agent], measured['agents'][agent]
         assert m['zmp_margin_p1_m_after_fault'] >= n['zmp_margin_p1_m_after_fault'] - 0.5e-3
         assert m['com_error_rms_m_after_fault'] <= n['com_error_rms_m_after_fault'] + 2e-3
+
+
+@pytest.mark.slow
+def test_a_heavier_table_mid_carry_keeps_larger_zmp_margins_with_the_measured_model():
+    """10 -> 16 kg at t = 8 s: both models carry it on; the measured one keeps each robot's contact ZMP further from
+    the support polygon's edge after the change (minimum and 1st percentile)."""
+    scenario = case_scenario('mass_up')
+    nominal, measured = run_case(scenario, 'nominal'), run_case(scenario, 'measured')
+    for run in (nominal, measured):
+        assert run['completed'], run['end_reason']
+        assert run['grasp_kept'] and run['hands_opened_s'] == {}
+    for agent in ('leader', 'follower'):
+        n, m = nominal['agents'][agent], measured['agents'][agent]
+        assert not n['fallen'] and not m['fallen']
+        assert m['zmp_margin_min_m_after_fault'] > n['zmp_margin_min_m_after_fault']
+        assert m['zmp_margin_p1_m_after_fault'] > n['zmp_margin_p1_m_after_fault']

@@ -117,3 +117,32 @@ def test_reset_with_a_known_disturbance_starts_there_and_still_converges():
     np.testing.assert_allclose(history[-1], w_true, rtol=1e-3)
     observer.reset()
     np.testing.assert_allclose(observer.update(np.zeros(2), None, np.zeros(2)), np.zeros(2))
+
+
+def test_a_new_eta_keeps_the_predicted_acceleration_and_estimates_against_the_new_model():
+    """``set_eta`` (the load the LIP predicts with changed): the CoM acceleration of eq. (1) at the estimate is the
+    same just before and after the switch, and on a plant at the new eta the estimate settles on the true w, where
+    an observer kept at the old eta takes the model's error into its w_hat (it moves with the sway)."""
+    eta_new = pendulum_frequency(38.0, 0.75, -19.6)         # the same robot carrying less
+    w_true = np.array([0.3, -0.2])
+    switched = DisturbanceObserver(ObserverParams(), ETA, DELTA)
+    kept = DisturbanceObserver(ObserverParams(), ETA, DELTA)
+    plant = ExtendedLip(eta_new, DELTA)
+    s = np.array([[0.01, -0.02], [0.05, 0.0], [0.03, -0.04]])
+    for observer in (switched, kept):
+        observer.update(s[0], s[1], s[2])
+    xi = switched.state
+    before = ETA**2 * (xi[0] - s[2]) + xi[2]
+    switched.set_eta(eta_new)
+    xi = switched.state
+    np.testing.assert_allclose(eta_new**2 * (xi[0] - s[2]) + xi[2], before, atol=1e-12)
+    assert switched.lip.eta == eta_new
+    errors = {'switched': [], 'kept': []}
+    for k in range(400):
+        dcm = s[0] + s[1] / eta_new
+        sway = 0.2 * np.array([math.cos(3 * k * DELTA), math.sin(2 * k * DELTA)])
+        s = plant.step(s, 8.0 * (dcm + w_true / eta_new**2 - s[2]) + sway, w_true)
+        for name, observer in (('switched', switched), ('kept', kept)):
+            errors[name].append(np.abs(observer.update(s[0], s[1], s[2]) - w_true).max())
+    assert max(errors['switched'][200:]) < 1e-3
+    assert max(errors['kept'][200:]) > 20 * max(errors['switched'][200:])

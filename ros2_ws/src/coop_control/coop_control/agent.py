@@ -119,8 +119,9 @@ class AgentParams(Params):
     the agent knows how it will change (a lift), that change along the horizon: a time-varying LIP, eta_k per sample
     of the horizon and the tail (:meth:`coop_control.ismpc.IsMpc.set_eta_profile`), and (``lip_load_moment``) the
     feed-forward of the load's moment (``load_feedforward``) with the measured vertical forces. The eta profile is
-    updated only when it moves by more than ``lip_eta_tolerance`` (relative) from the one in use. The disturbance
-    observer and the DCM fallback keep the nominal eta.
+    updated only when it moves by more than ``lip_eta_tolerance`` (relative) from the one in use. In the closed loops
+    the disturbance observer estimates against the profile's first eta (:meth:`DisturbanceObserver.set_eta`); the
+    DCM fallback keeps the nominal eta.
     """
 
     vertical_hand_force_n: float = 0.0      # nominal f_z of the object on the hands (negative: hanging load)
@@ -462,6 +463,8 @@ class Agent:
         for mpc in (self.mpc, self._relaxed_mpc, self._long_box_mpc):
             if mpc is not None:
                 mpc.set_eta_profile(etas)
+        if self._closed_loop:
+            self.observer.set_eta(float(etas[0]))       # w_hat against the model the IS-MPC plans with
 
     def _lip_hand_forces(self, hand_forces_world: np.ndarray | None) -> np.ndarray | None:
         """The hand forces whose moment the LIP's w feeds forward: the known ones, with ``lip_force = 'measured'``

@@ -60,7 +60,15 @@ class DisturbanceObserver:
 
     def __init__(self, params: ObserverParams, eta: float, timestep_s: float):
         self.params = params
-        self.lip = ExtendedLip(eta, timestep_s)
+        self._timestep_s = float(timestep_s)
+        rows = 2 if params.use_com_velocity else 1
+        self._h = np.eye(3)[:rows]
+        self._model(eta)
+        self.reset()
+
+    def _model(self, eta: float) -> None:
+        """F, G and the gain L of the extended LIP at ``eta``."""
+        self.lip = ExtendedLip(eta, self._timestep_s)
         a, b, e = self.lip.A, self.lip.B, self.lip.E
         self._f = np.zeros((3, 3))
         self._f[:2, :2] = a[:2, :2]
@@ -68,17 +76,25 @@ class DisturbanceObserver:
         self._f[2, 2] = 1.0
         self._g_zmp = a[:2, 2]          # effect of the ZMP at the start of the sample
         self._g_u = b[:2]               # effect of the ZMP velocity over the sample
-        rows = 2 if params.use_com_velocity else 1
-        self._h = np.eye(3)[:rows]
-        poles = np.exp(-np.asarray(params.pole_rates_radps, dtype=float) * timestep_s)
+        poles = np.exp(-np.asarray(self.params.pole_rates_radps, dtype=float) * self._timestep_s)
         try:
             self.gain = _observer_gain(self._f, self._h, poles)        # (3, rows)
         except (ValueError, np.linalg.LinAlgError) as exc:
             raise ParameterError('pole_rates_radps', f'cannot place these poles: {exc}') from None
         if not np.all(np.isfinite(self.gain)):
             raise ParameterError('pole_rates_radps', 'observer gain is not finite')
-        self._timestep_s = float(timestep_s)
-        self.reset()
+
+    def set_eta(self, eta: float) -> None:
+        """Estimate against the LIP at a new ``eta`` from now on, keeping the estimate: w_hat takes the part of the
+        CoM acceleration the old eta explained and the new one does not, eq. (1) at the current estimate,
+        ``w_new = w_old + (eta_old^2 - eta_new^2) (x_c - x_z)``, so that the acceleration the pair predicts is
+        unchanged at the switch."""
+        eta_old = self.lip.eta
+        if eta == eta_old:
+            return
+        self._model(eta)
+        if self._xi is not None:
+            self._xi[2] += (eta_old**2 - float(eta)**2) * (self._xi[0] - self._zmp)
 
     def reset(self, w_initial_xy: np.ndarray | None = None) -> None:
         """Forget the estimate; the next update initialises from the measurement with w_hat = ``w_initial_xy``

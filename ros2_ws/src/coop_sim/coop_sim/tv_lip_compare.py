@@ -134,6 +134,7 @@ def run_case(scenario: Scenario, lip_force: str, duration_s: float | None = None
             'hand_deviation_max_n': float(np.nanmax(dev[:, 1])), 'hand_roll_max_n': float(np.nanmax(dev[:, 2])),
             'tick_ms_p50': float(metrics['timing_ms'][agent]['tick']['p50']),
             'eta_end_per_s': float(rec.roles[agent].agent.mpc.eta_now) if agent in rec.roles else np.nan,
+            'observer_eta_end_per_s': float(rec.roles[agent].agent.observer.lip.eta) if agent in rec.roles else np.nan,
             'eta_profile_updates': int(rec.roles[agent].agent.lip_profile_updates) if agent in rec.roles else 0,
         })
     return {'lip_force': lip_force, 'grasp_guard': grasp_guard, 'completed': bool(metrics['completed']),
