@@ -1,5 +1,6 @@
-"""The push sweep's trials and search: a G1 walking alone survives no push and falls under a violent one; the
-bisection brackets a survival threshold to its resolution; a mode counts the push survived in both directions."""
+"""The push sweep's trials and search: a G1 walking alone survives no push and falls under a violent one, and a
+push lasts as long as asked; the bisection brackets a survival threshold to its resolution; a mode counts the push
+survived in both directions."""
 
 from __future__ import annotations
 
@@ -9,6 +10,13 @@ from coop_sim import push_sweep
 def test_walking_alone_survives_no_push_and_falls_under_a_violent_one():
     assert push_sweep.survives_walking('reference', 0.0, 1.0, 0.8)
     assert not push_sweep.survives_walking('reference', 600.0, 1.0, 0.8, direction=-1.0)
+
+
+def test_a_push_lasts_as_long_as_asked():
+    """20 N towards +y on a G1 walking alone (the closed loop): over the default 0.2 s it stays up; held for 2 s
+    the same force fells it."""
+    assert push_sweep.survives_walking('observer', 20.0, 1.0, 2.5)
+    assert not push_sweep.survives_walking('observer', 20.0, 1.0, 2.5, push_duration_s=2.0)
 
 
 def test_largest_push_brackets_a_threshold_to_the_resolution():
