@@ -329,6 +329,8 @@ class Agent:
         self._posture_q: np.ndarray | None = None     # None: the robot's standing posture
         self.skipped_tick_resets = 0           # times the MPC restarted from the measured CoM after skipped ticks
         self.support_retimings = 0             # ticks whose support end moved (AgentParams.support_end_shifts_s)
+        self._footstep_shift = np.zeros(2)      # the IS-MPC's footstep adaptation during this support (world, m)
+        self._footstep_shift_support: tuple | None = None     # (foot, start) of that support
 
     # ----------------------------------------------------------------- configuration and mode
     def footsteps_now(self, t_s: float) -> tuple[Footstep, Footstep]:
@@ -533,7 +535,8 @@ class Agent:
             feet = FootTargets.standing(m)
             footstep_shift = np.zeros(2)
         else:
-            plan = self._update_plan(t, planner_args)
+            before = self.plan
+            plan = self._keep_adapted_footsteps(before, self._update_plan(t, planner_args))
             reference = self._mpc_state.copy()
             self._update_lip(t)
             lip_forces = self._lip_hand_forces(hand_forces_world)
@@ -639,6 +642,24 @@ class Agent:
             self.plan = self.planner.plan(t_s, self.plan, *planner_args)
         self.plan = shift_plan(self.plan, t_s)
         return self.plan
+
+    def _keep_adapted_footsteps(self, before: FootstepPlan | None, plan: FootstepPlan) -> FootstepPlan:
+        """The footsteps the IS-MPC moved (:attr:`MpcParams.footstep_adaptation_m`) stay moved until ``steps[1]``
+        lands: a planner that replans ``steps[1]`` from its own inputs (the leader's task, the follower's hands)
+        gets this support's accumulated shift again; one that kept ``steps[1]`` from the plan it was given (frozen
+        in its swing) kept the shift with it."""
+        support = (plan.steps[0].foot, plan.steps[0].t_start_s)
+        if support != self._footstep_shift_support:
+            self._footstep_shift_support = support
+            self._footstep_shift = np.zeros(2)
+            return plan
+        if not np.any(self._footstep_shift) or len(plan.steps) < 2:
+            return plan
+        kept = (before is not None and len(before.steps) > 1 and before.steps[1].foot == plan.steps[1].foot
+                and before.steps[1].x == plan.steps[1].x and before.steps[1].y == plan.steps[1].y)
+        if not kept:
+            self.plan = plan = shift_footsteps(plan, self._footstep_shift)
+        return plan
 
     def _mpc_start_state(self, t_s: float, last_tick_s: float | None, m: Measurement, plan: FootstepPlan,
                          hand_forces_world: np.ndarray | None,
@@ -750,6 +771,7 @@ class Agent:
             if np.any(res.footstep_shift_xy):
                 shift = res.footstep_shift_xy.copy()
                 self.plan = shift_footsteps(plan, shift)
+                self._footstep_shift += shift
         else:
             c, cv, ca, zmp = self.dcm.step(t_s, start[0], start[1], plan)
             self.generator_used = 'dcm'

@@ -74,7 +74,12 @@ class MpcParams(Params):
     foot) per solve and, whatever earlier solves moved, keeps ``steps[1]`` in its kinematic region about the support
     (``footstep_region_m``: the planners' d_a around (0, +-ell), Sect. V), and is frozen in the last
     ``footstep_adaptation_until_s`` before the next landing. Only in the split formulation (constant box yaw over
-    the horizon) and with the hard stability constraint.
+    the horizon; a follower's box yaws sway with the transportation axis, so its horizon is almost never split) and
+    with the hard stability constraint. The agent keeps the moved footsteps until ``steps[1]`` lands, whatever its
+    planner replans (``Agent._keep_adapted_footsteps``). Off by default: with it on ((0.1, 0.15), 5 cm inward, a
+    +-15 cm lateral region) a G1 walking alone falls under the same pushes as without, 62 N towards +y for 0.2 s at
+    4 s and 10 N towards -y for 2 s from 1.5 s (it lands its right foot 15 cm further out and falls 1 s later: the
+    support after is retimed to 2.4 s, ``AgentParams.support_end_shifts_s``, and the CoM drifts off its sole).
     """
 
     horizon_samples: int = 166          # C

@@ -19,6 +19,7 @@ import numpy as np
 from coop_control.agent import Agent, AgentParams
 from coop_control.constants import GRAVITY_MPS2
 from coop_control.footstep import GaitParams
+from coop_control.ismpc import MpcParams
 from coop_control.leader_planner import LeaderFootstepPlanner, LeaderPlannerParams
 from coop_control.robot_model import load_robot
 from coop_control.wbc import WbcParams
@@ -50,15 +51,15 @@ class Push:
 
 def run(pattern: str, robot_name: str = 'g1', hand_mass_kg: float = 0.0, duration_scale: float = 1.0,
         progress: bool = True, com_generator: str = 'auto', mpc_state: str | None = None,
-        push: Push | None = None, wbc_params: WbcParams | None = None) -> dict:
+        push: Push | None = None, wbc_params: WbcParams | None = None, mpc_params: MpcParams | None = None) -> dict:
     """Run a pattern; returns the metrics dict plus a ``trace`` entry (arrays for plotting). ``hand_mass_kg``: a
     weight hung at each wrist, which the agent is given as its known hand load (as a carrier's wrist sensors give it).
 
     Whole-body tracking (:func:`coop_sim.metrics.tracking_metrics`): the world's ground-truth CoM against the CoM
     acceleration the agent commanded, and the agent's ZMP reference against the ZMP of the sole contact forces of
     the control period that followed it. ``mpc_state``: :attr:`AgentParams.mpc_state` (None: its default). ``push``: a
-torso push during the walk (the run stops early at a fall). ``wbc_params``: the whole-body QP's weights (None: the
-    defaults)."""
+torso push during the walk (the run stops early at a fall). ``wbc_params``: the whole-body QP's weights, ``mpc_params``
+    the IS-MPC's (None: the defaults)."""
     mpc_state = AgentParams().mpc_state if mpc_state is None else mpc_state
     robot = load_robot(robot_name)
     world = World([RobotPlacement('r0', robot)])
@@ -66,7 +67,7 @@ torso push during the walk (the run stops early at a fall). ``wbc_params``: the 
     hand_force = -GRAVITY_MPS2 * hand_mass_kg
     agent = Agent(robot, gait, LeaderFootstepPlanner(LeaderPlannerParams(), gait),
                   AgentParams(vertical_hand_force_n=2.0 * hand_force, com_generator=com_generator,
-                              mpc_state=mpc_state), wbc_params=wbc_params)
+                              mpc_state=mpc_state), wbc_params=wbc_params, mpc_params=mpc_params)
     for side in (0, 1):
         world.set_wrist_wrench('r0', side, np.array([0.0, 0.0, hand_force]))
     hand_forces = np.array([[0.0, 0.0, hand_force]] * 2) if hand_mass_kg else None   # known, as a carrier's wrists
