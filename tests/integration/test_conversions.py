@@ -123,3 +123,35 @@ def test_standard_topics_rebuilt_from_a_bundle_hold_its_readings():
     np.testing.assert_allclose(lin_base, [0.1 * (0.8**2 - 0.6**2), -2 * 0.6 * 0.8 * 0.1, 0.0], atol=1e-12)
     np.testing.assert_array_equal(wrench_array(msgs['wrench/right']), [4.0, 5.0, 6.0, 0.4, 0.5, 0.6])
     assert msgs['wrench/left'].header.frame_id == 'leader/left_wrist' and time_to_ns(msgs['odom'].header.stamp) == 5
+
+
+def test_standard_topics_written_from_the_bundle_bytes_are_what_rclpy_serializes():
+    """:func:`standard_sensor_cdr` on a serialized bundle: per topic, the length of rclpy's bytes of
+    :func:`standard_sensor_msgs` and, deserialized by rclpy, the same message (rclpy leaves its alignment padding
+    uninitialised, so the bytes themselves are compared through the messages)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from coop_control.sensors import SensorData
+    from coop_msgs.msg import SensorBundle
+    from coop_ros.conversions import (
+        STANDARD_SENSOR_TOPICS,
+        fill_sensor_bundle,
+        standard_sensor_cdr,
+        standard_sensor_msgs,
+    )
+    from coop_ros.mcap_io import import_message_class
+
+    rng = np.random.default_rng(3)
+    for n_joints, names in ((3, ['a', 'bb', 'ccc']), (29, [f'joint_{k}' for k in range(29)])):
+        quat = rng.normal(size=4)
+        st = SensorData(12.345678901, rng.normal(size=n_joints), rng.normal(size=n_joints), rng.normal(size=3),
+                        quat / np.linalg.norm(quat), rng.normal(size=3), rng.normal(size=3),
+                        *(rng.normal(size=(2, 3)) for _ in range(4)))
+        bundle = fill_sensor_bundle(SensorBundle(), 12_345_678_901, 1234, st)
+        expected = dict(standard_sensor_msgs('follower', bundle, names))
+        written = standard_sensor_cdr('follower', serialize_message(bundle), names)
+        assert [rel for rel, _ in written] == list(expected) and set(expected) == set(STANDARD_SENSOR_TOPICS)
+        for rel, data in written:
+            cls = import_message_class(STANDARD_SENSOR_TOPICS[rel])
+            assert len(data) == len(serialize_message(expected[rel])), rel
+            assert deserialize_message(data, cls) == expected[rel], rel

@@ -138,8 +138,9 @@ def test_marker_bytes_are_what_rclpy_serializes():
     from rclpy.serialization import deserialize_message, serialize_message
     from visualization_msgs.msg import Marker, MarkerArray
 
+    from coop_ros.cdr import header_stamp_ns
     from coop_ros.conversions import ns_to_time
-    from coop_sim.marker_cdr import MarkerFields, header_stamp_ns, marker_array_cdr
+    from coop_sim.marker_cdr import MarkerFields, marker_array_cdr
 
     rng = np.random.default_rng(0)
     fields = [MarkerFields('', 0, 0, 3, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 4)]

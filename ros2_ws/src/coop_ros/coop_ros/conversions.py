@@ -25,6 +25,7 @@ from coop_msgs.msg import Footstep as FootstepMsg
 from coop_msgs.msg import FootstepPlan as FootstepPlanMsg
 from coop_msgs.msg import JointCommand as JointCommandMsg
 from coop_msgs.msg import SensorBundle
+from coop_ros.cdr import CdrReader, CdrWriter
 
 
 def ns_to_time(stamp_ns: int) -> Time:
@@ -249,6 +250,44 @@ def standard_sensor_msgs(agent: str, msg: SensorBundle, joint_names: Sequence[st
         ('sole_wrench/left', wrench_msg(stamp_ns, msg.sole_wrench_left, f'{agent}/left_sole')),
         ('sole_wrench/right', wrench_msg(stamp_ns, msg.sole_wrench_right, f'{agent}/right_sole')),
     ]
+
+
+def standard_sensor_cdr(agent: str, data: bytes, joint_names: Sequence[str]) -> list[tuple[str, bytes]]:
+    """:func:`standard_sensor_msgs` from and to serialized messages: ``(relative topic, CDR bytes)`` of the serialized
+    bundle ``data``, the bytes ``rclpy.serialization.serialize_message`` makes of those messages, without building
+    them (the recorder's every-tick path; :mod:`coop_ros.cdr`)."""
+    r = CdrReader(data)
+    stamp_ns, _ = r.header()
+    r.u64()                                                 # tick
+    q, qd = r.double_sequence(), r.double_sequence()
+    position, orientation_xyzw = r.doubles(3), r.doubles(4)
+    linear, angular = r.doubles(3), r.doubles(3)
+    wrenches = [r.doubles(6) for _ in range(4)]
+    rot = matrix_from_quat_xyzw(np.frombuffer(orientation_xyzw))
+    joints = CdrWriter()
+    joints.header(stamp_ns, '')
+    joints.string_sequence(joint_names)
+    joints.double_sequence(q)
+    joints.double_sequence(qd)
+    joints.double_sequence(b'')                             # effort
+    odom = CdrWriter()
+    odom.header(stamp_ns, 'world')
+    odom.string(f'{agent}/pelvis')
+    odom.doubles(position + orientation_xyzw)              # pose.pose: position, orientation x y z w
+    odom.doubles(bytes(288))                                # pose.covariance
+    odom.doubles((rot.T @ np.frombuffer(linear)).tobytes() + angular)     # twist.twist: linear (base frame), angular
+    odom.doubles(bytes(288))                                # twist.covariance
+    out = [('joint_states', joints.to_bytes()), ('odom', odom.to_bytes())]
+    for (rel, frame), wrench in zip(_WRENCH_TOPICS, wrenches, strict=True):
+        w = CdrWriter()
+        w.header(stamp_ns, f'{agent}/{frame}')
+        w.doubles(wrench)
+        out.append((rel, w.to_bytes()))
+    return out
+
+
+_WRENCH_TOPICS = (('wrench/left', 'left_wrist'), ('wrench/right', 'right_wrist'),
+                  ('sole_wrench/left', 'left_sole'), ('sole_wrench/right', 'right_sole'))
 
 
 # ---------------------------------------------------------------------------------------------

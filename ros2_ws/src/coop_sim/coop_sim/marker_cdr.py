@@ -1,16 +1,11 @@
-"""CDR bytes of ``visualization_msgs/msg/MarkerArray`` (ROS 2 Jazzy), written directly from numbers.
+"""CDR bytes of ``visualization_msgs/msg/MarkerArray`` (ROS 2 Jazzy), written directly from numbers
+(:mod:`coop_ros.cdr`).
 
 The bytes ``rclpy.serialization.serialize_message`` makes of the message object (the same layout, zeros in
-the alignment padding; a test compares them),
-at a small fraction of its cost: the scene's hundred markers per sample would otherwise be a hundred
-nested Python message objects to build and convert. Classic little-endian CDR (encapsulation
-``00 01 00 00``): each primitive aligned to its size from the end of the 4-byte encapsulation header,
-a string as uint32 length (with its terminating NUL) and bytes, a sequence as uint32 count and items.
-Only what the scene uses is filled in; every other field of a marker (points, colours, texture, text,
-mesh) is empty and its lifetime zero (forever).
-
-``header_stamp_ns(data)`` reads the stamp of any message whose first field is a ``std_msgs/Header``
-without deserializing it.
+the alignment padding; a test compares them), at a small fraction of its cost: the scene's hundred markers per
+sample would otherwise be a hundred nested Python message objects to build and convert. Only what the scene
+uses is filled in; every other field of a marker (points, colours, texture, text, mesh) is empty and its
+lifetime zero (forever).
 """
 
 from __future__ import annotations
@@ -19,12 +14,11 @@ import struct
 from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
-CDR_LE_HEADER = b'\x00\x01\x00\x00'
-_TIME = struct.Struct('<iI')
+from coop_ros.cdr import CDR_LE_HEADER, TIME, CdrWriter
+
 _POSE_SCALE = struct.Struct('<10d')
 _COLOR = struct.Struct('<4f')
 _I32x3 = struct.Struct('<3i')
-_U32 = struct.Struct('<I')
 # after frame_locked: points[], colors[], texture_resource, texture (header stamp, frame_id, format, data[]),
 # uv_coordinates[], text, mesh_resource, mesh_file (filename, data[]), mesh_use_embedded_materials: all empty
 
@@ -42,28 +36,7 @@ class MarkerFields(NamedTuple):
     rgba: Sequence[float]
 
 
-class _Writer:
-    def __init__(self) -> None:
-        self.buf = bytearray(CDR_LE_HEADER)
-
-    def align(self, size: int) -> None:
-        pad = -(len(self.buf) - len(CDR_LE_HEADER)) % size
-        if pad:
-            self.buf += b'\x00' * pad
-
-    def u32(self, value: int) -> None:
-        self.align(4)
-        self.buf += _U32.pack(value)
-
-    def string(self, text: str) -> None:
-        data = text.encode('utf-8') + b'\x00'
-        self.u32(len(data))
-        self.buf += data
-
-    def time(self, stamp_ns: int) -> None:
-        self.align(4)
-        self.buf += _TIME.pack(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
-
+class _Writer(CdrWriter):
     def marker(self, stamp_ns: int, frame_id: str, m: MarkerFields) -> None:
         self.time(stamp_ns)
         self.string(frame_id)
@@ -74,7 +47,7 @@ class _Writer:
         p, s = m.pose, m.scale
         self.buf += _POSE_SCALE.pack(p[0], p[1], p[2], p[4], p[5], p[6], p[3], s[0], s[1], s[2])
         self.buf += _COLOR.pack(*m.rgba)            # after 80 bytes of doubles: 4-aligned already
-        self.buf += _TIME.pack(0, 0)                # lifetime
+        self.buf += TIME.pack(0, 0)                 # lifetime
         self.buf += b'\x00'                         # frame_locked
         self.buf += _EMPTY_TAIL[(len(self.buf) - len(CDR_LE_HEADER)) % 4]
 
@@ -116,11 +89,3 @@ def marker_array_cdr(stamp_ns: int, frame_id: str, markers: Iterable[MarkerField
     for m in markers:
         w.marker(int(stamp_ns), frame_id, m)
     return bytes(w.buf)
-
-
-def header_stamp_ns(data: bytes) -> int:
-    """The header stamp (ns) of a serialized message whose first field is a ``std_msgs/Header``."""
-    if data[:4] != CDR_LE_HEADER:
-        raise ValueError('not a little-endian CDR message')
-    sec, nanosec = _TIME.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec

@@ -10,8 +10,10 @@ puts files into the recording (MCAP attachments, e.g. the run's scenario: ``scen
 
 A sensor bundle (``coop_msgs/SensorBundle`` on ``/<agent>/sensors``, the agents' one control message a tick) is
 recorded as is and also rebuilt here, off the sim's loop, into the standard topics of that agent
-(``joint_states``, ``odom``, ``wrench/left``, ``wrench/right``: :func:`coop_ros.conversions.standard_sensor_msgs`,
-joint names from ``--robot``), one message each per bundle, so that a recording holds every tick of them.
+(``joint_states``, ``odom``, ``wrench/left``, ``wrench/right``, ``sole_wrench/left``, ``sole_wrench/right``:
+:func:`coop_ros.conversions.standard_sensor_cdr`, the bytes of :func:`~coop_ros.conversions.standard_sensor_msgs`
+written from the bundle's bytes, joint names from ``--robot``), one message each per bundle, so that a recording
+holds every tick of them.
 
 ``--scene SCENARIO`` adds the ``/scene`` topic (:mod:`coop_sim.scene`: robots, object, obstacles, footstep
 plans, CoM and ZMP as markers, 25 Hz of sim time) made here from the recorded topics, off the sim's loop.
@@ -36,13 +38,13 @@ from dataclasses import dataclass
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
 from coop_ros import mcap_io
-from coop_ros.conversions import SENSOR_BUNDLE_TYPE, STANDARD_SENSOR_TOPICS, standard_sensor_msgs
+from coop_ros.conversions import SENSOR_BUNDLE_TYPE, STANDARD_SENSOR_TOPICS, standard_sensor_cdr
 from coop_ros.wait_loop import WaitLoop
 from coop_sim import live_view
 
@@ -298,8 +300,6 @@ class RecordNode(Node):
 
     def _bundle_callback(self, channel: int, topic: str):
         """Records the bundle and the standard topics rebuilt from it (those selected), feeding the scene with them."""
-        from coop_msgs.msg import SensorBundle
-
         namespace = topic.rsplit('/', 1)[0]
         derived = {}
         for rel, type_name in STANDARD_SENSOR_TOPICS.items():
@@ -322,12 +322,10 @@ class RecordNode(Node):
                 from coop_control.robot_model import load_robot
 
                 self._joint_names = tuple(load_robot(self.options.robot).joint_names)
-            bundle = deserialize_message(data, SensorBundle)
-            for rel, msg in standard_sensor_msgs(namespace.strip('/'), bundle, self._joint_names):
+            for rel, raw in standard_sensor_cdr(namespace.strip('/'), data, self._joint_names):
                 if rel not in derived:
                     continue
                 derived_channel, scene_topic = derived[rel]
-                raw = serialize_message(msg)
                 self._write(derived_channel, raw, t)
                 if scene_topic is not None:
                     for stamp_ns, scene in self.scene.add(scene_topic, raw):

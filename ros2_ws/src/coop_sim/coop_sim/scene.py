@@ -27,8 +27,9 @@ import math
 import mujoco
 import numpy as np
 
+from coop_ros.cdr import header_stamp_ns
 from coop_sim.coop_world import CoopWorld
-from coop_sim.marker_cdr import MarkerFields, header_stamp_ns, marker_array_cdr
+from coop_sim.marker_cdr import MarkerFields, marker_array_cdr
 from coop_sim.scenario import Scenario
 
 SCENE_TOPIC = '/scene'
