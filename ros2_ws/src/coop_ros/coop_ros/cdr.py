@@ -3,7 +3,9 @@
 What ``rclpy.serialization`` does through Python message objects, for the few layouts the recorder handles on
 every tick, at a small fraction of its cost: each primitive aligned to its size from the end of the 4-byte
 encapsulation header, zeros in the padding; a string as uint32 length (with its terminating NUL) and bytes; a
-sequence as uint32 count and items; a fixed-size array as its items. Tests compare the bytes with rclpy's.
+sequence as uint32 count and items; a fixed-size array as its items. Tests check that rclpy reads what these
+write back as the messages it would have serialized, at its lengths (rclpy leaves its own padding uninitialised,
+so the bytes themselves can differ there).
 """
 
 from __future__ import annotations

@@ -232,6 +232,13 @@ STANDARD_SENSOR_TOPICS = {'joint_states': 'sensor_msgs/msg/JointState', 'odom': 
 """The standard topics (relative to an agent's namespace, with their types) a sensor bundle is rebuilt into."""
 
 
+_WRENCH_TOPICS = (('wrench/left', 'left_wrist', 'wrench_left'), ('wrench/right', 'right_wrist', 'wrench_right'),
+                  ('sole_wrench/left', 'left_sole', 'sole_wrench_left'),
+                  ('sole_wrench/right', 'right_sole', 'sole_wrench_right'))
+"""The wrench topics of a bundle (relative topic, frame in the agent's namespace, bundle field), in the bundle's
+order."""
+
+
 def standard_sensor_msgs(agent: str, msg: SensorBundle, joint_names: Sequence[str]) -> list[tuple[str, object]]:
     """``(relative topic, message)`` of :data:`STANDARD_SENSOR_TOPICS` holding the bundle's readings: JointState,
     Odometry (twist in the base frame, REP 105), the two WrenchStamped in the wrist frames and the two in the sole
@@ -245,17 +252,13 @@ def standard_sensor_msgs(agent: str, msg: SensorBundle, joint_names: Sequence[st
         ('odom', odometry_msg(stamp_ns, msg.base_position, np.array([w, x, y, z]),
                               rot.T @ np.asarray(msg.base_linear_velocity), msg.base_angular_velocity,
                               child_frame_id=f'{agent}/pelvis')),
-        ('wrench/left', wrench_msg(stamp_ns, msg.wrench_left, f'{agent}/left_wrist')),
-        ('wrench/right', wrench_msg(stamp_ns, msg.wrench_right, f'{agent}/right_wrist')),
-        ('sole_wrench/left', wrench_msg(stamp_ns, msg.sole_wrench_left, f'{agent}/left_sole')),
-        ('sole_wrench/right', wrench_msg(stamp_ns, msg.sole_wrench_right, f'{agent}/right_sole')),
-    ]
+    ] + [(rel, wrench_msg(stamp_ns, getattr(msg, field), f'{agent}/{frame}')) for rel, frame, field in _WRENCH_TOPICS]
 
 
 def standard_sensor_cdr(agent: str, data: bytes, joint_names: Sequence[str]) -> list[tuple[str, bytes]]:
     """:func:`standard_sensor_msgs` from and to serialized messages: ``(relative topic, CDR bytes)`` of the serialized
-    bundle ``data``, the bytes ``rclpy.serialization.serialize_message`` makes of those messages, without building
-    them (the recorder's every-tick path; :mod:`coop_ros.cdr`)."""
+    bundle ``data``: what rclpy reads as those messages, at its lengths (zeros in the padding), without building them
+    (the recorder's every-tick path; :mod:`coop_ros.cdr`)."""
     r = CdrReader(data)
     stamp_ns, _ = r.header()
     r.u64()                                                 # tick
@@ -278,16 +281,12 @@ def standard_sensor_cdr(agent: str, data: bytes, joint_names: Sequence[str]) -> 
     odom.doubles((rot.T @ np.frombuffer(linear)).tobytes() + angular)     # twist.twist: linear (base frame), angular
     odom.doubles(bytes(288))                                # twist.covariance
     out = [('joint_states', joints.to_bytes()), ('odom', odom.to_bytes())]
-    for (rel, frame), wrench in zip(_WRENCH_TOPICS, wrenches, strict=True):
+    for (rel, frame, _), wrench in zip(_WRENCH_TOPICS, wrenches, strict=True):
         w = CdrWriter()
         w.header(stamp_ns, f'{agent}/{frame}')
         w.doubles(wrench)
         out.append((rel, w.to_bytes()))
     return out
-
-
-_WRENCH_TOPICS = (('wrench/left', 'left_wrist'), ('wrench/right', 'right_wrist'),
-                  ('sole_wrench/left', 'left_sole'), ('sole_wrench/right', 'right_sole'))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -88,4 +88,4 @@ def marker_array_cdr(stamp_ns: int, frame_id: str, markers: Iterable[MarkerField
     w.u32(len(markers))
     for m in markers:
         w.marker(int(stamp_ns), frame_id, m)
-    return bytes(w.buf)
+    return w.to_bytes()
